@@ -25,7 +25,8 @@ PROTON_MASS_G = 1.67262192369e-24
 PARSEC_CM = 3.0856775814913673e18
 SOLAR_MASS_G = 1.98841e33
 KM_CM = 1e5
-MYR_S = 1e6 * 3.15576e7
+YEAR_S = 3.15576e7
+MYR_S = 1e6 * YEAR_S
 
 GADGET2_DEFAULT_UNITS = (3.085678e21, 1.989e43, 1e5)  # Gadget-2's defaults (kpc, 1e10 Msun, km/s)
 
@@ -169,6 +170,30 @@ def load(path, args, types=(0,), need=()):
         raise AnalysisError("%s: Density is not positive for %d particle(s) (densities not computed?)"
                             % (path, int(np.sum(~(s.fields["Density"] > 0)))))
     return s
+
+
+def build_flag(header, name):
+    """The value of a build flag (EOS, FRAME, ...) from a gcturb HDF5 snapshot's
+    /Code/BuildFlags ("SETUP=cmz POTENTIAL=zhao_bar FRAME=rotating EOS=isothermal ..."), or
+    None (format-1/2 files and other codes' files carry none)."""
+    flags = (header.get("Code", {}) or {}).get("BuildFlags")
+    if not isinstance(flags, str):
+        return None
+    for word in flags.split():
+        key, _, value = word.partition("=")
+        if key == name:
+            return value
+    return None
+
+
+def vertical_thickness(z, mass):
+    """Two measures of a disk's thickness from heights z above its mid-plane: the
+    mass-weighted RMS height sqrt(sum m z^2 / sum m) (the sigma of a Gaussian layer) and the
+    half-mass height, the |z| below which half the mass lies (0.674 sigma for a Gaussian)."""
+    z, mass = np.asarray(z, dtype=float), np.asarray(mass, dtype=float)
+    if len(z) == 0 or not mass.sum() > 0:
+        return float("nan"), float("nan")
+    return float(np.sqrt(np.sum(mass * z ** 2) / mass.sum())), weighted_quantile(np.abs(z), mass, 0.5)
 
 
 def add_type_option(parser, default="0"):

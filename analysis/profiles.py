@@ -23,9 +23,6 @@ if not __package__:  # run as a script (python3 analysis/profiles.py): find the 
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis import common
 
-YEAR_S = 3.15576e7
-
-
 def build_parser():
     p = common.new_parser("profiles", __doc__)
     p.add_argument("snapshots", nargs="+", help="snapshot file(s), in time order")
@@ -67,6 +64,26 @@ def fit_line(t, y):
     return float(coef[0]), float(coef[1]), err
 
 
+def enclosed_mass(r_enc, mass, radius):
+    """M(<R): the mass of the particles at r <= R."""
+    return float(mass[r_enc <= radius].sum())
+
+
+def mdot_fits(t_myr, menc_msun, radii_pc, window_myr=None):
+    """The inflow rate Mdot = dM(<R)/dt from a least-squares line through M(<R, t) over the
+    snapshots with t in window_myr (None: all): (selection mask, one fit dict per radius).
+    menc_msun[k, j] is M(<radii_pc[j]) at t_myr[k]; Mdot is in Msun/yr, positive inwards."""
+    t_myr = np.asarray(t_myr, dtype=float)
+    sel = (np.ones(len(t_myr), bool) if not window_myr
+           else (t_myr >= window_myr[0]) & (t_myr <= window_myr[1]))
+    fits = []
+    for j, R in enumerate(radii_pc):
+        slope, icpt, err = fit_line(t_myr[sel], np.asarray(menc_msun, dtype=float)[sel, j])   # Msun/Myr
+        fits.append({"radius_pc": R, "mdot_msun_per_yr": slope / 1e6, "mdot_error_msun_per_yr": err / 1e6,
+                     "intercept_msun": icpt, "snapshots_in_window": int(sel.sum())})
+    return sel, fits
+
+
 def main(argv=None):
     args = build_parser().parse_args(argv)
     if args.nbins < 1:
@@ -105,13 +122,8 @@ def main(argv=None):
     series = None
     if args.radius:
         t = np.array([p["time_myr"] for p in per_snap])
-        menc = np.array([[float(m[r_enc <= R].sum()) for R in args.radius] for _, _, r_enc, m in snaps])
-        sel = np.ones(len(t), bool) if not args.window else (t >= args.window[0]) & (t <= args.window[1])
-        fits = []
-        for j, R in enumerate(args.radius):
-            slope, icpt, err = fit_line(t[sel], menc[sel, j])   # Msun/Myr
-            fits.append({"radius_pc": R, "mdot_msun_per_yr": slope / 1e6, "mdot_error_msun_per_yr": err / 1e6,
-                         "intercept_msun": icpt, "snapshots_in_window": int(sel.sum())})
+        menc = np.array([[enclosed_mass(r_enc, m, R) for R in args.radius] for _, _, r_enc, m in snaps])
+        sel, fits = mdot_fits(t, menc, args.radius, args.window)
         common.write_csv(stem + "_series.csv", [t] + [menc[:, j] for j in range(len(args.radius))],
                          ["time_myr"] + ["M_enc_msun_R%g" % R for R in args.radius], "M(<R) against time")
         result["mdot_fits"] = fits

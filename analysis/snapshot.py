@@ -362,10 +362,15 @@ def _read_hdf5(path):
             elif "Masses" not in d:
                 raise SnapshotError("%s: /PartType%d/Masses missing (MassTable entry is 0)" % (path, t))
             parts[t] = d
-        for group in ("Parameters", "Units", "Code"):
-            if group in f:
-                header[group] = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f[group].attrs.items()}
+        _read_groups(f, header)
     return header, parts
+
+
+def _read_groups(f, header):
+    """gcturb's /Parameters, /Units and /Code attributes into header[group]."""
+    for group in ("Parameters", "Units", "Code"):
+        if group in f:
+            header[group] = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f[group].attrs.items()}
 
 
 def _write_hdf5(path, header, parts, double_precision, long_ids, extras):
@@ -435,6 +440,19 @@ def read_snapshot(path, fmt=None):
         if have:
             parts[t] = {k: np.concatenate([h[k] for h in have]) for k in have[0] if all(k in h for h in have)}
     return header, parts
+
+
+def read_header(path, fmt=None):
+    """The header of a snapshot or IC (its first file) without the particles; for HDF5 also
+    the /Parameters, /Units and /Code groups (what units and build flags need)."""
+    files, fmt = find_files(path, fmt)
+    if fmt != 3:
+        return dict(_read_header(files[0], fmt), format=fmt, files=files)
+    import h5py
+    with h5py.File(files[0], "r") as f:
+        header = _hdf5_header(f, files[0])
+        _read_groups(f, header)
+    return dict(header, format=fmt, files=files)
 
 
 def write_snapshot(base, parts, header=None, fmt=1, num_files=1, double_precision=False, long_ids=None,

@@ -1,0 +1,101 @@
+"""analysis.viscosity on a synthetic series whose Mdot, Sigma, thickness, Omega and c_s are
+known exactly: both methods of thesis Table 3.2 to round-off.
+
+Each snapshot: an annulus of NA particles at 30 pc (inside the 3 pc annulus) in solid-body
+rotation at Omega, half at |z| = 1 pc and half at |z| = 3 pc (H_rms = sqrt(5) pc, half-mass
+height 2 pc with the midpoint quantile); n_in(t) particles at 5 pc growing by RATE per code
+time (Mdot through R_mdot = 20 pc), taken from a reservoir at 60 pc."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from analysis import common
+from analysis import viscosity
+from helpers import ROOT_DIR, write_gas
+
+NA, NTOT, MP, R, DR = 2000, 6000, 5.0, 30.0, 3.0
+OMEGA = 0.1           # km/s/pc = 100 km/s/kpc
+CS = 0.64             # km/s
+RATE = 250            # particles per code time (pc / (km/s))
+CODE_TIME_YR = common.PARSEC_CM / 1e5 / common.YEAR_S
+
+
+def series(tmp_path, frame_omega=0.0, u=CS ** 2, code=None, parameters=None, times=(3, 0, 2, 1)):
+    files = []
+    for t in times:       # written out of time order: the command sorts by time
+        k = np.arange(NTOT)
+        n_in = 1000 + RATE * t
+        r = np.where(k < NA, R + DR * 0.4 * np.sin(k), np.where(k < NA + n_in, 5.0, 60.0))
+        phi = k * 2.399963229728653
+        z = np.where(k < NA, np.where(k % 2 == 0, 1.0, 3.0) * np.where(k % 4 < 2, 1.0, -1.0), 0.0)
+        pos = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+        v_phi = (OMEGA - frame_omega) * r
+        vel = np.column_stack([-v_phi * np.sin(phi), v_phi * np.cos(phi), 0 * r])
+        files.append(write_gas(tmp_path / ("s%d" % t), pos, MP, vel=vel, time=float(t), u=u, code=code,
+                               parameters=parameters))
+    return files
+
+
+def expected(cs=CS):
+    sigma = NA * MP / (2 * np.pi * R * DR)                                   # Msun/pc^2
+    mdot = RATE * MP / CODE_TIME_YR                                          # Msun/yr
+    nu_mdot = (mdot * common.SOLAR_MASS_G / common.YEAR_S
+               / (3 * np.pi * sigma * common.SOLAR_MASS_G / common.PARSEC_CM ** 2))
+    nu = lambda h_pc: cs * 1e5 * h_pc * common.PARSEC_CM
+    return {"sigma_msun_pc2": sigma, "mdot_msun_per_yr": mdot, "nu_mdot_cm2_s": nu_mdot, "c_s_km_s": cs,
+            "omega_km_s_kpc": OMEGA * 1e3, "H_cs_over_omega_pc": cs / OMEGA, "H_rms_pc": np.sqrt(5.0),
+            "H_half_pc": 2.0, "nu_cs_H_omega_cm2_s": nu(cs / OMEGA), "nu_cs_H_rms_cm2_s": nu(np.sqrt(5.0)),
+            "nu_cs_H_half_cm2_s": nu(2.0)}
+
+
+def run(files, stem, *extra):
+    assert viscosity.main(files + ["--radius", str(R), "--mdot-radius", "20", "--annulus", str(DR),
+                                   "--output", stem] + list(extra)) == 0
+    return json.load(open(stem + ".json"))
+
+
+def check(row, want):
+    for key, value in want.items():
+        assert row[key] == pytest.approx(value, rel=1e-9), key
+
+
+def test_both_methods_isothermal(tmp_path):
+    files = series(tmp_path, code={"BuildFlags": "SETUP=x EOS=isothermal FRAME=inertial"})
+    out = run(files, str(tmp_path / "v"))
+    check(out["table"][0], expected())
+    assert out["time_myr"] == sorted(out["time_myr"])
+    # the CSV table carries the same numbers
+    t = np.genfromtxt(str(tmp_path / "v.csv"), delimiter=",", names=True, skip_header=2)
+    assert float(t["nu_mdot_cm2_s"]) == pytest.approx(expected()["nu_mdot_cm2_s"], rel=1e-7)
+
+
+def test_adiabatic_u_rotating_frame_and_window(tmp_path):
+    """EOS=adiabatic: c_s^2 = gamma (gamma - 1) u; FRAME=rotating: OmegaBar is added back."""
+    u = CS ** 2 / (5 / 3 * 2 / 3)
+    files = series(tmp_path, frame_omega=0.04, u=u, code={"BuildFlags": "EOS=adiabatic FRAME=rotating"},
+                   parameters={"OmegaBar": 40.0})
+    out = run(files, str(tmp_path / "a"), "--window", "0.5", "2.5")   # t = 1, 2 code units: 0.98, 1.96 Myr
+    assert out["table"][0]["snapshots_in_window"] == 2
+    check(out["table"][0], expected())
+
+
+def test_given_cs_and_omega(tmp_path):
+    files = series(tmp_path, times=(0, 1))
+    out = run(files, str(tmp_path / "g"), "--cs", "2", "--omega", "50", "--alpha", "0.5")
+    row = out["table"][0]
+    assert row["H_cs_over_omega_pc"] == pytest.approx(2.0 / 0.05, rel=1e-12)
+    assert row["nu_cs_H_rms_cm2_s"] == pytest.approx(0.5 * 2e5 * np.sqrt(5) * common.PARSEC_CM, rel=1e-9)
+
+
+def test_errors(tmp_path):
+    files = series(tmp_path, times=(0, 1))
+    with pytest.raises(common.AnalysisError, match="no snapshot in --window"):
+        run(files, str(tmp_path / "e"), "--window", "50", "60")
+    with pytest.raises(common.AnalysisError, match="one per --radius"):
+        viscosity.main(files + ["--radius", "10", "20", "--mdot-radius", "1", "2", "3"])
+    r = subprocess.run([sys.executable, "-m", "analysis.viscosity", str(tmp_path / "missing.hdf5"), "--radius", "3"],
+                       cwd=ROOT_DIR, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "no such file" in r.stderr and "Traceback" not in r.stderr
