@@ -1,0 +1,88 @@
+"""analysis.ring on a uniform annulus R1 <= r <= R2 (known edges, mass, thickness) with a dense
+central blob that --range keeps out."""
+import json
+
+import numpy as np
+import pytest
+
+from analysis import common, ring
+from helpers import write_gas
+
+N, MP, R1, Z = 36_000, 10.0, 100.0, 2.0
+BIN = 2.0     # pc: the threshold edges are located to within a bin width
+
+
+def annulus(r2, n=N):
+    k = np.arange(n)
+    r = np.sqrt(R1 ** 2 + (k + 0.5) / n * (r2 ** 2 - R1 ** 2))
+    phi = 2.399963229728653 * k
+    z = np.where(k % 2 == 0, Z, -Z)
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+
+
+def snapshot_with_blob(path, r2, time=0.0):
+    k = np.arange(500)
+    blob = np.column_stack([3.0 * np.cos(k), 3.0 * np.sin(k), np.zeros(500)])   # r = 3 pc, 5000 Msun
+    return write_gas(path, np.concatenate([annulus(r2), blob]), MP, time=time)
+
+
+def rows(stem):
+    return json.load(open(stem + ".json"))["rows"]
+
+
+def test_threshold_edges_mass_and_thickness(tmp_path):
+    f = snapshot_with_blob(tmp_path / "ring", 150.0)
+    stem = str(tmp_path / "r")
+    assert ring.main([f, "--range", "20", "300", "--bin-width", str(BIN), "--output", stem]) == 0
+    r = rows(stem)[0]
+    assert r["r_min_pc"] == pytest.approx(R1, abs=BIN)
+    assert r["r_max_pc"] == pytest.approx(150.0, abs=BIN)
+    sigma0 = N * MP / (np.pi * (150.0 ** 2 - R1 ** 2))
+    # an edge off by at most a bin moves at most 2 pi R Sigma0 BIN of mass
+    assert r["ring_mass_msun"] == pytest.approx(N * MP, abs=2 * np.pi * (R1 + 150.0) * sigma0 * BIN)
+    assert r["H_rms_pc"] == pytest.approx(Z) and r["H_half_pc"] == pytest.approx(Z)
+    # without --range the blob (Sigma ~ 1e3 x the ring's) is the peak, and the "ring" is it
+    assert ring.main([f, "--bin-width", str(BIN), "--output", stem]) == 0
+    assert rows(stem)[0]["r_max_pc"] < 10
+
+
+def test_mass_between_and_strip(tmp_path):
+    f = snapshot_with_blob(tmp_path / "ring", 150.0)
+    stem = str(tmp_path / "s")
+    assert ring.main([f, "--strip", "6", "--range", "20", "300", "--bin-width", str(BIN),
+                      "--mass-between", "99", "151", "--output", stem]) == 0
+    r = rows(stem)[0]
+    assert r["ring_mass_msun"] == pytest.approx(N * MP, rel=1e-12)
+    assert r["r_min_pc"] == pytest.approx(R1, abs=BIN) and r["r_max_pc"] == pytest.approx(150.0, abs=BIN)
+
+
+def test_quantile_edges(tmp_path):
+    """In a wedge the mass below r grows as r^2 - R1^2: r_q = sqrt(R1^2 + q (R2^2 - R1^2))."""
+    f = snapshot_with_blob(tmp_path / "ring", 150.0)
+    stem = str(tmp_path / "q")
+    assert ring.main([f, "--range", "20", "300", "--edges", "quantile", "--quantiles", "0.1", "0.9",
+                      "--wedge", "20", "--output", stem]) == 0
+    r = rows(stem)[0]
+    want = lambda q: np.sqrt(R1 ** 2 + q * (150.0 ** 2 - R1 ** 2))
+    # ~2000 quasi-uniform particles in the wedge: quantiles good to ~0.1 pc (0.03 measured)
+    assert r["r_min_pc"] == pytest.approx(want(0.1), abs=0.1)
+    assert r["r_max_pc"] == pytest.approx(want(0.9), abs=0.1)
+
+
+def test_spreading_ring_over_time(tmp_path):
+    files = [snapshot_with_blob(tmp_path / "b", 170.0, time=2.0), snapshot_with_blob(tmp_path / "a", 150.0, time=1.0)]
+    stem = str(tmp_path / "t")
+    assert ring.main(files + ["--range", "20", "300", "--bin-width", str(BIN), "--output", stem]) == 0
+    a, b = rows(stem)
+    assert a["time_myr"] < b["time_myr"]
+    assert a["r_max_pc"] == pytest.approx(150.0, abs=BIN) and b["r_max_pc"] == pytest.approx(170.0, abs=BIN)
+    t = np.loadtxt(stem + ".csv", delimiter=",", skiprows=3)
+    assert t.shape == (2, 11) and t[0, 0] == pytest.approx(1.0 * common.PARSEC_CM / 1e5 / common.MYR_S)
+
+
+def test_bad_options(tmp_path):
+    f = snapshot_with_blob(tmp_path / "ring", 150.0)
+    with pytest.raises(common.AnalysisError, match="no gas along"):
+        ring.main([f, "--range", "400", "500", "--output", str(tmp_path / "x")])
+    with pytest.raises(common.AnalysisError, match="--fraction"):
+        ring.main([f, "--fraction", "1.5"])
