@@ -6,13 +6,23 @@ Measurements, one command each (python3 -m analysis.<command> --help); each writ
 machine-readable tables (.csv, .json) next to it, takes one snapshot or a time series, and
 reads the units from the snapshot (/Units, /Parameters/MeanMolecularWeight):
 
-  maps              column-density maps (SPH kernel projection), any inclination/PA, beam
-  pdf               mass-weighted density PDF, lognormal fit (thesis eq. 2.17), median,
-                    mean and RMS density over time
-  angular_momentum  total specific angular momentum over time, mass distribution in j
-  profiles          Sigma(r), M(<r), M(<R) over time with the Mdot line fit
-  inflow            mass flux through shells of radius R over time
-  streams           DBSCAN streams/clumps of dense gas, v_los against position angle
+%s
 
 common: units, loading, orientation and output helpers; kernel: the projected cubic spline.
 """
+
+# name, one line: what `python3 -m analysis` lists (tests/analysis/test_commands.py checks
+# that every module with a command line is here)
+COMMANDS = (
+    ("maps", "column-density maps (SPH kernel projection), any inclination/PA, beam"),
+    ("pdf", "mass-weighted density PDF, lognormal fit (eq. 2.17), median/mean/RMS density"),
+    ("angular_momentum", "total specific angular momentum over time, mass distribution in j"),
+    ("profiles", "Sigma(r), M(<r), M(<R) over time with the Mdot line fit"),
+    ("inflow", "mass flux through shells of radius R over time"),
+    ("viscosity", "turbulent viscosity Mdot/(3 pi Sigma) (eq. 2.12) and alpha c_s H (Table 3.2)"),
+    ("ring", "ring edges and radial thickness along +x, ring mass, over time (Fig. 3.3)"),
+    ("streams", "DBSCAN streams/clumps of dense gas, v_los against position angle"),
+    ("series", "runs any one-snapshot command over a snapshot sequence: a table and time plot"),
+)
+
+__doc__ = (__doc__ or "%s") % "\n".join("  %-17s %s" % c for c in COMMANDS)

@@ -210,7 +210,8 @@ def main(argv=None):
     common.write_csv(stem + ".csv", [[row[k] for row in table] for k in keys], keys,
                      "turbulent viscosity (thesis Table 3.2): nu_mdot = Mdot/(3 pi Sigma) (eq. 2.12); "
                      "nu_cs_H_* = alpha c_s H (eq. 3.1, alpha %g) with H = c_s/Omega, RMS |z|, half-mass |z|\n"
-                     "window %s Myr; Mdot from M(<mdot_radius) in %s" % (args.alpha, args.window or "all",
+                     "window %s; Mdot from M(<mdot_radius) in %s" % (args.alpha, "%g..%g Myr" % tuple(args.window)
+                                                                      if args.window else "all snapshots",
                                                                          "spheres" if args.spherical else "cylinders"))
     cols, names = [t, sel.astype(float)], ["time_myr", "in_window"]
     for j, R in enumerate(radii):
