@@ -207,12 +207,12 @@ def main(argv=None):
             "nu_cs_H_half_cm2_s": nu_cm2_s(args.alpha, avg["c_s_km_s"], avg["H_half_pc"]),
             "snapshots_in_window": int(sel.sum())})
     keys = list(table[0].keys())
+    window = "%g..%g Myr" % tuple(args.window) if args.window else "all snapshots"
     common.write_csv(stem + ".csv", [[row[k] for row in table] for k in keys], keys,
                      "turbulent viscosity (thesis Table 3.2): nu_mdot = Mdot/(3 pi Sigma) (eq. 2.12); "
                      "nu_cs_H_* = alpha c_s H (eq. 3.1, alpha %g) with H = c_s/Omega, RMS |z|, half-mass |z|\n"
-                     "window %s; Mdot from M(<mdot_radius) in %s" % (args.alpha, "%g..%g Myr" % tuple(args.window)
-                                                                      if args.window else "all snapshots",
-                                                                         "spheres" if args.spherical else "cylinders"))
+                     "window %s; Mdot from M(<mdot_radius) in %s"
+                     % (args.alpha, window, "spheres" if args.spherical else "cylinders"))
     cols, names = [t, sel.astype(float)], ["time_myr", "in_window"]
     for j, R in enumerate(radii):
         for key in ("M_enc_msun", "sigma_msun_pc2", "c_s_km_s", "omega_km_s_kpc", "H_rms_pc", "H_half_pc"):
