@@ -87,3 +87,17 @@ def test_errors(tmp_path):
     assert r.returncode == 2 and "no such file" in r.stderr and "Traceback" not in r.stderr
     r = run("angular_momentum", files[0], "--no-such-option")
     assert r.returncode == 2 and "unrecognized" in r.stderr
+
+
+def test_format1_times_from_the_command_unit_options(tmp_path):
+    """Format-1 files carry no units: the --unit-* options given to the command set the time."""
+    files = []
+    for t in (3.0, 1.0):
+        pos, vel, _ = ring(150.0, 10.0)
+        files.append(write_gas(tmp_path / ("f%g" % t), pos[:100], MP, vel=vel[:100], time=t, fmt=1))
+    stem = str(tmp_path / "f1")
+    # code time = length / velocity = 2e5 cm / (1e5 cm per Myr) = 2 Myr
+    assert series.main(["-o", stem, "--discard-runs", "angular_momentum", *files, "--unit-length-cm", "2e5",
+                        "--unit-velocity-cm-per-s", str(1e5 / common.MYR_S), "--unit-mass-g", "1"]) == 0
+    names, t = table(stem)
+    assert t[:, 0] == pytest.approx([2.0, 6.0], rel=1e-7)
