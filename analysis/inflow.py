@@ -23,8 +23,6 @@ if not __package__:  # run as a script (python3 analysis/inflow.py): find the pa
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis import common
 
-YEAR_S = 3.15576e7
-
 
 def build_parser():
     p = common.new_parser("inflow", __doc__)
@@ -56,7 +54,7 @@ def inflow_rates(snap, radii_pc, shell_pc, center_pc, cylindrical):
     for R in radii_pc:
         k = np.abs(r - R) < 0.5 * shell_pc
         flux = -np.sum(m[k] * vr[k]) / shell_pc                         # Msun km/s / pc
-        rates.append(flux * common.KM_CM / common.PARSEC_CM * YEAR_S)   # -> Msun/yr
+        rates.append(flux * common.KM_CM / common.PARSEC_CM * common.YEAR_S)   # -> Msun/yr
     return np.array(rates)
 
 

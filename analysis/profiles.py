@@ -23,6 +23,7 @@ if not __package__:  # run as a script (python3 analysis/profiles.py): find the 
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis import common
 
+
 def build_parser():
     p = common.new_parser("profiles", __doc__)
     p.add_argument("snapshots", nargs="+", help="snapshot file(s), in time order")

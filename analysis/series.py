@@ -158,7 +158,7 @@ def main(argv=None):
                 try:
                     status = module.main([path] + options + ["--output", run_stem])
                 except common.AnalysisError as e:
-                    raise common.AnalysisError("%s %s: %s" % (args.command, path, e))
+                    raise common.AnalysisError("series %s: %s" % (args.command, e))
             if status:
                 raise common.AnalysisError("%s %s: exit status %s" % (args.command, path, status))
             with open(run_stem + ".json") as f:

@@ -7,7 +7,7 @@ Method 2 (accretion rate, thesis eqs. 2.12 and 3.2):   nu = Mdot / (3 pi Sigma),
   Sigma: the surface density in the annulus [R - dR/2, R + dR/2], averaged over the window.
 
 Method 1 (alpha viscosity, thesis eq. 3.1):   nu = alpha c_s H, with H in three ways:
-  H_cs     = c_s / Omega, Omega = <v_phi / R> (mass-weighted over the annulus) from the gas's
+  H_cs     = c_s / Omega, Omega = |<v_phi / R>| (mass-weighted over the annulus) from the gas's
              rotation curve, plus the angular speed of the frame the velocities are in
              (FRAME=rotating: /Parameters/OmegaBar), or --omega;
   H_rms    = the mass-weighted RMS height sqrt(<(z - z_c)^2>) of the annulus's gas (the
@@ -84,14 +84,16 @@ def sound_speed_sq(snap, eos, gamma):
     return u if eos == "isothermal" else gamma * (gamma - 1.0) * u
 
 
-def eos_of(snap, args):
+def eos_of(snap, args, notes):
     if args.eos:
         return args.eos
     flag = common.build_flag(snap.header, "EOS")
     if flag in ("isothermal", "adiabatic"):
         return flag
-    print("note: %s does not say its EOS; taking U as c_s^2 (isothermal; --eos to change)" % snap.path,
-          file=sys.stderr)
+    if "eos" not in notes:   # once per run, not once per snapshot
+        notes.add("eos")
+        print("note: %s does not say its EOS; taking U as c_s^2 (isothermal; --eos to change)" % snap.path,
+              file=sys.stderr)
     return "isothermal"
 
 
@@ -108,14 +110,14 @@ def frame_omega_of(snap, args):
     return 0.0
 
 
-def measure(snap, args, radii_pc, mdot_radii_pc, widths_pc):
+def measure(snap, args, radii_pc, mdot_radii_pc, widths_pc, notes):
     """Per radius: M(<R_mdot), Sigma(R), c_s, Omega, H_rms, H_half of one snapshot."""
     u = snap.units
     r_cyl, r_enc = profiles.radii(snap, args.center, args.spherical)
     rel = snap.pos * u.pc - np.asarray(args.center)
     vel = snap.vel * u.km_s
     m = snap.mass * u.msun
-    cs2 = None if args.cs is not None else sound_speed_sq(snap, eos_of(snap, args), args.gamma)
+    cs2 = None if args.cs is not None else sound_speed_sq(snap, eos_of(snap, args, notes), args.gamma)
     frame = frame_omega_of(snap, args)
     rows = []
     for R, R_mdot, dR in zip(radii_pc, mdot_radii_pc, widths_pc):
@@ -168,16 +170,18 @@ def main(argv=None):
     widths = [args.annulus if args.annulus else 0.1 * R for R in radii]
     if not min(widths) > 0 or any(w > 2 * R for w, R in zip(widths, radii)):
         raise common.AnalysisError("--annulus must be positive and at most 2 R")
-    for name in ("cs", "omega", "alpha", "gamma"):
+    for name in ("cs", "omega", "alpha"):
         v = getattr(args, name)
         if v is not None and not v > 0:
             raise common.AnalysisError("--%s must be positive" % name)
+    if not args.gamma > 1:
+        raise common.AnalysisError("--gamma must exceed 1")
     types = common.parse_types(args.types)
     png, stem = common.output_paths(args.output, "viscosity")
-    snaps = []
+    snaps, notes = [], set()
     for path in args.snapshots:
         s = common.load(path, args, types)
-        snaps.append((s.time * s.units.myr, path, measure(s, args, radii, mdot_radii, widths)))
+        snaps.append((s.time * s.units.myr, path, measure(s, args, radii, mdot_radii, widths, notes)))
     snaps.sort(key=lambda x: x[0])
     t = np.array([x[0] for x in snaps])
     meas = [x[2] for x in snaps]

@@ -99,3 +99,33 @@ def test_errors(tmp_path):
     r = subprocess.run([sys.executable, "-m", "analysis.viscosity", str(tmp_path / "missing.hdf5"), "--radius", "3"],
                        cwd=ROOT_DIR, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "no such file" in r.stderr and "Traceback" not in r.stderr
+
+
+def within_last_digit(value, printed, digits):
+    """value agrees with a number the thesis prints with `digits` significant digits, to one
+    unit of the last digit (the thesis sometimes truncates: 4.27e23 is printed 4.2e23)."""
+    unit = 10 ** (np.floor(np.log10(printed)) - digits + 1)
+    return abs(value - printed) < unit
+
+
+@pytest.mark.parametrize("mdot,sigma,printed,digits", [
+    (0.004, 300, 4.2e23, 2),     # thesis section 2.6 (eq. 2.12)
+    (0.05, 60, 2.6e25, 2),       # Table 3.2, method 2: SBLT, SBHT, FBLT, FBHT
+    (0.03, 80, 1.2e25, 2),
+    (0.001, 50, 6.4e23, 2),
+    (0.006, 100, 2e24, 1),
+])
+def test_thesis_method_2_values(mdot, sigma, printed, digits):
+    assert within_last_digit(viscosity.nu_from_mdot(mdot, sigma), printed, digits)
+
+
+@pytest.mark.parametrize("cs,h,printed,digits", [
+    (0.6, 0.2, 3.7e22, 2),       # section 2.6: H = c_s/Omega ~ 0.2 pc (the numbers take c_s = 0.6 km/s)
+    (0.6, 2.0, 3.7e23, 2),       # ... and the measured thickness ~2 pc
+    (0.6, 80, 1.5e25, 2),        # Table 3.2, method 1 (c_s = 0.6 km/s, Table 3.1): SBLT, SBHT, FBLT, FBHT
+    (0.6, 100, 2e25, 1),
+    (0.6, 20, 4e24, 1),
+    (0.6, 30, 6e24, 1),
+])
+def test_thesis_method_1_values(cs, h, printed, digits):
+    assert within_last_digit(viscosity.nu_cm2_s(1.0, cs, h), printed, digits)
