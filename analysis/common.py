@@ -140,11 +140,16 @@ class Snapshot:
         return self.fields[name]
 
 
+def require_file(path):
+    """AnalysisError unless `path` is a file or the base of a set (base.hdf5, base.0, ...)."""
+    if not os.path.exists(path) and not any(os.path.exists(path + s) for s in (".hdf5", ".0", ".0.hdf5")):
+        raise AnalysisError("%s: no such file" % path)
+
+
 def load(path, args, types=(0,), need=()):
     """Reads `path` and returns a Snapshot of the particle types `types`; every field in
     `need` (e.g. "Density", "SmoothingLength") must be there, or AnalysisError."""
-    if not os.path.exists(path) and not any(os.path.exists(path + s) for s in (".hdf5", ".0", ".0.hdf5")):
-        raise AnalysisError("%s: no such file" % path)
+    require_file(path)
     try:
         header, parts = snapshot.read_snapshot(path)
     except snapshot.SnapshotError as e:
@@ -262,6 +267,13 @@ def write_json(path, data):
     with open(path, "w") as f:
         json.dump(data, f, indent=1, default=conv)
         f.write("\n")
+
+
+def pad_columns(columns):
+    """Columns of different lengths padded with nan to the longest (one CSV for several
+    snapshots' bins)."""
+    longest = max(len(c) for c in columns)
+    return [np.concatenate([np.asarray(c, dtype=float), np.full(longest - len(c), np.nan)]) for c in columns]
 
 
 def write_csv(path, columns, names, comment="", fmt="%.8g"):

@@ -116,8 +116,7 @@ def main(argv=None):
     for k, r in enumerate(rows):
         cols += [r["_centres"], r["_fraction"]]
         names += ["x_%d" % k, "mass_fraction_%d" % k]
-    longest = max(len(c) for c in cols)
-    cols = [np.concatenate([c, np.full(longest - len(c), np.nan)]) for c in cols]
+    cols = common.pad_columns(cols)
     common.write_csv(stem + "_pdf.csv", cols, names, "x = ln(n/n0) bin centres and mass fraction per bin; "
                      "column pair k is snapshot k of %s.csv" % os.path.basename(stem))
     times = np.array([r["time_myr"] for r in rows])

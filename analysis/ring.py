@@ -154,8 +154,7 @@ def main(argv=None):
     for k, r in enumerate(rows):
         cols += [r["_edges"][:-1], r["_edges"][1:], r["_sigma"]]
         names += ["r_inner_pc_%d" % k, "r_outer_pc_%d" % k, "sigma_msun_pc2_%d" % k]
-    longest = max(len(c) for c in cols)
-    cols = [np.concatenate([c, np.full(longest - len(c), np.nan)]) for c in cols]
+    cols = common.pad_columns(cols)
     common.write_csv(stem + "_profile.csv", cols, names,
                      "Sigma along +x (%s) per bin; column set k is row k of %s.csv" % (region, os.path.basename(stem)))
     common.write_json(stem + ".json", {"rows": [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows],

@@ -105,8 +105,7 @@ def scalars(data):
 
 
 def snapshot_time_myr(path, unit_args):
-    if not os.path.exists(path) and not any(os.path.exists(path + s) for s in (".hdf5", ".0", ".0.hdf5")):
-        raise common.AnalysisError("%s: no such file" % path)
+    common.require_file(path)
     try:
         header = snapshot.read_header(path)
     except snapshot.SnapshotError as e:

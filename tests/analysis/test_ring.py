@@ -30,6 +30,16 @@ def rows(stem):
     return json.load(open(stem + ".json"))["rows"]
 
 
+def interior_sigma(stem):
+    """Mean Sigma along +x over the bins inside the ring [102, 148] pc."""
+    a = np.loadtxt(stem + "_profile.csv", delimiter=",", skiprows=2)
+    k = (a[:, 0] >= R1 + BIN) & (a[:, 1] <= 150.0 - BIN)
+    return a[k, 2].mean()
+
+
+SIGMA0 = N * MP / (np.pi * (150.0 ** 2 - R1 ** 2))
+
+
 def test_threshold_edges_mass_and_thickness(tmp_path):
     f = snapshot_with_blob(tmp_path / "ring", 150.0)
     stem = str(tmp_path / "r")
@@ -37,9 +47,10 @@ def test_threshold_edges_mass_and_thickness(tmp_path):
     r = rows(stem)[0]
     assert r["r_min_pc"] == pytest.approx(R1, abs=BIN)
     assert r["r_max_pc"] == pytest.approx(150.0, abs=BIN)
-    sigma0 = N * MP / (np.pi * (150.0 ** 2 - R1 ** 2))
     # an edge off by at most a bin moves at most 2 pi R Sigma0 BIN of mass
-    assert r["ring_mass_msun"] == pytest.approx(N * MP, abs=2 * np.pi * (R1 + 150.0) * sigma0 * BIN)
+    assert r["ring_mass_msun"] == pytest.approx(N * MP, abs=2 * np.pi * (R1 + 150.0) * SIGMA0 * BIN)
+    # the wedge's area normalisation: ~1000 quasi-uniform particles, 1e-4 measured
+    assert interior_sigma(stem) == pytest.approx(SIGMA0, rel=5e-3)
     assert r["H_rms_pc"] == pytest.approx(Z) and r["H_half_pc"] == pytest.approx(Z)
     # without --range the blob (Sigma ~ 1e3 x the ring's) is the peak, and the "ring" is it
     assert ring.main([f, "--bin-width", str(BIN), "--output", stem]) == 0
@@ -54,6 +65,7 @@ def test_mass_between_and_strip(tmp_path):
     r = rows(stem)[0]
     assert r["ring_mass_msun"] == pytest.approx(N * MP, rel=1e-12)
     assert r["r_min_pc"] == pytest.approx(R1, abs=BIN) and r["r_max_pc"] == pytest.approx(150.0, abs=BIN)
+    assert interior_sigma(stem) == pytest.approx(SIGMA0, rel=5e-3)   # the strip's W dr area
 
 
 def test_quantile_edges(tmp_path):
