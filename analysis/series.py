@@ -159,7 +159,7 @@ def main(argv=None):
                 except common.AnalysisError as e:
                     raise common.AnalysisError("series %s: %s" % (args.command, e))
             if status:
-                raise common.AnalysisError("%s %s: exit status %s" % (args.command, path, status))
+                raise common.AnalysisError("series %s %s: exit status %s" % (args.command, path, status))
             with open(run_stem + ".json") as f:
                 rows.append((t, path, scalars(json.load(f))))
     finally:
@@ -180,7 +180,8 @@ def main(argv=None):
             raise common.AnalysisError("--columns: no %s among the results (%s)" % (", ".join(unknown), ", ".join(names)))
         shown = wanted
     else:
-        shown = [n for j, n in enumerate(names) if np.nanmax(table[:, j]) != np.nanmin(table[:, j])][:args.max_panels]
+        changes = lambda col: len(set(col[np.isfinite(col)].tolist())) > 1
+        shown = [n for j, n in enumerate(names) if changes(table[:, j])][:args.max_panels]
     common.write_json(stem + ".json", {
         "command": args.command, "options": options, "runs": None if args.discard_runs else run_dir,
         "rows": [{"snapshot": p, "time_myr": tt, "values": v} for tt, p, v in rows], "columns": names,
