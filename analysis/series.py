@@ -177,7 +177,8 @@ def main(argv=None):
         wanted = [c for c in args.columns.split(",") if c]
         unknown = [c for c in wanted if c not in names]
         if unknown:
-            raise common.AnalysisError("--columns: no %s among the results (%s)" % (", ".join(unknown), ", ".join(names)))
+            raise common.AnalysisError("--columns: no %s among the results (%s)"
+                                       % (", ".join(unknown), ", ".join(names)))
         shown = wanted
     else:
         changes = lambda col: len(set(col[np.isfinite(col)].tolist())) > 1
