@@ -24,12 +24,11 @@ EXISTS_POTENTIAL        := none zhao_bar smbh_nsc
 EXISTS_FRAME            := inertial rotating
 EXISTS_SELFGRAVITY      := 0 1
 EXISTS_EOS              := adiabatic isothermal
-# SPH (kernels, P_ext) is in the library and its tests, but not yet in the time loop: these
-# flags open when it is, so that no build claims physics it does not do.
-EXISTS_EXTERNALPRESSURE := 0
+# SPH is in the time loop (issue 4): every kernel and P_ext exist.
+EXISTS_EXTERNALPRESSURE := 0 1
 EXISTS_DRIVING          := 0
 EXISTS_OUTFLOW          := 0 1
-EXISTS_KERNEL           := cubic
+EXISTS_KERNEL           := cubic wendland_c2 wendland_c4
 
 define check_flag
 ifneq ($$(words $$($(1))),1)

@@ -15,6 +15,7 @@
 #include "gravity/softening.hpp"
 #include "gravity/tree_gravity_mpi.hpp"
 #include "io/snapshot.hpp"
+#include "sph/forces.hpp"
 
 namespace gcturb {
 
@@ -61,10 +62,7 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm)
     if (softening_[t] < 0)
       throw Error(params_.where(kSofteningKeys[t]) + ": " + kSofteningKeys[t] + ": must not be negative");
   }
-  if (params_.integer("PeriodicBoundariesOn") != 0)
-    throw Error(params_.where("PeriodicBoundariesOn") +
-                ": PeriodicBoundariesOn: periodic boxes arrive with the gravity and SPH issues; "
-                "this version integrates isolated systems only");
+  setup_hydro();
   domain_update_frequency_ = params_.real("TreeDomainUpdateFrequency");
   tree_gravity_ = params_.string("GravitySolver") == "tree";
   tree_options_.criterion.type = params_.integer("TypeOfOpeningCriterion") == 0
@@ -85,9 +83,12 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm)
 
   // Adaptive steps divide by the softening: a present type with zero softening would give
   // dt = 0 at the first step, so say it now.
+  // Without self-gravity the gas's step is the Courant step (Gadget-2's NOGRAVITY): the
+  // softening criterion applies to gas only when SofteningGas > 0.
+  hydro_.total_gas = ic.total[kGasType];
   if (!timestep_.fixed())
     for (int t = 0; t < kNumTypes; ++t)
-      if (ic.total[t] > 0 && softening_[t] == 0)
+      if (ic.total[t] > 0 && softening_[t] == 0 && (t != kGasType || config::self_gravity))
         throw Error(params_.where(kSofteningKeys[t]) + ": " + kSofteningKeys[t] +
                     ": is 0 but the ICs hold " + std::to_string(ic.total[t]) + " " + kTypeNames[t] +
                     " particles and steps are adaptive (MaxSizeTimestep != MinSizeTimestep), whose criterion "
@@ -99,6 +100,7 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm)
     for (std::size_t i = 0; i < particles_.size(); ++i)
       if (particles_.type[i] == kGasType) particles_.internal_energy[i] = u;
   }
+  sph::wrap_into_box(particles_.position, hydro_.box);  // Gadget-2 wraps the ICs too
   time_ = params_.real("TimeBegin");
   if (std::abs(ic.time - time_) > 1e-12 * std::max(1.0, std::abs(time_)) && rank_ == 0 && ic.time != 0)
     std::printf("note: the ICs' header time %.10g differs from TimeBegin %.10g; the run starts at TimeBegin\n",
@@ -136,6 +138,10 @@ void Simulation::update_domain() {
 void Simulation::compute_forces() {
   update_domain();
   {
+    ScopedTimer timer(timers_.hydro);
+    compute_hydro();
+  }
+  {
     ScopedTimer timer(timers_.gravity);
     if constexpr (config::self_gravity) {
       if (tree_gravity_) {
@@ -170,21 +176,33 @@ void Simulation::compute_forces() {
 void Simulation::kick(double dt) {
   ScopedTimer timer(timers_.kick);
   for (std::size_t i = 0; i < particles_.size(); ++i)
-    frame_.kick(particles_.velocity[i], particles_.position[i], particles_.gravity_acceleration[i], dt);
+    frame_.kick(particles_.velocity[i], particles_.position[i],
+                particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], dt);
+  // Entropy formulation: A advances with the viscous dA/dt in the same half kicks.
+  if constexpr (config::Eos::entropy_evolves)
+    for (std::size_t i = 0, n = particles_.count_gas(); i < n; ++i) particles_.entropy[i] += particles_.entropy_rate[i] * dt;
 }
 
 void Simulation::drift(double dt) {
   ScopedTimer timer(timers_.drift);
   for (std::size_t i = 0; i < particles_.size(); ++i) particles_.position[i] += particles_.velocity[i] * dt;
+  sph::wrap_into_box(particles_.position, hydro_.box);  // periodic boxes only
 }
 
 // The smallest step any particle asks for (Springel 2005 eq. 34, and the potential's limit).
 double Simulation::adaptive_step() const {
   double local = timestep_.max_step();
   std::size_t limiting = particles_.size();
+  const std::size_t n_gas = particles_.count_gas();
   for (std::size_t i = 0; i < particles_.size(); ++i) {
-    double dt = timestep_.acceleration_criterion(softening_[particles_.type[i]],
-                                                 norm(particles_.gravity_acceleration[i]));
+    const double eps = softening_[particles_.type[i]];
+    double dt = i < n_gas && eps == 0  // gas without self-gravity: the Courant step alone
+                    ? std::numeric_limits<double>::infinity()
+                    : timestep_.acceleration_criterion(
+                          eps, norm(particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i]));
+    if (i < n_gas)  // Gadget-2's Courant criterion from the signal velocity
+      dt = std::min(dt, sph::courant_timestep(hydro_.parameters.courant_fac, particles_.smoothing_length[i],
+                                              particles_.max_signal_velocity[i]));
     if constexpr (config::Potential::present)
       dt = std::min(dt, potential_.timestep(particles_.position[i], particles_.velocity[i]));
     if (dt < local) { local = dt; limiting = i; }
@@ -197,7 +215,10 @@ double Simulation::adaptive_step() const {
     throw Error("time step " + fmt(global) + " below MinSizeTimestep " + fmt(timestep_.min_step()) + " at t = " +
                 fmt(time_) + ", asked for by particle ID " + std::to_string(particles_.id[i]) + " (" +
                 kTypeNames[particles_.type[i]] + ") at (" + fmt(x.x) + ", " + fmt(x.y) + ", " + fmt(x.z) +
-                ") with |a| = " + fmt(norm(particles_.gravity_acceleration[i])));
+                ") with |a| = " + fmt(norm(particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i])) +
+                (i < n_gas ? ", h = " + fmt(particles_.smoothing_length[i]) + ", v_signal = " +
+                                 fmt(particles_.max_signal_velocity[i])
+                           : std::string()));
   }
   if (global < timestep_.min_step()) {
     // Another rank holds the particle and throws; wait for its abort rather than go on.
@@ -341,8 +362,11 @@ void Simulation::run() {
     kick(0.5 * dt);
     drift(dt);
     time_ = t_next;
+    hydro_.predict_dt = 0.5 * dt;
+    hydro_.step = dt;
     compute_forces();
     kick(0.5 * dt);
+    sync_internal_energy();
     if constexpr (config::Outflow::present) {
       // Thesis eq. 4.7, on the synchronised velocities after the kick.
       ScopedTimer timer(timers_.sources);
@@ -362,7 +386,7 @@ void Simulation::run() {
     log_->timings(step_, time_, dt, static_cast<long long>(total_particles_), forces_total_, 1.0);
     log_->cpu(step_, time_, timers_);
     if (now - wall_last > 1.0 || time_ >= t_max || step_ <= 1) {
-      log_->progress(step_, time_, dt, wall_recent, (t_max - time_) / dt * wall_recent, "");
+      log_->progress(step_, time_, dt, wall_recent, (t_max - time_) / dt * wall_recent, hydro_progress());
       wall_last = now;
     }
     // TimeLimitCPU: Gadget-2 stops at 85% of it so that restart files can still be written.

@@ -19,6 +19,10 @@
 #include "gravity/tree_gravity.hpp"
 #include "integrate/output_schedule.hpp"
 #include "integrate/timestep.hpp"
+#include "sph/gas_set.hpp"
+#include "sph/ghosts.hpp"
+#include "sph/neighbours.hpp"
+#include "sph/sph_parameters.hpp"
 
 namespace gcturb {
 
@@ -33,6 +37,11 @@ class Simulation {
   void decompose();
   void update_domain();
   void compute_forces();
+  // SPH (src/run/simulation_hydro.cpp).
+  void setup_hydro();
+  void compute_hydro();
+  void sync_internal_energy();
+  std::string hydro_progress() const;
   void kick(double dt);
   void drift(double dt);
   double adaptive_step() const;
@@ -72,6 +81,26 @@ class Simulation {
   StepTimers timers_;
   double wall_start_ = 0;
   double injected_outflow_ = 0;  // cumulative, all ranks
+
+  // SPH (design.md, "Physics: SPH"): the gas of this rank plus its imported neighbours, the
+  // one neighbour list of the density and force passes, and the MPI halo.
+  struct Hydro {
+    sph::SphParameters parameters;
+    sph::Box box;
+    config::ExternalPressure external_pressure;
+    sph::GasSet gas;
+    sph::NeighbourLists lists;
+    sph::GhostExchange ghosts;
+    int threads = 1;                 // OMP_NUM_THREADS (threads per rank in the SPH passes)
+    std::uint64_t total_gas = 0;
+    bool have_entropy = false;       // A set from u after the first density
+    double predict_dt = 0;           // v and A are predicted this far ahead at the force time
+    double step = 0;                 // the step just ended (Gadget-2's viscosity limiter)
+    std::vector<double> step_lengths;
+    double min_h = 0, max_density = 0;  // all ranks, for the progress line
+    bool isolated_reported = false;
+  };
+  Hydro hydro_;
 };
 
 }  // namespace gcturb

@@ -1,0 +1,191 @@
+// The SPH stage of the time loop (issue 4; design.md, "Physics: SPH"; thesis section 2.2):
+// Gadget-2's entropy formulation on the library in src/sph, under MPI through the halo of
+// sph::GhostExchange. Called from Simulation::compute_forces() before gravity, so that the
+// velocities and entropies it predicts to the force time use the previous accelerations.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <string>
+
+#include "core/error.hpp"
+#include "domain/collective_error.hpp"
+#include "run/simulation.hpp"
+#include "sph/cell_grid.hpp"
+#include "sph/density.hpp"
+#include "sph/forces.hpp"
+
+namespace gcturb {
+
+namespace {
+
+// Runs f on every rank; an Error on any rank becomes the same Error on all (no rank is left
+// waiting in the next collective).
+template <class F>
+void collectively(MPI_Comm comm, F&& f) {
+  std::string message;
+  try {
+    f();
+  } catch (const Error& e) {
+    message = e.what();
+  }
+  domain::throw_if_any_rank(message, comm);
+}
+
+}  // namespace
+
+void Simulation::setup_hydro() {
+  hydro_.parameters = sph::sph_parameters(params_);
+  hydro_.external_pressure = config::ExternalPressure::from_params(params_, units_);
+  const bool periodic = params_.integer("PeriodicBoundariesOn") != 0;
+  if (periodic && config::self_gravity)
+    throw Error(params_.where("PeriodicBoundariesOn") +
+                ": PeriodicBoundariesOn: periodic self-gravity (PM/Ewald) is not in gcturb yet; periodic boxes "
+                "work without self-gravity (build with SELFGRAVITY=0, e.g. make SETUP=hydro), or set "
+                "PeriodicBoundariesOn 0");
+  hydro_.box.periodic = periodic;
+  hydro_.box.length = params_.real3("BoxSize");
+  if (periodic)
+    for (int k = 0; k < 3; ++k)
+      if (!(hydro_.box.length[static_cast<std::size_t>(k)] > 0))
+        throw Error(params_.where("BoxSize") + ": BoxSize: PeriodicBoundariesOn 1 needs a box side > 0 in x, y and z");
+  hydro_.ghosts = sph::GhostExchange(hydro_.box, comm_);
+  // Threads per rank of the SPH passes: OMP_NUM_THREADS, as for Gadget-2-style codes (the
+  // passes use std::thread; results do not depend on the count).
+  if (const char* env = std::getenv("OMP_NUM_THREADS")) {
+    char* end = nullptr;
+    const long n = std::strtol(env, &end, 10);
+    if (end == env || *end != '\0' || n < 1 || n > 1024)
+      throw Error("OMP_NUM_THREADS='" + std::string(env) + "': not a thread count from 1 to 1024");
+    hydro_.threads = static_cast<int>(n);
+  }
+}
+
+void Simulation::compute_hydro() {
+  if (hydro_.total_gas == 0) return;
+  using Kernel = config::Kernel;
+  using Eos = config::Eos;
+  sph::GasSet& gas = hydro_.gas;
+  const std::size_t n_gas = particles_.count_gas();
+
+  // Inputs at the force time: the store holds v and A of the last half kick; Gadget-2
+  // predicts both a further half step with the last accelerations.
+  const double dt_pred = hydro_.predict_dt;
+  auto load = [&] {
+    sph::load_local_gas(particles_, gas);
+    for (std::size_t i = 0; i < n_gas; ++i) {
+      gas.velocity[i] += dt_pred * (particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i]);
+      if (hydro_.have_entropy) gas.entropy[i] += dt_pred * particles_.entropy_rate[i];
+    }
+  };
+
+  // Global quantities, so that no result depends on the rank count: the mean gas mass of
+  // eq. 2.4, the gas's bounding box (the cap on h, and a first h when the ICs give none).
+  std::array<double, 8> sums{};  // mass, count, -lo x y z, hi x y z
+  for (int k = 2; k < 8; ++k) sums[static_cast<std::size_t>(k)] = std::numeric_limits<double>::lowest();
+  for (std::size_t i = 0; i < n_gas; ++i) {
+    sums[0] += particles_.mass[i];
+    for (int k = 0; k < 3; ++k) {
+      sums[static_cast<std::size_t>(2 + k)] = std::max(sums[static_cast<std::size_t>(2 + k)], -particles_.position[i][k]);
+      sums[static_cast<std::size_t>(5 + k)] = std::max(sums[static_cast<std::size_t>(5 + k)], particles_.position[i][k]);
+    }
+  }
+  sums[1] = static_cast<double>(n_gas);
+  MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, sums.data() + 2, 6, MPI_DOUBLE, MPI_MAX, comm_);
+  double extent[3], volume = 1, diagonal2 = 0;
+  for (int k = 0; k < 3; ++k) {
+    extent[k] = hydro_.box.periodic ? hydro_.box.length[static_cast<std::size_t>(k)]
+                                    : sums[static_cast<std::size_t>(5 + k)] + sums[static_cast<std::size_t>(2 + k)];
+    volume *= extent[k];
+    diagonal2 += extent[k] * extent[k];
+  }
+  sph::DensityConfig dcfg = hydro_.parameters.density;
+  dcfg.threads = hydro_.threads;
+  dcfg.mean_mass = sums[0] / sums[1];
+  // Open box: h never needs to exceed twice the diagonal of the gas (every particle is then
+  // inside every kernel); periodic: the finder's limit, below the box side.
+  if (!hydro_.box.periodic) dcfg.max_smoothing_length = 2.0 * std::sqrt(diagonal2);
+  // First h for particles with none: the h of uniform gas of the mean density, the same
+  // on every rank count (the grid's local estimate would not be).
+  dcfg.initial_smoothing_length =
+      volume > 0 ? std::cbrt(3.0 * dcfg.des_num_ngb * volume / (4.0 * std::numbers::pi * sums[1]))
+                 : (diagonal2 > 0 ? std::sqrt(diagonal2) : 1.0);
+
+  // Density with a halo wide enough for every local h (redone wider when one outgrew it).
+  load();
+  double margin = 0;
+  for (std::size_t i = 0; i < n_gas; ++i)
+    margin = std::max(margin, gas.smoothing_length[i] > 0 ? gas.smoothing_length[i] : dcfg.initial_smoothing_length);
+  margin *= 1.3;
+  std::optional<sph::CellGrid> grid;
+  sph::DensityReport density;
+  for (int attempt = 0;; ++attempt) {
+    hydro_.ghosts.import(gas, margin);
+    collectively(comm_, [&] {
+      grid.emplace(gas.position, hydro_.box);
+      density = sph::compute_density<Kernel>(gas, *grid, dcfg, hydro_.lists);
+    });
+    if (hydro_.ghosts.margin_sufficient(gas)) break;
+    if (attempt >= 20) throw Error("SPH: the halo of imported gas did not cover the smoothing lengths after 20 widenings");
+    margin = hydro_.ghosts.wider_margin(gas);
+    load();  // the same first h as the first attempt: results do not depend on the retries
+  }
+
+  // Entropy formulation: A from u once the first density is known (Gadget-2's init.c).
+  if (!hydro_.have_entropy) {
+    for (std::size_t i = 0; i < n_gas; ++i) gas.entropy[i] = Eos::entropy_from_u(particles_.internal_energy[i], gas.density[i]);
+  }
+  hydro_.ghosts.refresh(gas, hydro_.lists);
+
+  sph::ForceConfig fcfg = hydro_.parameters.force;
+  fcfg.threads = hydro_.threads;
+  // Gadget-2's viscosity limiter with the step that just ended (none before the first step).
+  hydro_.step_lengths.assign(gas.size(), hydro_.step);
+  fcfg.timestep = hydro_.step_lengths;
+  collectively(comm_, [&] {
+    sph::compute_forces<Kernel, Eos>(gas, hydro_.lists, *grid, fcfg, hydro_.external_pressure);
+  });
+
+  sph::store_density(gas, particles_);
+  sph::store_forces(gas, particles_);
+  if (!hydro_.have_entropy) {
+    for (std::size_t i = 0; i < n_gas; ++i) particles_.entropy[i] = gas.entropy[i];
+    hydro_.have_entropy = true;
+    sync_internal_energy();
+  }
+
+  // Diagnostics for the progress line and the log.
+  std::array<double, 3> stats{n_gas ? -density.min_h : std::numeric_limits<double>::lowest(), density.max_density,
+                              static_cast<double>(density.at_max_h)};
+  MPI_Allreduce(MPI_IN_PLACE, stats.data(), 2, MPI_DOUBLE, MPI_MAX, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, stats.data() + 2, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  hydro_.min_h = -stats[0];
+  hydro_.max_density = stats[1];
+  if (stats[2] > 0 && !hydro_.isolated_reported && log_) {
+    log_->info("note: " + std::to_string(static_cast<long long>(stats[2])) +
+               " gas particles have fewer than DesNumNgb - MaxNumNgbDeviation neighbours even at the largest "
+               "useful h (isolated): they keep that h and their self density (t = " + std::to_string(time_) + ")");
+    hydro_.isolated_reported = true;
+  }
+}
+
+// u = A rho^(gamma-1)/(gamma-1) (Gadget-2), for the energy log and the snapshots' U block;
+// isothermal gas keeps u = c_s^2 = A.
+void Simulation::sync_internal_energy() {
+  if (!hydro_.have_entropy) return;
+  for (std::size_t i = 0, n = particles_.count_gas(); i < n; ++i)
+    particles_.internal_energy[i] = config::Eos::u_from_entropy(particles_.entropy[i], particles_.density[i]);
+}
+
+std::string Simulation::hydro_progress() const {
+  if (hydro_.total_gas == 0) return "";
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "  h_min %.4g rho_max %.4g", hydro_.min_h, hydro_.max_density);
+  return buf;
+}
+
+}  // namespace gcturb
