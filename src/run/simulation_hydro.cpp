@@ -168,7 +168,10 @@ void Simulation::compute_hydro() {
   if (stats[2] > 0 && !hydro_.isolated_reported && log_) {
     log_->info("note: " + std::to_string(static_cast<long long>(stats[2])) +
                " gas particles have fewer than DesNumNgb - MaxNumNgbDeviation neighbours even at the largest "
-               "useful h (isolated): they keep that h and their self density (t = " + std::to_string(time_) + ")");
+               "useful h (isolated: " +
+               (hydro_.box.periodic ? std::string("h must stay below the smallest periodic box side")
+                                    : std::string("h is capped at twice the gas's bounding-box diagonal")) +
+               "): they keep that h and the density it gives (from t = " + std::to_string(time_) + ")");
     hydro_.isolated_reported = true;
   }
 }
