@@ -81,11 +81,11 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm)
   mass_table_ = ic.mass_table;
   if (total_particles_ == 0) throw Error(params_.string("InitCondFile") + ": the ICs hold no particles");
 
-  // Adaptive steps divide by the softening: a present type with zero softening would give
-  // dt = 0 at the first step, so say it now.
-  // Without self-gravity the gas's step is the Courant step (Gadget-2's NOGRAVITY): the
-  // softening criterion applies to gas only when SofteningGas > 0.
   hydro_.total_gas = ic.total[kGasType];
+  // Adaptive steps divide by the softening: a present type with zero softening would give
+  // dt = 0 at the first step, so say it now. Without self-gravity the gas's step is the
+  // Courant step (Gadget-2's NOGRAVITY): the softening criterion applies to gas only when
+  // SofteningGas > 0.
   if (!timestep_.fixed())
     for (int t = 0; t < kNumTypes; ++t)
       if (ic.total[t] > 0 && softening_[t] == 0 && (t != kGasType || config::self_gravity))
@@ -180,7 +180,8 @@ void Simulation::kick(double dt) {
                 particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], dt);
   // Entropy formulation: A advances with the viscous dA/dt in the same half kicks.
   if constexpr (config::Eos::entropy_evolves)
-    for (std::size_t i = 0, n = particles_.count_gas(); i < n; ++i) particles_.entropy[i] += particles_.entropy_rate[i] * dt;
+    for (std::size_t i = 0, n = particles_.count_gas(); i < n; ++i)
+      particles_.entropy[i] += particles_.entropy_rate[i] * dt;
 }
 
 void Simulation::drift(double dt) {

@@ -84,35 +84,35 @@ void Simulation::compute_hydro() {
 
   // Global quantities, so that no result depends on the rank count: the mean gas mass of
   // eq. 2.4, the gas's bounding box (the cap on h, and a first h when the ICs give none).
-  std::array<double, 8> sums{};  // mass, count, -lo x y z, hi x y z
-  for (int k = 2; k < 8; ++k) sums[static_cast<std::size_t>(k)] = std::numeric_limits<double>::lowest();
+  std::array<double, 2> mass_count{};  // summed
+  std::array<double, 6> bounds;         // -lo x y z, hi x y z: maximised
+  bounds.fill(std::numeric_limits<double>::lowest());
   for (std::size_t i = 0; i < n_gas; ++i) {
-    sums[0] += particles_.mass[i];
-    for (int k = 0; k < 3; ++k) {
-      sums[static_cast<std::size_t>(2 + k)] = std::max(sums[static_cast<std::size_t>(2 + k)], -particles_.position[i][k]);
-      sums[static_cast<std::size_t>(5 + k)] = std::max(sums[static_cast<std::size_t>(5 + k)], particles_.position[i][k]);
+    mass_count[0] += particles_.mass[i];
+    for (std::size_t k = 0; k < 3; ++k) {
+      bounds[k] = std::max(bounds[k], -particles_.position[i][static_cast<int>(k)]);
+      bounds[3 + k] = std::max(bounds[3 + k], particles_.position[i][static_cast<int>(k)]);
     }
   }
-  sums[1] = static_cast<double>(n_gas);
-  MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
-  MPI_Allreduce(MPI_IN_PLACE, sums.data() + 2, 6, MPI_DOUBLE, MPI_MAX, comm_);
-  double extent[3], volume = 1, diagonal2 = 0;
-  for (int k = 0; k < 3; ++k) {
-    extent[k] = hydro_.box.periodic ? hydro_.box.length[static_cast<std::size_t>(k)]
-                                    : sums[static_cast<std::size_t>(5 + k)] + sums[static_cast<std::size_t>(2 + k)];
-    volume *= extent[k];
-    diagonal2 += extent[k] * extent[k];
+  mass_count[1] = static_cast<double>(n_gas);
+  MPI_Allreduce(MPI_IN_PLACE, mass_count.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, bounds.data(), 6, MPI_DOUBLE, MPI_MAX, comm_);
+  double volume = 1, diagonal2 = 0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const double extent = hydro_.box.periodic ? hydro_.box.length[k] : bounds[3 + k] + bounds[k];
+    volume *= extent;
+    diagonal2 += extent * extent;
   }
   sph::DensityConfig dcfg = hydro_.parameters.density;
   dcfg.threads = hydro_.threads;
-  dcfg.mean_mass = sums[0] / sums[1];
+  dcfg.mean_mass = mass_count[0] / mass_count[1];
   // Open box: h never needs to exceed twice the diagonal of the gas (every particle is then
   // inside every kernel); periodic: the finder's limit, below the box side.
   if (!hydro_.box.periodic) dcfg.max_smoothing_length = 2.0 * std::sqrt(diagonal2);
   // First h for particles with none: the h of uniform gas of the mean density, the same
   // on every rank count (the grid's local estimate would not be).
   dcfg.initial_smoothing_length =
-      volume > 0 ? std::cbrt(3.0 * dcfg.des_num_ngb * volume / (4.0 * std::numbers::pi * sums[1]))
+      volume > 0 ? std::cbrt(3.0 * dcfg.des_num_ngb * volume / (4.0 * std::numbers::pi * mass_count[1]))
                  : (diagonal2 > 0 ? std::sqrt(diagonal2) : 1.0);
 
   // Density with a halo wide enough for every local h (redone wider when one outgrew it).
@@ -130,14 +130,16 @@ void Simulation::compute_hydro() {
       density = sph::compute_density<Kernel>(gas, *grid, dcfg, hydro_.lists);
     });
     if (hydro_.ghosts.margin_sufficient(gas)) break;
-    if (attempt >= 20) throw Error("SPH: the halo of imported gas did not cover the smoothing lengths after 20 widenings");
+    if (attempt >= 20)
+      throw Error("SPH: the halo of imported gas did not cover the smoothing lengths after 20 widenings");
     margin = hydro_.ghosts.wider_margin(gas);
     load();  // the same first h as the first attempt: results do not depend on the retries
   }
 
   // Entropy formulation: A from u once the first density is known (Gadget-2's init.c).
   if (!hydro_.have_entropy) {
-    for (std::size_t i = 0; i < n_gas; ++i) gas.entropy[i] = Eos::entropy_from_u(particles_.internal_energy[i], gas.density[i]);
+    for (std::size_t i = 0; i < n_gas; ++i)
+      gas.entropy[i] = Eos::entropy_from_u(particles_.internal_energy[i], gas.density[i]);
   }
   hydro_.ghosts.refresh(gas, hydro_.lists);
 

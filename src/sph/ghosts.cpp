@@ -30,7 +30,7 @@ bool GhostExchange::within(const Vec3& x, int rank, double reach) const {
     double d = std::max({0.0, lo - x[k], x[k] - hi});
     if (box_.periodic) {
       const double l = box_.length[k];
-      d = std::min({d, std::max({0.0, lo - (x[k] + l), x[k] + l - hi}), std::max({0.0, lo - (x[k] - l), x[k] - l - hi})});
+      for (const double image : {x[k] - l, x[k] + l}) d = std::min(d, std::max({0.0, lo - image, image - hi}));
     }
     d2 += d * d;
   }
@@ -67,7 +67,8 @@ void GhostExchange::import(GasSet& gas, double margin) {
     if (r == rank_) continue;
     auto& list = send_[static_cast<std::size_t>(r)];
     for (std::size_t i = 0; i < gas.n_local; ++i)
-      if (within(gas.position[i], r, margins_[static_cast<std::size_t>(r)])) list.push_back(static_cast<std::uint32_t>(i));
+      if (within(gas.position[i], r, margins_[static_cast<std::size_t>(r)]))
+        list.push_back(static_cast<std::uint32_t>(i));
   }
   exchange(gas, false);
 }
@@ -153,27 +154,15 @@ void GhostExchange::exchange(GasSet& gas, bool refresh) {
                 recv_off.data(), MPI_BYTE, comm_);
   if (refresh && gas.n_local + in.size() < gas.size())
     throw Error("SPH ghost exchange: the refresh returned fewer particles than the import (internal error)");
-  // Imported particles in the order of their source rank, each rank's in its send order; a
-  // refresh sends the import's particles first, so the combined order keeps their indices
-  // only if the extras of all ranks come after them: place them so.
-  const std::size_t n_old = gas.size() - gas.n_local;
+  // Records arrive by source rank, each rank's in its send order. A refresh resends the
+  // import's particles first; its extras go after all of those, so imported indices keep.
   std::vector<std::size_t> slot(in.size());
-  {
-    std::size_t first = 0, extra = n_old;
-    std::vector<std::size_t> old_count(n_ranks, 0);
-    if (refresh) {
-      // How many of each source's records were in the import: recorded at import time.
-      for (std::size_t r = 0; r < n_ranks; ++r) old_count[r] = imported_from_.empty() ? 0 : imported_from_[r];
-    }
-    std::size_t p = 0;
-    for (std::size_t r = 0; r < n_ranks; ++r) {
-      const std::size_t count = static_cast<std::size_t>(recv_counts[r]) / sizeof(Record);
-      for (std::size_t q = 0; q < count; ++q, ++p) slot[p] = (refresh && q >= old_count[r]) ? extra++ : first++;
-    }
-    if (!refresh) {
-      imported_from_.assign(n_ranks, 0);
-      for (std::size_t r = 0; r < n_ranks; ++r) imported_from_[r] = static_cast<std::size_t>(recv_counts[r]) / sizeof(Record);
-    }
+  if (!refresh) imported_from_.assign(n_ranks, 0);
+  std::size_t first = 0, extra = gas.size() - gas.n_local, p = 0;
+  for (std::size_t r = 0; r < n_ranks; ++r) {
+    const std::size_t count = static_cast<std::size_t>(recv_counts[r]) / sizeof(Record);
+    for (std::size_t q = 0; q < count; ++q) slot[p++] = refresh && q >= imported_from_[r] ? extra++ : first++;
+    if (!refresh) imported_from_[r] = count;
   }
   gas.resize(gas.n_local + in.size());
   for (std::size_t q = 0; q < in.size(); ++q) {
