@@ -146,11 +146,15 @@ def test_outflow_speed_and_energy_in_the_log(tmp_path):
     order = np.argsort(out[0]["ParticleIDs"])
     vx = out[0]["Velocities"][order][:, 0]
     v_esc = math.sqrt(2) * nsc_circular_speed(radii)
+    # With SPH in the loop the outflow sees the SPH density of the step (the snapshot's Density
+    # block), not the ICs' (for 5 particles, each at the largest useful h); the SPH kick over
+    # dt = 1e-9 is far below the tolerance.
+    n_per_cm3 = out[0]["Density"][order] * (MSUN_G / PC_CM**3) / mu_mp
     expected = np.where((radii < 1.5) & (n_per_cm3 >= 10.0), 0.15 * np.sqrt(10.0 / n_per_cm3) * v_esc, 0.0)
     print("outflow speeds (km/s):", vx, "by hand:", expected)
     gravity_kick = nsc_circular_speed(radii) ** 2 / radii * dt
     assert np.allclose(vx + gravity_kick, expected, rtol=1e-9, atol=1e-9)
-    assert vx[1] < 0 and vx[3] < 0  # below n_0 and outside R_out: only gravity's pull
+    assert vx[3] < 0  # outside R_out: only gravity's pull
     energy = np.loadtxt(tmp_path / "out/energy.txt", ndmin=2)
     # The outflow acts after the closing kick, on v = -gravity_kick (radial).
     injected = 0.5 * 2.0 * ((expected - gravity_kick) ** 2 - gravity_kick**2).sum()
