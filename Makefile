@@ -27,7 +27,9 @@ EXISTS_EOS              := adiabatic isothermal
 # SPH (kernels, P_ext) is in the library and its tests, but not yet in the time loop: these
 # flags open when it is, so that no build claims physics it does not do.
 EXISTS_EXTERNALPRESSURE := 0
-EXISTS_DRIVING          := 0
+# DRIVING=1: F(rho) = 1 needs no densities; sqrt(G rho) and rho^-1/4 use the gas densities
+# (from the ICs' Density block until SPH computes them in the loop).
+EXISTS_DRIVING          := 0 1
 EXISTS_OUTFLOW          := 0 1
 EXISTS_KERNEL           := cubic
 

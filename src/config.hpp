@@ -13,6 +13,7 @@
 #include "sph/eos.hpp"
 #include "sph/external_pressure.hpp"
 #include "sph/kernel.hpp"
+#include "turbulence/cube_kicks.hpp"
 #include "turbulence/no_driving.hpp"
 #include "turbulence/nsc_outflow.hpp"
 
@@ -65,7 +66,7 @@ using ExternalPressure = sph::ConstantExternalPressure;
 #if GCTURB_DRIVING == 0
 using Driver = turbulence::NoDriving;
 #else
-#error "DRIVING: this module is not in gcturb yet"
+using Driver = turbulence::CubeKicks;
 #endif
 #if GCTURB_OUTFLOW == 0
 using Outflow = turbulence::NoOutflow;

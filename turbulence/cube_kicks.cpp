@@ -1,8 +1,12 @@
 // The turbulence-driving module: kick + cadence (cube_kicks.hpp).
 #include "turbulence/cube_kicks.hpp"
 
+#include <cmath>
 #include <string>
 #include <utility>
+
+#include "integrate/timestep.hpp"
+#include "turbulence/driving_config.hpp"
 
 namespace gcturb::turbulence {
 
@@ -22,6 +26,51 @@ InjectionRecord CubeKicks::inject(long step, std::int64_t tick, const GasParticl
     rec.warning = rec.warning.empty() ? note : rec.warning + "; " + note;
   }
   return rec;
+}
+
+std::int64_t CubeKicks::TimeLine::tick(double time) const {
+  return static_cast<std::int64_t>(std::llround((time - begin) / tick_duration));
+}
+
+CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& units, MPI_Comm comm) {
+  const DrivingConfig c = driving_config_from_params(p, units);
+  const integrate::Timestep step = integrate::Timestep::from_params(p);
+  TimeLine line;
+  line.begin = step.time_begin();
+  // Fixed steps: one tick per step, so "every dt" is a whole number of steps and never slips
+  // by a rounding. Adaptive steps: a fine time line (Gadget-2 uses 2^28 ticks over the run).
+  line.tick_duration = step.fixed() ? step.fixed_step() : std::ldexp(step.time_max() - step.time_begin(), -40);
+  if (!(line.tick_duration > 0))
+    throw Error(p.where("TimeMax") + ": TimeMax must exceed TimeBegin for the turbulence time line");
+  std::unique_ptr<CubeKicks> made;
+  try {
+    made = make_cube_kicks(c, comm, line.tick_duration);
+  } catch (const Error& e) {
+    // ticks_for_interval's complaint, named by its key.
+    if (c.steps_between_injections == 0 && std::string(e.what()).find("cadence") != std::string::npos)
+      throw Error(p.where("TurbTimeBetweenInjections") + ": TurbTimeBetweenInjections: " + e.what());
+    throw;
+  }
+  CubeKicks k = std::move(*made);
+  k.time_line_ = line;
+  k.log_path_ = p.string("OutputDir") + "/" + c.log_file;
+  return k;
+}
+
+double CubeKicks::drive(ParticleStore& particles, long step, double time, MPI_Comm comm, RunLog& info) {
+  if (!log_) log_ = std::make_unique<TurbulenceLog>(log_path_, info.writes(), false);
+  const std::int64_t tick = time_line_.tick(time);
+  if (!due(step, tick)) return 0.0;
+  const std::size_t n_gas = particles.count_gas();
+  const GasParticles gas{std::span<const Vec3>(particles.position.data(), n_gas),
+                         std::span<Vec3>(particles.velocity.data(), n_gas),
+                         std::span<const double>(particles.mass.data(), n_gas),
+                         std::span<const double>(particles.density.data(), n_gas),
+                         std::span<const std::uint64_t>(particles.id.data(), n_gas)};
+  const InjectionRecord rec = inject(step, tick, gas, comm);
+  log_->record(time, rec);
+  if (!rec.warning.empty()) info.info("warning: " + rec.warning);
+  return rec.energy_injected;
 }
 
 }  // namespace gcturb::turbulence

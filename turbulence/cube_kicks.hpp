@@ -1,7 +1,17 @@
-// The turbulence-driving module (DRIVING=1, design.md "Compile-time modules"): the cube
-// library, the tiling, the kick and its cadence together. The time loop asks due(step, tick)
-// at every synchronisation point (positions and velocities at the same time) and calls
-// inject() when it is; the record goes to the turbulence log.
+// The turbulence-driving module (DRIVING=1, config::Driver; design.md "Compile-time modules"):
+// the cube library, the tiling, the kick and its cadence together.
+//
+// In the time loop (src/run/simulation.cpp): built by from_params(), then drive() after the
+// closing kick of every step, when positions and velocities are synchronised. drive() converts
+// the time to a tick of the integer time line, injects when the cadence says so, writes the
+// record to the turbulence log (OutTestTurbFile in OutputDir, opened at the first call) and
+// returns the energy injected, measured from the velocities before and after. The time line:
+// with fixed steps one tick is one step (TurbTimeBetweenInjections is rounded to whole steps);
+// with adaptive steps one tick is 2^-40 of TimeMax - TimeBegin, and an injection happens at
+// the first step end at or after its time. In step mode (TurbStepsBetweenInjections = N_t)
+// adaptive steps inject every N_t steps whatever their length.
+//
+// Library-level use (tests, bench/): the constructor, due(step, tick) and inject().
 //
 // Restarts: state() is three integers (injection_cadence.hpp); restore() it and the run
 // continues with the same cadence, signs and random draws as if it had not stopped.
@@ -14,8 +24,15 @@
 #include <cstdint>
 #include <memory>
 
+#include <string>
+
+#include "core/params.hpp"
+#include "core/particles.hpp"
+#include "core/run_log.hpp"
+#include "core/units.hpp"
 #include "turbulence/injection_cadence.hpp"
 #include "turbulence/kick_injector.hpp"
+#include "turbulence/turbulence_log.hpp"
 
 namespace gcturb::turbulence {
 
@@ -29,6 +46,15 @@ class CubeKicks {
   CubeKicks(std::shared_ptr<const void> library_owner, CubeLibraryView library, const TilingParams& tiling,
             const KickParams& kick, const CadenceParams& cadence, long start_step = 0, std::int64_t start_tick = 0);
 
+  // The module from the parameter file's keys (driving_config.hpp); collective over comm:
+  // the library is read from TurbLibraryFile or generated, identically on every rank count.
+  static CubeKicks from_params(const params::ParameterSet& p, const Units& units, MPI_Comm comm);
+
+  // After the closing kick of step number `step` (steps done since the start), at `time`:
+  // injects if due, logs it, and returns the kinetic energy added over all ranks (0 when not
+  // due). Collective over comm. Warnings (no kick, missed injections) also go to `info`.
+  double drive(ParticleStore& particles, long step, double time, MPI_Comm comm, RunLog& info);
+
   bool due(long step, std::int64_t tick) const { return cadence_.due(step, tick); }
 
   // The injection due at (step, tick): kicks, advances the cadence, returns the record
@@ -39,10 +65,21 @@ class CubeKicks {
   void restore(const CadenceState& s) { cadence_.restore(s); }
   const KickInjector& injector() const { return injector_; }
 
+  // The integer time line: tick = round((time - begin) / tick_duration).
+  struct TimeLine {
+    double begin = 0;
+    double tick_duration = 1;
+    std::int64_t tick(double time) const;
+  };
+
  private:
   std::shared_ptr<const void> library_owner_;
   KickInjector injector_;
   InjectionCadence cadence_;
+  // Set by from_params only (the time loop's use).
+  TimeLine time_line_;
+  std::string log_path_;
+  std::unique_ptr<TurbulenceLog> log_;
 };
 
 }  // namespace gcturb::turbulence

@@ -4,7 +4,7 @@
 //
 //   TurbEnergyIn               Real     1e47      erg          dE_in, energy per injection
 //   DensityDepenTurb           Integer  1         -            F(rho): 0: 1, 1: sqrt(G rho), 2: rho^-1/4
-//   OutTestTurbFile            String   turbulence.txt         the per-injection log
+//   OutTestTurbFile            String   turb.txt               the per-injection log
 //   TurbStepsBetweenInjections Integer  2         steps        N_t; 0: inject by time instead
 //   TurbTimeBetweenInjections  Real     0         code time    dt between injections (N_t = 0)
 //   TurbCubeSize               Real     required  code length  L_cube (CMZ 8 pc, ring 64 pc, CND 0.1 / 4 pc)
@@ -53,7 +53,7 @@ struct DrivingConfig {
   KickParams kick;
   long steps_between_injections = 2;  // 0: time mode
   double time_between_injections = 0; // code time
-  std::string log_file = "turbulence.txt";
+  std::string log_file = "turb.txt";
 };
 
 template <class Params>

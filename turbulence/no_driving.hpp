@@ -1,16 +1,20 @@
 // No turbulence driving and no artificial outflow: the source-term modules a scene without
 // them compiles in. Each inlines to nothing.
 //
-// Driver interface (filled by turbulence::CubeKicks, DRIVING=1):
-//   static D from_params(const ParameterSet&, const Units&);
-//   bool due(long step, double time) const;     an injection at this synchronisation point
+// Driver interface (filled by turbulence::CubeKicks, DRIVING=1; cube_kicks.hpp):
+//   static D from_params(const ParameterSet&, const Units&, MPI_Comm);
+//   double drive(ParticleStore&, long step, double time, MPI_Comm, RunLog&);
+//       after the closing kick of each step: injects if due; the energy added, all ranks
 // Outflow interface (filled by turbulence::NscOutflow, OUTFLOW=1):
 //   static O from_params(const ParameterSet&, const Units&);
 //   double apply(ParticleStore&, const Units&) const;   the kinetic energy it added
 #pragma once
 
+#include <mpi.h>
+
 #include "core/params.hpp"
 #include "core/particles.hpp"
+#include "core/run_log.hpp"
 #include "core/units.hpp"
 
 namespace gcturb::turbulence {
@@ -18,8 +22,8 @@ namespace gcturb::turbulence {
 struct NoDriving {
   static constexpr bool present = false;
   static constexpr const char* name = "none";
-  static NoDriving from_params(const params::ParameterSet&, const Units&) { return {}; }
-  bool due(long, double) const { return false; }
+  static NoDriving from_params(const params::ParameterSet&, const Units&, MPI_Comm) { return {}; }
+  double drive(ParticleStore&, long, double, MPI_Comm, RunLog&) { return 0.0; }
 };
 
 struct NoOutflow {

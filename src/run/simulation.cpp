@@ -52,6 +52,7 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm)
       potential_(config::Potential::from_params(params_, units_)),
       frame_(config::Frame::from_params(params_, units_)),
       outflow_(config::Outflow::from_params(params_, units_)),
+      driver_(config::Driver::from_params(params_, units_, comm)),
       timestep_(integrate::Timestep::from_params(params_)),
       outputs_(integrate::OutputSchedule::from_params(params_)) {
   MPI_Comm_rank(comm_, &rank_);
@@ -235,6 +236,7 @@ EnergyBudget Simulation::energy_budget() const {
   e.external_potential = sum[4 * kNumTypes];
   e.frame_potential = sum[4 * kNumTypes + 1];
   e.injected_outflow = injected_outflow_;
+  e.injected_turbulence = injected_turbulence_;
   return e;
 }
 
@@ -351,6 +353,11 @@ void Simulation::run() {
       injected_outflow_ += total;
     }
     ++step_;
+    if constexpr (config::Driver::present) {
+      // Turbulence driving hook (thesis eq. 4.4): on the synchronised x and v, every N_t steps.
+      ScopedTimer timer(timers_.sources);
+      injected_turbulence_ += driver_.drive(particles_, step_, time_, comm_, *log_);
+    }
     ++fixed_index;
 
     write_statistics_if_due(time_ >= t_max);

@@ -48,6 +48,7 @@ class Simulation {
   config::Potential potential_;
   config::Frame frame_;
   config::Outflow outflow_;
+  config::Driver driver_;  // turbulence driving (DRIVING=1)
   integrate::Timestep timestep_;
   integrate::OutputSchedule outputs_;
   std::unique_ptr<RunLog> log_;
@@ -72,6 +73,7 @@ class Simulation {
   StepTimers timers_;
   double wall_start_ = 0;
   double injected_outflow_ = 0;  // cumulative, all ranks
+  double injected_turbulence_ = 0;  // cumulative, all ranks
 };
 
 }  // namespace gcturb
