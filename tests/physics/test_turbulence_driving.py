@@ -1,12 +1,13 @@
-"""Issue 6, acceptance 2 and 3, through the whole program (SETUP=driven: DRIVING=1, no other
-force, so velocities change only at injections): the unit tests check the injector alone.
+"""Issue 6, acceptance 2 and 3, through the whole program (SETUP=driven: DRIVING=1, no
+gravity): the unit tests check the injector alone. SPH runs (it computes the densities F(rho)
+uses) but exerts no force: pressureless gas (u = 0, so P = A rho^gamma = 0) without
+artificial viscosity (ArtBulkViscConst 0), so velocities change only at injections.
 
 A 2x2x2 tiling of unit cubes centred on the origin, 300 gas particles inside it and 40
-outside, unequal masses and densities (the ICs' Density block: F(rho) uses it until SPH
-computes densities in the loop), random velocities with a kinetic energy comparable to
-TurbEnergyIn (so the cross term b of the energy equation matters), a library file written
-by gcturb-cubes, fixed steps, TurbStepsBetweenInjections 2: injections after steps 2, 4, 6
-and 8, a snapshot after every step.
+outside, unequal masses, random velocities with a kinetic energy comparable to TurbEnergyIn
+(so the cross term b of the energy equation matters), a library file written by
+gcturb-cubes, fixed steps, TurbStepsBetweenInjections 2: injections after steps 2, 4, 6 and
+8, a snapshot after every step (with the SPH densities the kick used).
 
 From the snapshots alone (independently of the program's own log) the test finds, for every
 injection and cube, the library member whose trilinear field I reproduces the kick
@@ -45,7 +46,7 @@ def make_ics(path):
     n = len(pos)
     gas = dict(Coordinates=pos, Velocities=rng.normal(0, 0.05, (n, 3)),
                Masses=rng.uniform(0.5, 1.5, n), ParticleIDs=np.arange(1, n + 1, dtype=np.uint32),
-               InternalEnergy=np.full(n, 1e-4), Density=rng.uniform(0.3, 3.0, n))
+               InternalEnergy=np.zeros(n))
     snapshot.write_snapshot(str(path / "ics"), {0: gas}, fmt=3, double_precision=True)
     return gas
 
@@ -72,14 +73,14 @@ def run(d, name, ranks, extra):
         "MinSizeTimestep": repr(STEP), "TimeBetSnapshot": repr(STEP), "TimeBetStatistics": repr(STEP),
         "TurbEnergyIn": repr(ENERGY), "TurbStepsBetweenInjections": EVERY, "TurbCubeSize": 1.0,
         "TurbCubesX": CUBES, "TurbCubesY": CUBES, "TurbCubesZ": CUBES, "TurbLibraryFile": str(d / "cubes.hdf5"),
-        "TurbSeed": 11, **extra})
+        "TurbSeed": 11, "ArtBulkViscConst": 0.0, "DesNumNgb": 32, **extra})
     run_gcturb(params, ranks=ranks, setup="driven", timeout=300)
     snaps = []
     for k in range(STEPS + 1):
         with h5py.File(w / f"out/snapshot_{k:03d}.hdf5") as f:
             g = f["PartType0"]
             order = np.argsort(g["ParticleIDs"][:])
-            snaps.append((g["Coordinates"][:][order], g["Velocities"][:][order]))
+            snaps.append((g["Coordinates"][:][order], g["Velocities"][:][order], g["Density"][:][order]))
     log = np.loadtxt(w / "out/turb.txt", ndmin=2)
     return snaps, log
 
@@ -113,11 +114,11 @@ def kinetic_change(m, v0, v1):
 
 def analyse(gas, cubes, snaps, log, code):
     """Per injection: the coefficient c, the members per cube, the energy added."""
-    m, rho = gas["Masses"], gas["Density"]
-    F = density_factor(code, rho)
+    m = gas["Masses"]
     injections = []
     for k in range(1, STEPS + 1):
-        (x0, v0), (x1, v1) = snaps[k - 1], snaps[k]
+        (x0, v0, _), (x1, v1, rho) = snaps[k - 1], snaps[k]
+        F = density_factor(code, rho)
         if k % EVERY:
             assert np.array_equal(v0, v1), f"velocities changed at step {k}, which is no injection step"
             continue
@@ -170,6 +171,7 @@ def test_exact_energy_per_injection_on_1_2_4_ranks(scene, code):
         for a, b in zip(injections, injections[1:]):
             assert a["members"] != b["members"], "the cubes are re-drawn at every injection"
         final[ranks] = (snaps[-1][1], [inj["members"] for inj in injections])
+        assert np.ptp(snaps[-1][2]) > 0.5 * np.mean(snaps[-1][2]), "the densities (and F) differ between particles"
     for ranks in (2, 4):
         # Same draws; the amplitude to round-off (reduction order).
         assert final[ranks][1] == final[1][1]
