@@ -29,7 +29,7 @@ InjectionRecord CubeKicks::inject(long step, std::int64_t tick, const GasParticl
 }
 
 std::int64_t CubeKicks::TimeLine::tick(double time) const {
-  return static_cast<std::int64_t>(std::llround((time - begin) / tick_duration));
+  return static_cast<std::int64_t>(std::llround((time - begin + slack) / tick_duration));
 }
 
 CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& units, MPI_Comm comm) {
@@ -38,8 +38,12 @@ CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& uni
   TimeLine line;
   line.begin = step.time_begin();
   // Fixed steps: one tick per step, so "every dt" is a whole number of steps and never slips
-  // by a rounding. Adaptive steps: a fine time line (Gadget-2 uses 2^28 ticks over the run).
-  line.tick_duration = step.fixed() ? step.fixed_step() : std::ldexp(step.time_max() - step.time_begin(), -40);
+  // by a rounding. Adaptive steps: 2^20 ticks per injection interval, so that injection k is
+  // due at exactly k 2^20 ticks (a tick rounded from the run's length would put it up to k/2
+  // ticks off); in step mode the ticks are not used.
+  const double interval = c.steps_between_injections == 0 ? c.time_between_injections : 1.0;
+  line.tick_duration = step.fixed() ? step.fixed_step() : std::ldexp(interval, -20);
+  line.slack = 1e-9 * c.time_between_injections;
   if (!(line.tick_duration > 0))
     throw Error(p.where("TimeMax") + ": TimeMax must exceed TimeBegin for the turbulence time line");
   std::unique_ptr<CubeKicks> made;

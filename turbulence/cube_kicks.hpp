@@ -7,8 +7,8 @@
 // record to the turbulence log (OutTestTurbFile in OutputDir, opened at the first call) and
 // returns the energy injected, measured from the velocities before and after. The time line:
 // with fixed steps one tick is one step (TurbTimeBetweenInjections is rounded to whole steps);
-// with adaptive steps one tick is 2^-40 of TimeMax - TimeBegin, and an injection happens at
-// the first step end at or after its time. In step mode (TurbStepsBetweenInjections = N_t)
+// with adaptive steps one tick is 2^-20 of the interval, and an injection happens at the
+// first step end at or after its time. In step mode (TurbStepsBetweenInjections = N_t)
 // adaptive steps inject every N_t steps whatever their length.
 //
 // Library-level use (tests, bench/): the constructor, due(step, tick) and inject().
@@ -65,10 +65,14 @@ class CubeKicks {
   void restore(const CadenceState& s) { cadence_.restore(s); }
   const KickInjector& injector() const { return injector_; }
 
-  // The integer time line: tick = round((time - begin) / tick_duration).
+  // The integer time line: tick = round((time - begin + slack) / tick_duration). The slack
+  // (1e-9 of the injection interval in time mode) keeps a step end that an accumulated sum
+  // of adaptive steps puts an ulp before an injection time from missing it by one tick (and
+  // every later injection then by one step, as measured here on a driven cloud).
   struct TimeLine {
     double begin = 0;
     double tick_duration = 1;
+    double slack = 0;
     std::int64_t tick(double time) const;
   };
 

@@ -55,7 +55,7 @@ std::vector<KeySpec> turbulence_keys() {
        .required = false,
        .unit = "code time",
        .module = "DRIVING=1",
-       .meaning = "Delta t between injections when TurbStepsBetweenInjections is 0 (thesis Table 4.1: 100 yr, 1e5 yr), on the integer time line: with fixed steps a whole number of steps (rounded to the nearest), with adaptive steps 2^-40 of TimeMax - TimeBegin; the injection happens at the first step end at or after its time",
+       .meaning = "Delta t between injections when TurbStepsBetweenInjections is 0 (thesis Table 4.1: 100 yr, 1e5 yr), on the integer time line: with fixed steps a whole number of steps (rounded to the nearest), with adaptive steps 2^-20 of the interval; the injection happens at the first step end at or after its time",
        .group = Group::Modules,
        .allowed = ">= 0"},
       {.name = "TurbCubeSize",

@@ -60,7 +60,13 @@ def run(work, name, t_max, energy, driven, cpu_limit):
         "TurbKMax": 32, "TurbStepsBetweenInjections": 0,
         # Without driving: the first injection would come after TimeMax.
         "TurbTimeBetweenInjections": 0.01 if driven else 10 * t_max})
-    run_gcturb(params, setup="driven_cloud", timeout=3600)
+    # A finished run with the same parameter file is reused (the collapse does not depend on dE_in).
+    info = d / "out" / "info.txt"
+    done = info.exists() and ("reached TimeMax" in info.read_text() or "stopping at" in info.read_text())
+    if not (done and (d / "out" / "parameters-usedvalues").exists() and (d / "last.param").exists()
+            and (d / "last.param").read_text() == params.read_text()):
+        run_gcturb(params, setup="driven_cloud", timeout=3600)
+        (d / "last.param").write_text(params.read_text())
     history = []
     for path in sorted((d / "out").glob("snapshot_*.hdf5")):
         with h5py.File(path) as f:
@@ -94,8 +100,10 @@ def main():
     print(f"uniform isothermal cloud, N = {args.particles}, c_s^2 = {CS2}, t_ff = {T_FF:.3f}; "
           f"driving dE_in = {args.energy:g} every 0.01 (power {args.energy / 0.01:g}; |W| = 0.6)")
     results = {}
-    for name, driven in (("collapse", False), ("driven", True)):
-        results[name] = run(work, name, args.t_max, args.energy, driven, args.cpu_limit)
+    for name, driven in (("collapse", False), (f"driven_{args.energy:g}", True)):
+        # The collapse run's TurbEnergyIn is never used (no injection is due): fixed, so the run is reused.
+        results["driven" if driven else name] = run(work, name, args.t_max, args.energy if driven else 2e-3, driven,
+                                                     args.cpu_limit)
     (h0, _), (h1, injections) = results["collapse"], results["driven"]
     print(f"{'t/t_ff':>7} | {'collapse: median rho/rho_i':>26} {'rho_50/rho_50,i':>16} | "
           f"{'driven: median rho/rho_i':>24} {'rho_50/rho_50,i':>16}")
@@ -106,7 +114,7 @@ def main():
         print(f"{t / T_FF:7.2f} | {left} | {right}")
     print(f"driven run: {injections} injections")
     for name, (h, _) in results.items():
-        print(f"BENCH driven_cloud run={name} N={args.particles} dE_in={args.energy:g} t_over_tff={h[-1, 0] / T_FF:.3f} "
+        print(f"BENCH driven_cloud run={name} N={args.particles} dE_in={args.energy if name == 'driven' else 0:g} t_over_tff={h[-1, 0] / T_FF:.3f} "
               f"median_rho_ratio={h[-1, 1] / h[0, 1]:.4f} max_median_rho_ratio={np.max(h[:, 1]) / h[0, 1]:.4f} "
               f"rho50_ratio={h[-1, 2] / h[0, 2]:.4f}")
 

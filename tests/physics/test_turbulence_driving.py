@@ -189,3 +189,27 @@ def test_inactive_cubes_get_no_kick(scene):
         active_sets.append(frozenset(active))
         assert abs(inj["energy"] / ENERGY - 1) < 1e-9
     assert len(set(active_sets)) > 1, "the active cubes are drawn anew at each injection"
+
+
+def test_time_cadence_with_adaptive_steps_does_not_slip(scene):
+    """TurbTimeBetweenInjections with adaptive steps: injection k at the first step end at or
+    after k dt (steps of at most 0.01 summed in floating point reach 0.02 an ulp early or late);
+    none at the start."""
+    d, gas, cubes = scene
+    interval, t_max = 0.02, 0.2
+    w = d / "adaptive"
+    w.mkdir()
+    (w / "ics.hdf5").symlink_to(d / "ics.hdf5")
+    params = write_parameters(w / "driven.param", {
+        "InitCondFile": "ics.hdf5", "TimeMax": repr(t_max), "MaxSizeTimestep": 0.01, "MinSizeTimestep": 1e-9,
+        "TimeBetSnapshot": 1.0, "TurbEnergyIn": repr(ENERGY), "DensityDepenTurb": 0,
+        "TurbStepsBetweenInjections": 0, "TurbTimeBetweenInjections": repr(interval), "TurbCubeSize": 1.0,
+        "TurbCubesX": CUBES, "TurbCubesY": CUBES, "TurbCubesZ": CUBES, "TurbLibraryFile": str(d / "cubes.hdf5"),
+        "ArtBulkViscConst": 0.0, "DesNumNgb": 32})
+    run_gcturb(params, setup="driven", timeout=300)
+    steps = [float(line.split("Time:")[1].split(",")[0]) for line in (w / "out/info.txt").read_text().splitlines()
+             if line.startswith("Begin Step")] + [t_max]
+    log = np.loadtxt(w / "out/turb.txt", ndmin=2)
+    expected = [min(t for t in steps[1:] if t >= k * interval * (1 - 1e-9)) for k in range(1, round(t_max / interval) + 1)]
+    np.testing.assert_allclose(log[:, 0], expected, rtol=1e-12)
+    assert len(log) == round(t_max / interval)
