@@ -109,16 +109,16 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
 
   // u_i = sign F(rho_i) I(x_i) for the particles in active cells (the sign flips the field).
   const ActiveCells active = tiling_.active_cells(injection);
-  std::vector<std::size_t> index;  // local particles to kick
-  std::vector<std::uint32_t> cell;
-  std::vector<double> mass;
-  std::vector<double> factor;  // F(rho_i)
-  std::vector<CubeStencil> stencil;
-  index.reserve(n);
-  cell.reserve(n);
-  mass.reserve(n);
-  factor.reserve(n);
-  stencil.reserve(n);
+  auto& index = scratch_.index;
+  auto& cell = scratch_.cell;
+  auto& mass = scratch_.mass;
+  auto& factor = scratch_.factor;
+  auto& stencil = scratch_.stencil;
+  index.clear();
+  cell.clear();
+  mass.clear();
+  factor.clear();
+  stencil.clear();
   std::string bad_density;
   double bad_count = 0;
   const double sign = rec.sign;
@@ -144,9 +144,12 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
     factor.push_back(sign * density_factor(kick_.density_factor, rho, kick_.gravity_constant));
     stencil.push_back(cube_stencil(library_, tiling_.member(at->cell, injection), at->fx, at->fy, at->fz));
   }
-  // The lattice lookups, with the values of a few particles ahead prefetched.
+  // The lattice lookups, with the values of a few particles ahead prefetched. At 1e5
+  // particles and a 10 x 128^3 library (250 MB) they are memory-latency bound (~6 cache
+  // misses per particle: 76 ms per injection in the program against 28 ms with 10 x 32^3).
   constexpr std::size_t ahead = 8;
-  std::vector<Vec3> u(index.size());
+  auto& u = scratch_.u;
+  u.resize(index.size());
   for (std::size_t k = 0; k < index.size(); ++k) {
     if (k + ahead < index.size()) prefetch(stencil[k + ahead]);
     u[k] = interpolate(stencil[k]) * factor[k];

@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "core/vec3.hpp"
 #include "turbulence/cube_library.hpp"
@@ -77,6 +78,17 @@ class KickInjector {
   CubeLibraryView library_;
   CubeTiling tiling_;
   KickParams kick_;
+  // Per-particle work arrays, kept between injections: allocating ~10 MB anew at each
+  // injection at 1e5 particles costs page faults comparable to the kick itself
+  // (bench/turbulence/bench_injection: first injections 24 ms CPU, later ones 10 ms).
+  struct Scratch {
+    std::vector<std::size_t> index;  // local particles to kick
+    std::vector<std::uint32_t> cell;
+    std::vector<double> mass, factor;  // m_i, sign F(rho_i)
+    std::vector<CubeStencil> stencil;
+    std::vector<Vec3> u;
+  };
+  mutable Scratch scratch_;
 };
 
 }  // namespace gcturb::turbulence
