@@ -2,6 +2,7 @@
 #include "turbulence/cube_kicks.hpp"
 
 #include <cmath>
+#include <sstream>
 #include <string>
 #include <utility>
 
@@ -44,8 +45,6 @@ CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& uni
   const double interval = c.steps_between_injections == 0 ? c.time_between_injections : 1.0;
   line.tick_duration = step.fixed() ? step.fixed_step() : std::ldexp(interval, -20);
   line.slack = 1e-9 * c.time_between_injections;
-  if (!(line.tick_duration > 0))
-    throw Error(p.where("TimeMax") + ": TimeMax must exceed TimeBegin for the turbulence time line");
   std::unique_ptr<CubeKicks> made;
   try {
     made = make_cube_kicks(c, comm, line.tick_duration);
@@ -58,11 +57,27 @@ CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& uni
   CubeKicks k = std::move(*made);
   k.time_line_ = line;
   k.log_path_ = p.string("OutputDir") + "/" + c.log_file;
+  std::ostringstream d;
+  d << "turbulence driving: dE_in " << p.real("TurbEnergyIn") << " erg per injection, "
+    << (c.steps_between_injections > 0 ? "every " + std::to_string(c.steps_between_injections) + " steps"
+                                       : "every " + std::to_string(c.time_between_injections) + " (code time)")
+    << ", F(rho) DensityDepenTurb " << p.integer("DensityDepenTurb") << ", " << to_string(c.kick.amplitude_mode)
+    << " amplitude" << (c.kick.remove_cube_mean ? ", cube means removed" : "") << "; " << c.tiling.cubes_x << " x "
+    << c.tiling.cubes_y << " x " << c.tiling.cubes_z << " cubes of " << c.tiling.cube_size << " ("
+    << (c.tiling.active_cubes > 0 ? std::to_string(c.tiling.active_cubes) : std::string("all")) << " active); library "
+    << (c.library_file.empty() ? std::string("generated at start-up") : c.library_file) << "; log " << k.log_path_;
+  if (c.steps_between_injections > 0 && !step.fixed())
+    d << "; note: steps are adaptive, so the injected power follows the step length "
+         "(TurbTimeBetweenInjections injects at a fixed rate)";
+  k.description_ = d.str();
   return k;
 }
 
 double CubeKicks::drive(ParticleStore& particles, long step, double time, MPI_Comm comm, RunLog& info) {
-  if (!log_) log_ = std::make_unique<TurbulenceLog>(log_path_, info.writes(), false);
+  if (!log_) {
+    log_ = std::make_unique<TurbulenceLog>(log_path_, info.writes(), false);
+    info.info(description_);
+  }
   const std::int64_t tick = time_line_.tick(time);
   if (!due(step, tick)) return 0.0;
   const std::size_t n_gas = particles.count_gas();

@@ -4,7 +4,8 @@
 // In the time loop (src/run/simulation.cpp): built by from_params(), then drive() after the
 // closing kick of every step, when positions and velocities are synchronised. drive() converts
 // the time to a tick of the integer time line, injects when the cadence says so, writes the
-// record to the turbulence log (OutTestTurbFile in OutputDir, opened at the first call) and
+// record to the turbulence log (OutTestTurbFile in OutputDir, opened at the first call, when
+// a line describing the driving goes to info.txt) and
 // returns the energy injected, measured from the velocities before and after. The time line:
 // with fixed steps one tick is one step (TurbTimeBetweenInjections is rounded to whole steps);
 // with adaptive steps one tick is 2^-20 of the interval, and an injection happens at the
@@ -83,6 +84,7 @@ class CubeKicks {
   // Set by from_params only (the time loop's use).
   TimeLine time_line_;
   std::string log_path_;
+  std::string description_;  // for info.txt, at the first drive()
   std::unique_ptr<TurbulenceLog> log_;
 };
 

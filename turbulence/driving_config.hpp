@@ -7,7 +7,7 @@
 //   OutTestTurbFile            String   turb.txt               the per-injection log
 //   TurbStepsBetweenInjections Integer  2         steps        N_t; 0: inject by time instead
 //   TurbTimeBetweenInjections  Real     0         code time    dt between injections (N_t = 0)
-//   TurbCubeSize               Real     required  code length  L_cube (CMZ 8 pc, ring 64 pc, CND 0.1 / 4 pc)
+//   TurbCubeSize               Real     8         code length  L_cube (CMZ 8 pc, ring 64 pc, CND 0.1 / 4 pc)
 //   TurbCubesX, TurbCubesY, TurbCubesZ Integer 64 -            the tiling, centred on the origin
 //   TurbActiveCubes            Integer  0         -            K cubes active per injection; 0: all
 //   TurbAmplitudeMode          String   exact     -            exact | unbiased (kick_amplitude.hpp)
