@@ -26,7 +26,9 @@ EXISTS_SELFGRAVITY      := 0 1
 EXISTS_EOS              := adiabatic isothermal
 # SPH is in the time loop (issue 4): every kernel and P_ext exist.
 EXISTS_EXTERNALPRESSURE := 0 1
-EXISTS_DRIVING          := 0
+# DRIVING=1: F(rho) = sqrt(G rho) and rho^-1/4 use the gas densities: SPH's, or with no SPH
+# force in the loop the ICs' Density block.
+EXISTS_DRIVING          := 0 1
 EXISTS_OUTFLOW          := 0 1
 EXISTS_KERNEL           := cubic wendland_c2 wendland_c4
 
@@ -167,7 +169,7 @@ test-deps:
 
 # The setups the tests need besides generic are built one after the other, then every test
 # runs; the last line is "N passed, N failed".
-TEST_SETUPS := bar_orbits nsc_orbits hydro
+TEST_SETUPS := bar_orbits nsc_orbits hydro driven driven_cloud
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 test: test-deps
 	@$(MAKE) --no-print-directory -j$(JOBS) SETUP=generic all unit-tests

@@ -1,8 +1,13 @@
 // The turbulence-driving module: kick + cadence (cube_kicks.hpp).
 #include "turbulence/cube_kicks.hpp"
 
+#include <cmath>
+#include <sstream>
 #include <string>
 #include <utility>
+
+#include "integrate/timestep.hpp"
+#include "turbulence/driving_config.hpp"
 
 namespace gcturb::turbulence {
 
@@ -22,6 +27,69 @@ InjectionRecord CubeKicks::inject(long step, std::int64_t tick, const GasParticl
     rec.warning = rec.warning.empty() ? note : rec.warning + "; " + note;
   }
   return rec;
+}
+
+std::int64_t CubeKicks::TimeLine::tick(double time) const {
+  return static_cast<std::int64_t>(std::llround((time - begin + slack) / tick_duration));
+}
+
+CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& units, MPI_Comm comm) {
+  const DrivingConfig c = driving_config_from_params(p, units);
+  const integrate::Timestep step = integrate::Timestep::from_params(p);
+  TimeLine line;
+  line.begin = step.time_begin();
+  // Fixed steps: one tick per step, so "every dt" is a whole number of steps and never slips
+  // by a rounding. Adaptive steps: 2^20 ticks per injection interval, so that injection k is
+  // due at exactly k 2^20 ticks (a tick rounded from the run's length would put it up to k/2
+  // ticks off); in step mode the ticks are not used.
+  const double interval = c.steps_between_injections == 0 ? c.time_between_injections : 1.0;
+  line.tick_duration = step.fixed() ? step.fixed_step() : std::ldexp(interval, -20);
+  line.slack = 1e-9 * c.time_between_injections;
+  std::unique_ptr<CubeKicks> made;
+  try {
+    made = make_cube_kicks(c, comm, line.tick_duration);
+  } catch (const Error& e) {
+    // ticks_for_interval's complaint, named by its key.
+    if (c.steps_between_injections == 0 && std::string(e.what()).find("cadence") != std::string::npos)
+      throw Error(p.where("TurbTimeBetweenInjections") + ": TurbTimeBetweenInjections: " + e.what());
+    throw;
+  }
+  CubeKicks k = std::move(*made);
+  k.time_line_ = line;
+  k.log_path_ = p.string("OutputDir") + "/" + c.log_file;
+  std::ostringstream d;
+  d << "turbulence driving: dE_in " << p.real("TurbEnergyIn") << " erg per injection, "
+    << (c.steps_between_injections > 0 ? "every " + std::to_string(c.steps_between_injections) + " steps"
+                                       : "every " + std::to_string(c.time_between_injections) + " (code time)")
+    << ", F(rho) DensityDepenTurb " << p.integer("DensityDepenTurb") << ", " << to_string(c.kick.amplitude_mode)
+    << " amplitude" << (c.kick.remove_cube_mean ? ", cube means removed" : "") << "; " << c.tiling.cubes_x << " x "
+    << c.tiling.cubes_y << " x " << c.tiling.cubes_z << " cubes of " << c.tiling.cube_size << " ("
+    << (c.tiling.active_cubes > 0 ? std::to_string(c.tiling.active_cubes) : std::string("all")) << " active); library "
+    << (c.library_file.empty() ? std::string("generated at start-up") : c.library_file) << "; log " << k.log_path_;
+  if (c.steps_between_injections > 0 && !step.fixed())
+    d << "; note: steps are adaptive, so the injected power follows the step length "
+         "(TurbTimeBetweenInjections injects at a fixed rate)";
+  k.description_ = d.str();
+  return k;
+}
+
+double CubeKicks::drive(ParticleStore& particles, long step, double time, MPI_Comm comm, RunLog& info) {
+  if (!log_) {
+    log_ = std::make_unique<TurbulenceLog>(log_path_, info.writes(), false);
+    info.info(description_);
+  }
+  const std::int64_t tick = time_line_.tick(time);
+  if (!due(step, tick)) return 0.0;
+  const std::size_t n_gas = particles.count_gas();
+  const GasParticles gas{std::span<const Vec3>(particles.position.data(), n_gas),
+                         std::span<Vec3>(particles.velocity.data(), n_gas),
+                         std::span<const double>(particles.mass.data(), n_gas),
+                         std::span<const double>(particles.density.data(), n_gas),
+                         std::span<const std::uint64_t>(particles.id.data(), n_gas)};
+  const InjectionRecord rec = inject(step, tick, gas, comm);
+  log_->record(time, rec);
+  if (!rec.warning.empty()) info.info("warning: " + rec.warning);
+  return rec.energy_injected;
 }
 
 }  // namespace gcturb::turbulence

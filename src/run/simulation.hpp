@@ -57,6 +57,7 @@ class Simulation {
   config::Potential potential_;
   config::Frame frame_;
   config::Outflow outflow_;
+  config::Driver driver_;  // turbulence driving (DRIVING=1)
   integrate::Timestep timestep_;
   integrate::OutputSchedule outputs_;
   std::unique_ptr<RunLog> log_;
@@ -81,6 +82,7 @@ class Simulation {
   StepTimers timers_;
   double wall_start_ = 0;
   double injected_outflow_ = 0;  // cumulative, all ranks
+  double injected_turbulence_ = 0;  // cumulative, all ranks
 
   // SPH (design.md, "Physics: SPH"): the gas of this rank plus its imported neighbours, the
   // one neighbour list of the density and force passes, and the MPI halo.
