@@ -1,4 +1,4 @@
-// gcturb: mpirun -np N gcturb file.param [1|2], as Gadget-2 is run.
+// gcturb: mpirun -np N gcturb file.param [0|1|2 [snapshot-number]], as Gadget-2 is run.
 #include <mpi.h>
 
 #include <cstdio>
@@ -18,9 +18,11 @@
 namespace {
 
 constexpr const char* kUsage =
-    "usage: mpirun -np N gcturb <file.param> [flag]\n"
+    "usage: mpirun -np N gcturb <file.param> [flag [snapshot-number]]\n"
     "  flag 0 or absent: start from the ICs named by InitCondFile\n"
-    "  flag 1: continue from restart files; flag 2: start from a snapshot (not in this version)\n"
+    "  flag 1: continue from the restart files OutputDir/RestartFile.<rank>\n"
+    "  flag 2: start from snapshot OutputDir/SnapshotFileBase_NNN at its time (NNN: snapshot-number,\n"
+    "          or the last one written); the outputs go on from NNN + 1\n"
     "other forms:\n"
     "  gcturb --help | --version | --parameters-markdown\n";
 
@@ -72,17 +74,21 @@ int main(int argc, char** argv) {
   // every rank; rank 0 reports it and all ranks stop cleanly.
   std::unique_ptr<gcturb::Simulation> sim;
   try {
-    if (argc > 3) throw gcturb::Error(std::string("too many arguments\n") + kUsage);
     const std::string flag = argc > 2 ? argv[2] : "0";
-    if (flag == "1" || flag == "2")
-      throw gcturb::Error("start flag " + flag + " (" +
-                          (flag == "1" ? std::string("continue from restart files")
-                                       : std::string("start from a snapshot")) +
-                          ") is not in this version of gcturb; it arrives with the restart issue");
-    if (flag != "0") throw gcturb::Error("unknown start flag '" + flag + "'\n" + kUsage);
+    if (flag != "0" && flag != "1" && flag != "2") throw gcturb::Error("unknown start flag '" + flag + "'\n" + kUsage);
+    if (argc > (flag == "2" ? 4 : 3)) throw gcturb::Error(std::string("too many arguments\n") + kUsage);
+    int snapshot_number = -1;  // flag 2 without a number: the last snapshot written
+    if (argc > 3) {
+      const std::string n = argv[3];
+      if (n.empty() || n.size() > 9 || n.find_first_not_of("0123456789") != std::string::npos)
+        throw gcturb::Error("snapshot number '" + n + "' is not a number\n" + kUsage);
+      snapshot_number = std::stoi(n);
+    }
     const std::string text = read_text_on_root(first, MPI_COMM_WORLD, rank);
     auto params = gcturb::params::parse_parameter_text(text, first, gcturb::current_build());
-    sim = std::make_unique<gcturb::Simulation>(std::move(params), MPI_COMM_WORLD);
+    if (flag == "1") sim = gcturb::Simulation::from_restart(std::move(params), MPI_COMM_WORLD);
+    else if (flag == "2") sim = gcturb::Simulation::from_snapshot(std::move(params), MPI_COMM_WORLD, snapshot_number);
+    else sim = std::make_unique<gcturb::Simulation>(std::move(params), MPI_COMM_WORLD);
   } catch (const gcturb::Error& e) {
     if (rank == 0) std::fprintf(stderr, "gcturb: error: %s\n", e.what());
     MPI_Finalize();

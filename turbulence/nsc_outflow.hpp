@@ -26,6 +26,11 @@
 #include "core/vec3.hpp"
 #include "potentials/smbh_nsc.hpp"
 
+namespace gcturb::io {
+class RestartWriter;
+class RestartReader;
+}  // namespace gcturb::io
+
 namespace gcturb::turbulence {
 
 struct NscOutflowParameters {
@@ -79,6 +84,10 @@ class NscOutflow {
   // Every gas particle of the store (type 0, indices [0, count_gas())), with n = rho/(mu m_p)
   // from units; returns the energy added on this rank (the caller reduces over ranks).
   double apply(ParticleStore& particles, const Units& units) const;
+
+  // Restarts: the outflow has no state of its own (its energy total is in the RunState).
+  void save(io::RestartWriter&) const {}
+  void load(io::RestartReader&) {}
 
   const NscOutflowParameters& parameters() const { return p_; }
   const potentials::SmbhNsc& mass_model() const { return mass_model_; }

@@ -15,21 +15,21 @@ double EnergyBudget::total_kinetic() const { return std::accumulate(kinetic.begi
 
 namespace {
 
-std::FILE* open_log(const params::ParameterSet& p, const char* key) {
+std::FILE* open_log(const params::ParameterSet& p, const char* key, bool append) {
   const std::string path = p.string("OutputDir") + "/" + p.string(key);
-  std::FILE* f = std::fopen(path.c_str(), "w");
+  std::FILE* f = std::fopen(path.c_str(), append ? "a" : "w");
   if (!f) throw Error(path + ": cannot write this log file (" + key + "): " + std::strerror(errno));
   return f;
 }
 
 }  // namespace
 
-RunLog::RunLog(const params::ParameterSet& p, int rank, int ranks) : rank_(rank), ranks_(ranks) {
+RunLog::RunLog(const params::ParameterSet& p, int rank, int ranks, bool append) : rank_(rank), ranks_(ranks) {
   if (rank_ != 0) return;
-  info_ = open_log(p, "InfoFile");
-  energy_ = open_log(p, "EnergyFile");
-  timings_ = open_log(p, "TimingsFile");
-  cpu_ = open_log(p, "CpuFile");
+  info_ = open_log(p, "InfoFile", append);
+  energy_ = open_log(p, "EnergyFile", append);
+  timings_ = open_log(p, "TimingsFile", append);
+  cpu_ = open_log(p, "CpuFile", append);
 }
 
 RunLog::~RunLog() {

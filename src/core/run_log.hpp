@@ -34,8 +34,9 @@ struct StepTimers {
 
 class RunLog {
  public:
-  // Opens the four files on rank 0 (truncating: a fresh start), nothing elsewhere.
-  RunLog(const params::ParameterSet& p, int rank, int ranks);
+  // Opens the four files on rank 0 (truncating: a fresh start; appending to them: a
+  // restart, as Gadget-2 does), nothing elsewhere.
+  RunLog(const params::ParameterSet& p, int rank, int ranks, bool append = false);
   ~RunLog();
   RunLog(const RunLog&) = delete;
   RunLog& operator=(const RunLog&) = delete;

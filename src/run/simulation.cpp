@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -45,15 +46,17 @@ std::string fmt(double x) {
 
 }  // namespace
 
-Simulation::Simulation(params::ParameterSet params, MPI_Comm comm)
+Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
     : params_(std::move(params)),
       units_(Units::from_params(params_)),
       comm_(comm),
       potential_(config::Potential::from_params(params_, units_)),
       frame_(config::Frame::from_params(params_, units_)),
       outflow_(config::Outflow::from_params(params_, units_)),
+      driver_(config::Driver::from_params(params_, units_)),
       timestep_(integrate::Timestep::from_params(params_)),
-      outputs_(integrate::OutputSchedule::from_params(params_)) {
+      outputs_(integrate::OutputSchedule::from_params(params_)),
+      start_(start) {
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &ranks_);
   for (int t = 0; t < kNumTypes; ++t) {
@@ -75,6 +78,7 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm)
   statistics_every_ = params_.real("TimeBetStatistics");
   if (statistics_every_ < 0)
     throw Error(params_.where("TimeBetStatistics") + ": TimeBetStatistics: must not be negative");
+  if (start_ != Start::InitialConditions) return;  // from_restart() / from_snapshot() go on
 
   const io::IcInfo ic = io::read_initial_conditions(params_.string("InitCondFile"),
                                                     static_cast<int>(params_.integer("ICFormat")), particles_, comm_);
@@ -301,8 +305,9 @@ void Simulation::run() {
     params_.write_used_values((out / "parameters-usedvalues").string());
   }
   MPI_Barrier(comm_);
-  log_ = std::make_unique<RunLog>(params_, rank_, ranks_);
+  log_ = std::make_unique<RunLog>(params_, rank_, ranks_, start_ != Start::InitialConditions);
   log_->info(std::string("gcturb ") + config::version + ", " + config::build_flags);
+  for (const std::string& note : start_notes_) log_->info(note);
   log_->info("running on " + std::to_string(ranks_) + " MPI ranks, " + std::to_string(total_particles_) +
              " particles");
   log_->info(timestep_.describe());
@@ -313,20 +318,24 @@ void Simulation::run() {
                                    fmt(params_.real("ErrTolTheta")) + ", quadrupoles)"
                              : "self-gravity by direct summation (GravitySolver direct)");
 
-  forces_since_decomposition_ = std::numeric_limits<long long>::max();  // decompose first
-  compute_forces();
-  write_statistics_if_due(true);
-  write_outputs_due(timestep_.fixed() ? timestep_.fixed_step() : timestep_.max_step());
+  if (start_ == Start::RestartFiles) {
+    // The restart files hold the forces of the current positions: the loop goes straight on.
+    log_->info("continuing from the restart files at step " + std::to_string(step_) + ", t = " + fmt(time_));
+  } else {
+    forces_since_decomposition_ = std::numeric_limits<long long>::max();  // decompose first
+    compute_forces();
+    write_statistics_if_due(true);
+    write_outputs_due(timestep_.fixed() ? timestep_.fixed_step() : timestep_.max_step());
+  }
 
   const double t_max = timestep_.time_max();
   const double time_limit = params_.real("TimeLimitCPU");
   double wall_last = MPI_Wtime(), wall_recent = 0;
-  std::int64_t fixed_index = 0;
   while (time_ < t_max) {
     const double step_wall_start = MPI_Wtime();
     double t_next;
     if (timestep_.fixed()) {
-      t_next = timestep_.fixed_time(fixed_index + 1);
+      t_next = timestep_.fixed_time(fixed_index_ + 1);
     } else {
       // Shorten the step to end exactly on the next output time or TimeMax.
       double dt = adaptive_step();
@@ -351,12 +360,12 @@ void Simulation::run() {
       injected_outflow_ += total;
     }
     ++step_;
-    ++fixed_index;
+    ++fixed_index_;
 
     write_statistics_if_due(time_ >= t_max);
     write_outputs_due(dt);
     const double now = MPI_Wtime();
-    timers_.total = now - wall_start_;
+    timers_.total = wall_earlier_jobs_ + (now - wall_start_);
     const double wall_step = now - step_wall_start;
     wall_recent = step_ == 1 ? wall_step : 0.9 * wall_recent + 0.1 * wall_step;
     log_->timings(step_, time_, dt, static_cast<long long>(total_particles_), forces_total_, 1.0);
@@ -370,10 +379,22 @@ void Simulation::run() {
     MPI_Bcast(&elapsed, 1, MPI_DOUBLE, 0, comm_);
     if (elapsed > 0.85 * time_limit) {
       log_->info("stopping at t = " + fmt(time_) + ": 85% of TimeLimitCPU (" + fmt(time_limit) +
-                 " s) used (restart files, to continue from here, arrive with the restart issue)");
+                 " s) used; continue with start flag 1");
+      if (time_ < t_max) write_restart_files();  // else the end of the run writes them
+      // Gadget-2's ResubmitOn: the restart files are in place, so the job may follow itself.
+      if (params_.integer("ResubmitOn") != 0 && rank_ == 0) {
+        log_->info("ResubmitOn: running " + params_.string("ResubmitCommand"));
+        if (std::system(params_.string("ResubmitCommand").c_str()) != 0)
+          log_->info("warning: ResubmitCommand did not exit with status 0");
+      }
       break;
     }
+    if (time_ < t_max && elapsed - elapsed_at_last_restart_ >= params_.real("CpuTimeBetRestartFile")) {
+      write_restart_files();
+      elapsed_at_last_restart_ = elapsed;
+    }
   }
+  if (time_ >= t_max) write_restart_files();  // Gadget-2 too: the run may go on past TimeMax
   if (time_ >= t_max)
     log_->info("reached TimeMax " + fmt(t_max) + " after " + std::to_string(step_) + " steps in " +
                format_duration(MPI_Wtime() - wall_start_));

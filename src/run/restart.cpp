@@ -1,0 +1,557 @@
+// Restart files and the two restart start flags (restart.hpp; docs/formats.md, "Restart
+// files"). The members of Simulation defined here are its restart hooks: write_restart_files(),
+// from_restart(), from_snapshot(), run_state(), restore().
+//
+// One file per rank, records in this order (io/restart_file.hpp is the container):
+//   header      code_version, build_flags, modules, rank, ranks, set_id, time, step, parameters
+//   state.*     the RunState
+//   run.*       MassTable, total particle count
+//   driver.*    the turbulence driver's own records (Driver::save), then outflow.* (Outflow::save)
+//   domain.*    the decomposition (box, first_key per rank, key per particle)
+//   particles.* the count, the element size of every field, then every field of
+//               ParticleStore::for_each_field in its order
+// A restart on another number of ranks than wrote the files redistributes them: rank r reads
+// files r, r + ranks, ... and the first step decomposes afresh (Gadget-2 refuses; a job that
+// is resubmitted on fewer or more nodes should not need a snapshot restart for that). The
+// decomposition is deterministic (domain/decomposition.hpp) and direct summation does not
+// depend on the rank count, so even then the run continues bit for bit with GravitySolver
+// direct; the tree's sums do depend on the particle order, which the new decomposition sets.
+#include "run/restart.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <sstream>
+
+#include "core/build_info.hpp"
+#include "core/error.hpp"
+#include "domain/collective_error.hpp"
+#include "io/restart_file.hpp"
+#include "io/snapshot.hpp"
+#include "run/simulation.hpp"
+
+namespace gcturb {
+
+namespace {
+
+// Gadget-2 begrun.c (RestartFlag 1) takes these from the new parameter file; the output and
+// log names and the ICs (not read on a restart) may change too.
+constexpr std::string_view kMayChange[] = {
+    "InitCondFile", "ICFormat", "OutputDir", "SnapshotFileBase", "EnergyFile", "InfoFile", "TimingsFile",
+    "CpuFile", "RestartFile", "OutputListFilename", "OutputListOn", "SnapFormat", "NumFilesPerSnapshot",
+    "NumFilesWrittenInParallel", "OutputAcceleration", "OutputPotential", "OutputInDoublePrecision",
+    "TimeMax", "TimeBetSnapshot", "TimeOfFirstSnapshot", "TimeBetStatistics", "TimeLimitCPU",
+    "CpuTimeBetRestartFile", "ResubmitOn", "ResubmitCommand", "ErrTolIntAccuracy", "MaxRMSDisplacementFac",
+    "ErrTolForceAcc", "TypeOfTimestepCriterion", "TypeOfOpeningCriterion", "TreeDomainUpdateFrequency",
+    "MaxNumNgbDeviation", "ArtBulkViscConst", "CourantFac", "PartAllocFactor", "TreeAllocFactor", "BufferSize"};
+
+std::string fmt(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.10g", x);
+  return b;
+}
+std::string exact(double x) {  // reads back to the same double
+  char b[32];
+  std::snprintf(b, sizeof b, "%.17g", x);
+  return b;
+}
+
+std::string modules_line() {
+  std::string s;
+  for (const std::string& m : current_build().modules) s += (s.empty() ? "" : " ") + m;
+  return s;
+}
+
+std::string parameter_text(const params::ParameterSet& p) {
+  std::string s;
+  for (const auto& [key, value] : p.used_values()) s += key + "\t" + value + "\n";
+  return s;
+}
+
+std::vector<std::pair<std::string, std::string>> parameters_from_text(const std::string& text) {
+  std::vector<std::pair<std::string, std::string>> kv;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto tab = line.find('\t');
+    if (tab != std::string::npos) kv.emplace_back(line.substr(0, tab), line.substr(tab + 1));
+  }
+  return kv;
+}
+
+std::vector<double> numbers(const std::string& s) {
+  std::istringstream in(s);
+  std::vector<double> v;
+  for (double x; in >> x;) v.push_back(x);
+  return v;
+}
+
+bool same_value(params::ValueType type, const std::string& a, const std::string& b) {
+  if (type == params::ValueType::String) return a == b;
+  std::vector<double> x = numbers(a), y = numbers(b);
+  if (type == params::ValueType::Real3) {
+    if (x.size() == 1) x.assign(3, x[0]);
+    if (y.size() == 1) y.assign(3, y[0]);
+  }
+  return x == y;
+}
+
+std::vector<std::uint32_t> field_sizes(const ParticleStore& p) {
+  std::vector<std::uint32_t> sizes;
+  p.for_each_field([&](const auto& v) {
+    sizes.push_back(static_cast<std::uint32_t>(sizeof(typename std::decay_t<decltype(v)>::value_type)));
+  });
+  return sizes;
+}
+
+// What the first records of a file say.
+struct FileHeader {
+  int rank = 0, ranks = 0;
+  std::uint64_t set_id = 0;
+  double time = 0;
+  std::int64_t step = 0;
+  std::string parameters;
+};
+
+FileHeader read_header(io::RestartReader& r, int expected_rank) {
+  FileHeader h;
+  const std::string version = r.text("code_version");
+  const std::string flags = r.text("build_flags");
+  const std::string modules = r.text("modules");
+  if (modules != modules_line())
+    r.fail("written by a gcturb built with other modules (" + flags + ", version " + version +
+           "); this binary is built with " + config::build_flags +
+           ": continue with the binary that wrote it (make SETUP=... as then), or start this build from a "
+           "snapshot (start flag 2)");
+  r.value("rank", h.rank);
+  r.value("ranks", h.ranks);
+  r.value("set_id", h.set_id);
+  r.value("time", h.time);
+  r.value("step", h.step);
+  h.parameters = r.text("parameters");
+  if (h.rank != expected_rank || h.ranks < 1)
+    r.fail("holds the restart of rank " + std::to_string(h.rank) + " of " + std::to_string(h.ranks) +
+           ", not of rank " + std::to_string(expected_rank) + " (a renamed file?)");
+  return h;
+}
+
+// A message about a restart file, and where the previous set is, if there is one.
+std::string with_backup_hint(const std::string& message, const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(io::backup_name(path), ec)) return message;
+  return message + "\n  the previous restart set is untouched: " + io::backup_name(path) +
+         " and its siblings; to continue from it, rename every RestartFile.<rank>.bak to RestartFile.<rank>";
+}
+
+// The number NNN of a snapshot file name base_NNN[.K][.hdf5], or -1.
+int snapshot_number_of(const std::string& name, const std::string& base) {
+  if (name.size() <= base.size() + 1 || name.compare(0, base.size(), base) != 0 || name[base.size()] != '_')
+    return -1;
+  std::size_t i = base.size() + 1, j = i;
+  while (j < name.size() && std::isdigit(static_cast<unsigned char>(name[j]))) ++j;
+  if (j == i || j - i > 9) return -1;
+  std::string rest = name.substr(j);
+  if (rest.ends_with(".hdf5")) rest.resize(rest.size() - 5);
+  if (!rest.empty() && (rest[0] != '.' || rest.size() < 2 ||
+                        rest.find_first_not_of("0123456789", 1) != std::string::npos))
+    return -1;
+  return std::stoi(name.substr(i, j - i));
+}
+
+template <class Module>
+concept RestartState = requires(Module& m, const Module& c, io::RestartWriter& w, io::RestartReader& r) {
+  c.save(w);
+  m.load(r);
+};
+static_assert(RestartState<config::Driver> && RestartState<config::Outflow>,
+              "a driver or outflow module must say what a restart keeps: save(RestartWriter&), load(RestartReader&)");
+
+}  // namespace
+
+bool may_change_on_restart(std::string_view key) {
+  return std::find(std::begin(kMayChange), std::end(kMayChange), key) != std::end(kMayChange);
+}
+
+params::ParameterSet merge_restart_parameters(params::ParameterSet now,
+                                              const std::vector<std::pair<std::string, std::string>>& stored,
+                                              const std::string& stored_where, std::vector<std::string>& warnings) {
+  for (const auto& [key, old_value] : stored) {
+    const params::KeySpec* spec = params::find_key(key);
+    const auto it = now.entries.find(key);
+    if (spec == nullptr || it == now.entries.end() || may_change_on_restart(key)) continue;
+    if (same_value(spec->type, it->second.value, old_value)) continue;
+    warnings.push_back("warning: " + now.where(key) + ": " + key + " is '" + it->second.value + "' here but '" +
+                       old_value + "' in the restart files; a restart keeps the value the run started with "
+                       "(only output, log, time-limit and accuracy keys such as TimeMax may change)");
+    it->second = params::ParameterSet::Entry{old_value, stored_where, 0};
+  }
+  return now;
+}
+
+int last_snapshot_number(const std::string& output_dir, const std::string& base) {
+  int last = -1;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(output_dir, ec))
+    last = std::max(last, snapshot_number_of(e.path().filename().string(), base));
+  return last;
+}
+
+std::vector<std::string> move_aside_snapshots_from(const std::string& output_dir, const std::string& base,
+                                                   int first) {
+  std::vector<std::string> moved;
+  std::vector<std::filesystem::path> victims;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(output_dir, ec))
+    if (snapshot_number_of(e.path().filename().string(), base) >= first) victims.push_back(e.path());
+  std::sort(victims.begin(), victims.end());
+  for (const auto& p : victims) {
+    std::string target;
+    for (int k = 1;; ++k)
+      if (target = p.string() + ".bak-" + std::to_string(k); !std::filesystem::exists(target, ec)) break;
+    std::filesystem::rename(p, target, ec);
+    if (ec) throw Error(p.string() + ": cannot move it aside to " + target + " before the restarted run writes " +
+                        "this snapshot number again: " + ec.message());
+    moved.push_back(p.string() + " -> " + target);
+  }
+  return moved;
+}
+
+// ---------------------------------------------------------------- Simulation's hooks
+
+RunState Simulation::run_state() const {
+  RunState s;
+  s.time = time_;
+  s.step = step_;
+  s.fixed_index = fixed_index_;
+  s.next_output = outputs_.next();
+  s.next_output_time = outputs_.done() ? std::numeric_limits<double>::infinity() : outputs_.next_time();
+  s.snapshot_number = snapshot_number_;
+  s.statistics_count = statistics_count_;
+  s.have_old_acceleration = have_old_acceleration_;
+  s.injected_outflow = injected_outflow_;
+  s.forces_since_decomposition = forces_since_decomposition_;
+  s.forces_total = forces_total_;
+  s.timers = timers_;
+  return s;
+}
+
+void Simulation::restore(const RunState& s) {
+  time_ = s.time;
+  step_ = s.step;
+  fixed_index_ = s.fixed_index;
+  snapshot_number_ = s.snapshot_number;
+  statistics_count_ = s.statistics_count;
+  have_old_acceleration_ = s.have_old_acceleration;
+  injected_outflow_ = s.injected_outflow;
+  forces_since_decomposition_ = s.forces_since_decomposition;
+  forces_total_ = s.forces_total;
+  timers_ = s.timers;
+  wall_earlier_jobs_ = s.timers.total;
+  // The outputs already written: by index when the schedule is the one the files were written
+  // with; else (TimeBetSnapshot or the list changed) every time up to the restart's time.
+  const auto& times = outputs_.times();
+  if (s.next_output <= times.size() &&
+      (s.next_output == times.size() ? std::isinf(s.next_output_time) : times[s.next_output] == s.next_output_time)) {
+    while (outputs_.next() < s.next_output) outputs_.advance();
+  } else {
+    while (!outputs_.done() && outputs_.next_time() <= time_) outputs_.advance();
+  }
+}
+
+namespace {
+
+void write_run_state(io::RestartWriter& w, const RunState& s) {
+  w.value("state.time", s.time);
+  w.value("state.step", static_cast<std::int64_t>(s.step));
+  w.value("state.fixed_index", s.fixed_index);
+  w.value("state.next_output", s.next_output);
+  w.value("state.next_output_time", s.next_output_time);
+  w.value("state.snapshot_number", static_cast<std::int32_t>(s.snapshot_number));
+  w.value("state.statistics_count", s.statistics_count);
+  w.value("state.have_old_acceleration", static_cast<std::uint8_t>(s.have_old_acceleration));
+  w.value("state.injected_outflow", s.injected_outflow);
+  w.value("state.injected_turbulence", s.injected_turbulence);
+  w.value("state.forces_since_decomposition", static_cast<std::int64_t>(s.forces_since_decomposition));
+  w.value("state.forces_total", static_cast<std::int64_t>(s.forces_total));
+  w.value("state.timers", s.timers);
+}
+
+RunState read_run_state(io::RestartReader& r) {
+  RunState s;
+  std::int64_t step = 0, since = 0, total = 0;
+  std::int32_t snapshot = 0;
+  std::uint8_t old_acc = 0;
+  r.value("state.time", s.time);
+  r.value("state.step", step);
+  r.value("state.fixed_index", s.fixed_index);
+  r.value("state.next_output", s.next_output);
+  r.value("state.next_output_time", s.next_output_time);
+  r.value("state.snapshot_number", snapshot);
+  r.value("state.statistics_count", s.statistics_count);
+  r.value("state.have_old_acceleration", old_acc);
+  r.value("state.injected_outflow", s.injected_outflow);
+  r.value("state.injected_turbulence", s.injected_turbulence);
+  r.value("state.forces_since_decomposition", since);
+  r.value("state.forces_total", total);
+  r.value("state.timers", s.timers);
+  s.step = static_cast<long>(step);
+  s.snapshot_number = snapshot;
+  s.have_old_acceleration = old_acc != 0;
+  s.forces_since_decomposition = since;
+  s.forces_total = total;
+  return s;
+}
+
+}  // namespace
+
+void Simulation::write_restart_files() {
+  const std::string dir = params_.string("OutputDir"), base = params_.string("RestartFile");
+  // One identity for the whole set, so a set mixed from two writes is recognised.
+  std::uint64_t set_id = 0;
+  if (rank_ == 0) {
+    const auto now = std::chrono::system_clock::now().time_since_epoch().count();
+    set_id = io::fnv1a(&now, sizeof now, io::fnv1a(&step_, sizeof step_, io::kFnvOffset));
+  }
+  MPI_Bcast(&set_id, 1, MPI_UINT64_T, 0, comm_);
+
+  const std::string path = io::restart_file_name(dir, base, rank_);
+  std::string problem;
+  std::unique_ptr<io::RestartWriter> w;
+  try {
+    w = std::make_unique<io::RestartWriter>(path);
+    w->text("code_version", config::version);
+    w->text("build_flags", config::build_flags);
+    w->text("modules", modules_line());
+    w->value("rank", rank_);
+    w->value("ranks", ranks_);
+    w->value("set_id", set_id);
+    w->value("time", time_);
+    w->value("step", static_cast<std::int64_t>(step_));
+    w->text("parameters", parameter_text(params_));
+    write_run_state(*w, run_state());
+    w->value("run.mass_table", mass_table_);
+    w->value("run.total_particles", total_particles_);
+    w->text("driver.name", config::Driver::name);
+    driver_.save(*w);
+    w->text("outflow.name", config::Outflow::name);
+    outflow_.save(*w);
+    w->value("domain.box", decomposition_.box);
+    w->array("domain.first_key", decomposition_.first_key);
+    w->array("domain.key", decomposition_.key);
+    w->value("particles.count", static_cast<std::uint64_t>(particles_.size()));
+    w->array("particles.field_sizes", field_sizes(particles_));
+    int k = 0;
+    particles_.for_each_field([&](const auto& v) { w->array("particles." + std::to_string(k++), v); });
+    w->finish();
+  } catch (const Error& e) {
+    problem = e.what();
+  }
+  domain::throw_if_any_rank(problem, comm_);  // the old set is untouched; the temporaries go
+  io::commit_restart_set(*w, comm_);
+  log_->info("wrote restart files " + io::restart_file_name(dir, base, 0) +
+             (ranks_ > 1 ? " .. ." + std::to_string(ranks_ - 1) : std::string()) + " at step " +
+             std::to_string(step_) + ", t = " + fmt(time_) + " (the previous set is now *.bak)");
+}
+
+// Rank 0 renames the snapshots numbered snapshot_number_ and up; every rank learns of a failure.
+void Simulation::move_aside_later_snapshots() {
+  std::string problem;
+  if (rank_ == 0) {
+    try {
+      for (const std::string& m : move_aside_snapshots_from(params_.string("OutputDir"),
+                                                            params_.string("SnapshotFileBase"), snapshot_number_))
+        start_notes_.push_back("moved aside a snapshot this run writes again: " + m);
+    } catch (const Error& e) {
+      problem = e.what();
+    }
+  }
+  domain::throw_if_any_rank(problem, comm_);
+}
+
+std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params, MPI_Comm comm) {
+  int rank = 0, ranks = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &ranks);
+  const std::string dir = params.string("OutputDir"), base = params.string("RestartFile");
+  auto name = [&](int f) { return io::restart_file_name(dir, base, f); };
+
+  // File 0 says how many ranks wrote the set.
+  std::vector<std::unique_ptr<io::RestartReader>> readers;  // this rank's files, in order
+  std::vector<FileHeader> headers;
+  std::string problem;
+  int files = 0;
+  if (rank == 0) {
+    try {
+      readers.push_back(std::make_unique<io::RestartReader>(name(0)));
+      headers.push_back(read_header(*readers.back(), 0));
+      files = headers.back().ranks;
+    } catch (const Error& e) {
+      problem = with_backup_hint(e.what(), name(0));
+    }
+  }
+  domain::throw_if_any_rank(problem, comm);
+  std::uint64_t set_id = rank == 0 ? headers[0].set_id : 0;
+  MPI_Bcast(&files, 1, MPI_INT, 0, comm);
+  MPI_Bcast(&set_id, 1, MPI_UINT64_T, 0, comm);
+
+  // Rank r owns files r, r + ranks, ...; a rank without one reads file r % files for the
+  // state every file holds.
+  std::vector<int> owned;
+  for (int f = rank; f < files; f += ranks) owned.push_back(f);
+  std::vector<int> to_read = owned.empty() ? std::vector<int>{rank % files} : owned;
+  try {
+    for (int f : to_read) {
+      if (rank == 0 && f == 0) continue;
+      try {
+        readers.push_back(std::make_unique<io::RestartReader>(name(f)));
+        headers.push_back(read_header(*readers.back(), f));
+      } catch (const Error& e) {
+        throw Error(with_backup_hint(e.what(), name(f)));
+      }
+      if (headers.back().ranks != files || headers.back().set_id != set_id)
+        throw Error(with_backup_hint("restart file " + name(f) + " (step " + std::to_string(headers.back().step) +
+                                         ", t = " + fmt(headers.back().time) + ") is not of the same set as " +
+                                         name(0) + ": the run stopped while it replaced them",
+                                     name(f)));
+    }
+  } catch (const Error& e) {
+    problem = e.what();
+  }
+  domain::throw_if_any_rank(problem, comm);
+
+  // The parameters: the new file's, with the keys that must not change as they were.
+  std::vector<std::string> warnings;
+  params::ParameterSet merged = merge_restart_parameters(std::move(params), parameters_from_text(headers[0].parameters),
+                                                         readers[0]->path(), warnings);
+  const bool statistics_spacing_changed = [&] {
+    for (const auto& [key, value] : parameters_from_text(headers[0].parameters))
+      if (key == "TimeBetStatistics") return !same_value(params::ValueType::Real, value, merged.entries.at(key).value);
+    return false;
+  }();
+  auto sim = std::unique_ptr<Simulation>(new Simulation(std::move(merged), comm, Start::RestartFiles));
+  sim->start_notes_ = std::move(warnings);
+
+  const bool same_ranks = files == ranks;
+  try {
+    for (std::size_t i = 0; i < readers.size(); ++i) {
+      io::RestartReader& r = *readers[i];
+      const bool mine = std::find(owned.begin(), owned.end(), headers[i].rank) != owned.end();
+      if (i == 0) {
+        sim->restore(read_run_state(r));
+        r.value("run.mass_table", sim->mass_table_);
+        r.value("run.total_particles", sim->total_particles_);
+        if (r.text("driver.name") != config::Driver::name) r.fail("written with another turbulence driver");
+        sim->driver_.load(r);
+        if (r.text("outflow.name") != config::Outflow::name) r.fail("written with another outflow module");
+        sim->outflow_.load(r);
+        if (same_ranks) {
+          r.value("domain.box", sim->decomposition_.box);
+          r.array("domain.first_key", sim->decomposition_.first_key);
+          r.array("domain.key", sim->decomposition_.key);
+        }
+      }
+      if (!mine) continue;
+      r.skip_to("particles.count");
+      std::uint64_t count = 0;
+      r.value("particles.count", count);
+      std::vector<std::uint32_t> sizes;
+      r.array("particles.field_sizes", sizes);
+      if (sizes != field_sizes(sim->particles_))
+        r.fail("its particles have other fields than this gcturb's (written by version " + std::string(config::version) +
+               "?); start from a snapshot instead (start flag 2)");
+      int k = 0;
+      sim->particles_.for_each_field([&](auto& v) {
+        std::remove_reference_t<decltype(v)> part;
+        const std::string field = "particles." + std::to_string(k++);
+        r.array(field, part);
+        if (part.size() != count) r.fail("record '" + field + "' holds " + std::to_string(part.size()) + " particles, not " +
+                                         std::to_string(count));
+        v.insert(v.end(), part.begin(), part.end());
+      });
+    }
+  } catch (const Error& e) {
+    problem = e.what();
+  }
+  domain::throw_if_any_rank(problem, comm);
+
+  auto local = static_cast<unsigned long long>(sim->particles_.size()), total = 0ull;
+  MPI_Allreduce(&local, &total, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm);
+  if (total != sim->total_particles_)
+    throw Error(name(0) + ": the restart set holds " + std::to_string(total) + " particles, its header says " +
+                std::to_string(sim->total_particles_));
+  if (!same_ranks) {
+    sim->decomposition_ = {};
+    sim->forces_since_decomposition_ = std::numeric_limits<long long>::max();  // decompose at the first step
+    sim->start_notes_.push_back("the restart files were written by " + std::to_string(files) +
+                                " ranks; they are redistributed over " + std::to_string(ranks));
+  }
+  if (statistics_spacing_changed) {
+    // Count the statistics lines as if the new spacing had been used from TimeBegin.
+    const double t0 = sim->timestep_.time_begin(), every = sim->statistics_every_;
+    sim->statistics_count_ = 0;
+    if (every > 0)
+      while (t0 + static_cast<double>(sim->statistics_count_) * every <= sim->time_ + 1e-9 * every)
+        ++sim->statistics_count_;
+  }
+  sim->move_aside_later_snapshots();
+  sim->start_notes_.insert(sim->start_notes_.begin(), "restart from " + name(0) + (files > 1 ? " .. ." + std::to_string(files - 1) : std::string()) +
+                                                          " (step " + std::to_string(sim->step_) + ", t = " +
+                                                          fmt(sim->time_) + ")");
+  return sim;
+}
+
+std::unique_ptr<Simulation> Simulation::from_snapshot(params::ParameterSet params, MPI_Comm comm, int number) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  const std::string dir = params.string("OutputDir"), base = params.string("SnapshotFileBase");
+  if (number < 0) {
+    if (rank == 0) number = last_snapshot_number(dir, base);
+    MPI_Bcast(&number, 1, MPI_INT, 0, comm);
+    if (number < 0)
+      throw Error(params.where("OutputDir") + ": OutputDir '" + dir + "' holds no snapshot " + base +
+                  "_NNN to start from (start flag 2)");
+  }
+  char suffix[16];
+  std::snprintf(suffix, sizeof suffix, "_%03d", number);
+  const std::string path = dir + "/" + base + suffix;
+  ParticleStore particles;
+  const io::IcInfo snap = io::read_initial_conditions(path, static_cast<int>(params.integer("SnapFormat")), particles, comm);
+  const double t = snap.time;
+  if (t > params.real("TimeMax"))
+    throw Error(path + ": the snapshot's time " + fmt(t) + " is past TimeMax " + fmt(params.real("TimeMax")) +
+                " (" + params.where("TimeMax") + ")");
+
+  // Time from the header. Fixed steps stay on their grid TimeBegin + n dt when the snapshot
+  // lies on it (so the steps are those of a run that never stopped); otherwise the run
+  // begins at the snapshot's time, as Gadget-2 sets TimeBegin to it.
+  std::vector<std::string> notes{"start from snapshot " + path + " at t = " + fmt(t)};
+  std::int64_t index = 0;
+  const integrate::Timestep steps = integrate::Timestep::from_params(params);
+  const double k = steps.fixed() ? std::round((t - steps.time_begin()) / steps.fixed_step()) : -1;
+  if (k >= 0 && steps.fixed_time(static_cast<std::int64_t>(k)) == t) {
+    index = static_cast<std::int64_t>(k);
+  } else if (t != params.real("TimeBegin")) {
+    params.entries.at("TimeBegin") = params::ParameterSet::Entry{exact(t), path, 0};
+    notes.push_back("TimeBegin is the snapshot's time " + exact(t));
+  }
+  auto sim = std::unique_ptr<Simulation>(new Simulation(std::move(params), comm, Start::Snapshot));
+  sim->particles_ = std::move(particles);
+  sim->mass_table_ = snap.mass_table;
+  sim->total_particles_ = 0;
+  for (auto n : snap.total) sim->total_particles_ += n;
+  sim->time_ = t;
+  sim->fixed_index_ = index;
+  sim->snapshot_number_ = number + 1;
+  const double tol = 1e-12 * std::max(1.0, std::abs(t));
+  while (!sim->outputs_.done() && sim->outputs_.next_time() <= t + tol) sim->outputs_.advance();
+  sim->start_notes_ = std::move(notes);
+  sim->move_aside_later_snapshots();
+  return sim;
+}
+
+}  // namespace gcturb

@@ -1,0 +1,57 @@
+// Restarts as Gadget-2 users know them (docs/formats.md, "Restart files"):
+//   gcturb run.param 1        continue from OutputDir/RestartFile.<rank>
+//   gcturb run.param 2 [N]    start from snapshot N in OutputDir (the last one written if N
+//                             is not given), at the snapshot's time, numbering outputs on
+// The state of a run besides its particles is the RunState below; Simulation's
+// run_state()/restore() copy it out and in, and src/run/restart.cpp writes and reads it with
+// the particles, the decomposition, the parameters and the modules' own state.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "core/params.hpp"
+#include "core/run_log.hpp"
+
+namespace gcturb {
+
+// Everything of the time loop's state that is not a particle field.
+struct RunState {
+  double time = 0;
+  long step = 0;
+  std::int64_t fixed_index = 0;     // fixed steps: t = TimeBegin + fixed_index * dt
+  std::uint64_t next_output = 0;    // index of the next output time in the schedule
+  double next_output_time = 0;      // its time (+inf when the schedule is done)
+  int snapshot_number = 0;          // number of the next snapshot file
+  std::int64_t statistics_count = 0;
+  bool have_old_acceleration = false;
+  double injected_outflow = 0, injected_turbulence = 0;  // cumulative, all ranks
+  long long forces_since_decomposition = 0, forces_total = 0;
+  StepTimers timers;                // cumulative over every job of the run (cpu.txt)
+};
+
+// The keys a restart may change (Gadget-2 begrun.c copies these from the new parameter
+// file; MaxSizeTimestep and MinSizeTimestep are not among them here, because fixed steps are
+// TimeBegin + n dt from the integer n). Any other key keeps the value the run started with.
+bool may_change_on_restart(std::string_view key);
+
+// The parameters of a restart: `now` (the file just read) with every key that must not
+// change set back to the value in `stored` (the restart file's), and one warning per such key
+// whose value differs. `stored_where` names the restart file in the warnings.
+params::ParameterSet merge_restart_parameters(params::ParameterSet now,
+                                              const std::vector<std::pair<std::string, std::string>>& stored,
+                                              const std::string& stored_where, std::vector<std::string>& warnings);
+
+// The number of the last snapshot OutputDir/SnapshotFileBase_NNN (any format, one file or a
+// set), or -1 when there is none. Serial.
+int last_snapshot_number(const std::string& output_dir, const std::string& base);
+
+// Renames every snapshot file of number >= `first` (base_NNN, base_NNN.hdf5, base_NNN.K,
+// base_NNN.K.hdf5) to NAME.bak-K with the smallest free K, so that a restarted run, which
+// writes those numbers again, overwrites nothing. Returns the renamed files. Serial.
+std::vector<std::string> move_aside_snapshots_from(const std::string& output_dir, const std::string& base, int first);
+
+}  // namespace gcturb
