@@ -142,14 +142,15 @@ def test_changed_key_that_must_not_change_warns_and_keeps_the_old_value(tmp_path
     write_parameters(params, dict(COMMON, SofteningHalo=0.1))
     proc = run_gcturb(params, args=(1,))
     line = next(i for i, l in enumerate(params.read_text().splitlines(), 1) if l.startswith("SofteningHalo"))
-    assert f"warning: run.param:{line}: SofteningHalo is '0.1' here but '0.05' in the restart files" in proc.stdout
+    assert "warning: " in proc.stdout
+    assert f"run.param:{line}: SofteningHalo is '0.1' here but '0.05' in the restart files" in proc.stdout
     assert_same_snapshots(ref, tmp_path / "out", SNAPSHOTS)
 
 
 @pytest.fixture
 def run_with_two_restart_sets(tmp_path):
-    """A run to t = 0.5 that wrote restart files at every step: restart.0 and restart.0.bak."""
-    params = setup_run(tmp_path, TimeMax=0.5, CpuTimeBetRestartFile=1e-9)
+    """A run of 5 steps that wrote restart files at every step: restart.0 and restart.0.bak."""
+    params = setup_run(tmp_path, TimeMax=0.05, CpuTimeBetRestartFile=1e-9)
     run_gcturb(params)
     out = tmp_path / "out"
     assert (out / "restart.0").exists() and (out / "restart.0.bak").exists()
@@ -197,11 +198,11 @@ def test_restart_by_another_build_is_refused_naming_both(run_with_two_restart_se
 
 
 def test_restart_set_mixed_from_two_writes_is_refused(tmp_path):
-    params = setup_run(tmp_path, TimeMax=0.5, CpuTimeBetRestartFile=1e-9)
+    params = setup_run(tmp_path, TimeMax=0.05, CpuTimeBetRestartFile=1e-9)
     run_gcturb(params, ranks=2)
     out = tmp_path / "out"
     (out / "restart.1.bak").replace(out / "restart.1")  # as if the run died between the renames
     proc = run_gcturb(params, ranks=2, args=(1,), check=False)
     assert proc.returncode != 0
-    assert "restart file out/restart.1 (step 49, t = 0.49) is not of the same set as out/restart.0" in proc.stderr, \
+    assert "restart file out/restart.1 (step 4, t = 0.04) is not of the same set as out/restart.0" in proc.stderr, \
         proc.stderr

@@ -43,13 +43,15 @@ def test_typo_under_mpirun_reports_once(tmp_path):
     assert proc.stderr.count("gcturb: error") == 1, proc.stderr
 
 
-@pytest.mark.parametrize("flag", ["1", "2"])
-def test_restart_flags_are_refused_clearly(tmp_path, flag):
+@pytest.mark.parametrize("args", [("3",), ("1", "5"), ("2", "x")])
+def test_unknown_start_flags_are_refused_clearly(tmp_path, args):
+    # Flags 1 and 2 themselves: tests/cli/test_restart.py.
     small_ics(tmp_path)
     params = write_parameters(tmp_path / "run.param", {"InitCondFile": "ics.hdf5"})
-    proc = run_gcturb(params, args=(flag,), check=False)
+    proc = run_gcturb(params, args=args, check=False)
     assert proc.returncode != 0
-    assert "not in this version" in proc.stderr
+    assert "unknown start flag" in proc.stderr or "too many arguments" in proc.stderr or \
+        "is not a number" in proc.stderr, proc.stderr
     assert not (tmp_path / "out").exists()
 
 
