@@ -54,12 +54,15 @@ def reference(tmp_path_factory, ranks, **overrides):
     return _references[key]
 
 
-@pytest.mark.parametrize("first_ranks,second_ranks", [(1, 1), (2, 2), (2, 1), (1, 2)])
+# Across rank counts only with direct summation; the octree's sums follow the particle order,
+# which a restart on the same ranks keeps (the decomposition is in the files).
+@pytest.mark.parametrize("first_ranks,second_ranks,solver",
+                         [(1, 1, "direct"), (2, 2, "direct"), (2, 1, "direct"), (1, 2, "direct"), (2, 2, "tree")])
 def test_run_to_half_and_restart_equals_run_to_end_bit_for_bit(tmp_path, tmp_path_factory, first_ranks,
-                                                              second_ranks):
-    ref = reference(tmp_path_factory, second_ranks)
-    params = setup_run(tmp_path)
-    write_parameters(tmp_path / "half.param", dict(COMMON, TimeMax=0.5))
+                                                              second_ranks, solver):
+    ref = reference(tmp_path_factory, second_ranks, GravitySolver=solver)
+    params = setup_run(tmp_path, GravitySolver=solver)
+    write_parameters(tmp_path / "half.param", dict(COMMON, TimeMax=0.5, GravitySolver=solver))
     run_gcturb(tmp_path / "half.param", ranks=first_ranks)
     out = tmp_path / "out"
     assert sorted(p.name for p in out.glob("restart.*")) == [f"restart.{r}" for r in range(first_ranks)]
@@ -86,12 +89,17 @@ def test_time_limit_stop_writes_restart_files_and_restart_continues(tmp_path, tm
     # Adaptive steps: the stop must not change the step sequence either.
     adaptive = {"MaxSizeTimestep": 0.02, "MinSizeTimestep": 0.0}
     ref = reference(tmp_path_factory, 1, **adaptive)
-    params = setup_run(tmp_path, TimeLimitCPU=1e-9, **adaptive)
+    # Gadget-2's ResubmitOn: the command runs once the restart files are in place.
+    script = tmp_path / "resubmit.sh"
+    script.write_text("#!/bin/sh\ntest -f out/restart.0 && touch resubmitted\n")
+    script.chmod(0o755)
+    params = setup_run(tmp_path, TimeLimitCPU=1e-9, ResubmitOn=1, ResubmitCommand="./resubmit.sh", **adaptive)
     run_gcturb(params)
     out = tmp_path / "out"
     info = (out / "info.txt").read_text()
     assert "85% of TimeLimitCPU" in info and "wrote restart files out/restart.0 at step 1," in info
     assert not (out / "snapshot_001.hdf5").exists()
+    assert (tmp_path / "resubmitted").exists()
     # TimeLimitCPU may change on a restart (Gadget-2 takes it from the new parameter file).
     write_parameters(params, dict(COMMON, **adaptive))
     proc = run_gcturb(params, args=(1,))
