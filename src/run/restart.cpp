@@ -111,6 +111,7 @@ std::vector<std::uint32_t> field_sizes(const ParticleStore& p) {
 
 // What the first records of a file say.
 struct FileHeader {
+  std::string version;
   int rank = 0, ranks = 0;
   std::uint64_t set_id = 0;
   double time = 0;
@@ -120,14 +121,14 @@ struct FileHeader {
 
 FileHeader read_header(io::RestartReader& r, int expected_rank) {
   FileHeader h;
-  const std::string version = r.text("code_version");
+  h.version = r.text("code_version");
   const std::string flags = r.text("build_flags");
   const std::string modules = r.text("modules");
   if (modules != modules_line())
-    r.fail("written by a gcturb built with other modules (" + flags + ", version " + version +
+    r.fail("written by a gcturb built with other modules (" + flags + ", version " + h.version +
            "); this binary is built with " + config::build_flags +
-           ": continue with the binary that wrote it (make SETUP=... as then), or start this build from a "
-           "snapshot (start flag 2)");
+           ": continue with a binary built with the first flags, or start this build from a snapshot "
+           "(start flag 2)");
   r.value("rank", h.rank);
   r.value("ranks", h.ranks);
   r.value("set_id", h.set_id);
@@ -354,8 +355,8 @@ void Simulation::write_restart_files() {
   domain::throw_if_any_rank(problem, comm_);  // the old set is untouched; the temporaries go
   io::commit_restart_set(*w, comm_);
   log_->info("wrote restart files " + io::restart_file_name(dir, base, 0) +
-             (ranks_ > 1 ? " .. ." + std::to_string(ranks_ - 1) : std::string()) + " at step " +
-             std::to_string(step_) + ", t = " + fmt(time_) + " (the previous set is now *.bak)");
+             (ranks_ > 1 ? " to ." + std::to_string(ranks_ - 1) : std::string()) + " at step " +
+             std::to_string(step_) + ", t = " + fmt(time_) + " (a previous set is now *.bak)");
 }
 
 // Rank 0 renames the snapshots numbered snapshot_number_ and up; every rank learns of a failure.
@@ -462,15 +463,16 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
       std::vector<std::uint32_t> sizes;
       r.array("particles.field_sizes", sizes);
       if (sizes != field_sizes(sim->particles_))
-        r.fail("its particles have other fields than this gcturb's (written by version " + std::string(config::version) +
-               "?); start from a snapshot instead (start flag 2)");
+        r.fail("its particles have other fields than those of this gcturb (version " + std::string(config::version) +
+               "; the file's: " + headers[i].version + "); start from a snapshot instead (start flag 2)");
       int k = 0;
       sim->particles_.for_each_field([&](auto& v) {
         std::remove_reference_t<decltype(v)> part;
         const std::string field = "particles." + std::to_string(k++);
         r.array(field, part);
-        if (part.size() != count) r.fail("record '" + field + "' holds " + std::to_string(part.size()) + " particles, not " +
-                                         std::to_string(count));
+        if (part.size() != count)
+          r.fail("record '" + field + "' holds " + std::to_string(part.size()) + " particles, not " +
+                 std::to_string(count));
         v.insert(v.end(), part.begin(), part.end());
       });
     }
@@ -499,9 +501,9 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
         ++sim->statistics_count_;
   }
   sim->move_aside_later_snapshots();
-  sim->start_notes_.insert(sim->start_notes_.begin(), "restart from " + name(0) + (files > 1 ? " .. ." + std::to_string(files - 1) : std::string()) +
-                                                          " (step " + std::to_string(sim->step_) + ", t = " +
-                                                          fmt(sim->time_) + ")");
+  const std::string set = name(0) + (files > 1 ? " to ." + std::to_string(files - 1) : std::string());
+  sim->start_notes_.insert(sim->start_notes_.begin(), "restart from " + set + " (step " + std::to_string(sim->step_) +
+                                                          ", t = " + fmt(sim->time_) + ")");
   return sim;
 }
 
@@ -520,7 +522,8 @@ std::unique_ptr<Simulation> Simulation::from_snapshot(params::ParameterSet param
   std::snprintf(suffix, sizeof suffix, "_%03d", number);
   const std::string path = dir + "/" + base + suffix;
   ParticleStore particles;
-  const io::IcInfo snap = io::read_initial_conditions(path, static_cast<int>(params.integer("SnapFormat")), particles, comm);
+  const int format = static_cast<int>(params.integer("SnapFormat"));
+  const io::IcInfo snap = io::read_initial_conditions(path, format, particles, comm);
   const double t = snap.time;
   if (t > params.real("TimeMax"))
     throw Error(path + ": the snapshot's time " + fmt(t) + " is past TimeMax " + fmt(params.real("TimeMax")) +

@@ -377,10 +377,10 @@ void Simulation::run() {
     // TimeLimitCPU: Gadget-2 stops at 85% of it so that restart files can still be written.
     double elapsed = now - wall_start_;
     MPI_Bcast(&elapsed, 1, MPI_DOUBLE, 0, comm_);
-    if (elapsed > 0.85 * time_limit) {
+    if (elapsed > 0.85 * time_limit && time_ < t_max) {
       log_->info("stopping at t = " + fmt(time_) + ": 85% of TimeLimitCPU (" + fmt(time_limit) +
                  " s) used; continue with start flag 1");
-      if (time_ < t_max) write_restart_files();  // else the end of the run writes them
+      write_restart_files();
       // Gadget-2's ResubmitOn: the restart files are in place, so the job may follow itself.
       if (params_.integer("ResubmitOn") != 0 && rank_ == 0) {
         log_->info("ResubmitOn: running " + params_.string("ResubmitCommand"));
@@ -394,10 +394,11 @@ void Simulation::run() {
       elapsed_at_last_restart_ = elapsed;
     }
   }
-  if (time_ >= t_max) write_restart_files();  // Gadget-2 too: the run may go on past TimeMax
-  if (time_ >= t_max)
+  if (time_ >= t_max) {
+    write_restart_files();  // Gadget-2 too: a restart may go on past TimeMax
     log_->info("reached TimeMax " + fmt(t_max) + " after " + std::to_string(step_) + " steps in " +
                format_duration(MPI_Wtime() - wall_start_));
+  }
 }
 
 }  // namespace gcturb
