@@ -266,45 +266,13 @@ void Simulation::restore(const RunState& s) {
 
 namespace {
 
-void write_run_state(io::RestartWriter& w, const RunState& s) {
-  w.value("state.time", s.time);
-  w.value("state.step", static_cast<std::int64_t>(s.step));
-  w.value("state.fixed_index", s.fixed_index);
-  w.value("state.next_output", s.next_output);
-  w.value("state.next_output_time", s.next_output_time);
-  w.value("state.snapshot_number", static_cast<std::int32_t>(s.snapshot_number));
-  w.value("state.statistics_count", s.statistics_count);
-  w.value("state.have_old_acceleration", static_cast<std::uint8_t>(s.have_old_acceleration));
-  w.value("state.injected_outflow", s.injected_outflow);
-  w.value("state.injected_turbulence", s.injected_turbulence);
-  w.value("state.forces_since_decomposition", static_cast<std::int64_t>(s.forces_since_decomposition));
-  w.value("state.forces_total", static_cast<std::int64_t>(s.forces_total));
-  w.value("state.timers", s.timers);
+void write_run_state(io::RestartWriter& w, RunState s) {
+  s.for_each_member([&](const char* name, const auto& v) { w.value(std::string("state.") + name, v); });
 }
 
 RunState read_run_state(io::RestartReader& r) {
   RunState s;
-  std::int64_t step = 0, since = 0, total = 0;
-  std::int32_t snapshot = 0;
-  std::uint8_t old_acc = 0;
-  r.value("state.time", s.time);
-  r.value("state.step", step);
-  r.value("state.fixed_index", s.fixed_index);
-  r.value("state.next_output", s.next_output);
-  r.value("state.next_output_time", s.next_output_time);
-  r.value("state.snapshot_number", snapshot);
-  r.value("state.statistics_count", s.statistics_count);
-  r.value("state.have_old_acceleration", old_acc);
-  r.value("state.injected_outflow", s.injected_outflow);
-  r.value("state.injected_turbulence", s.injected_turbulence);
-  r.value("state.forces_since_decomposition", since);
-  r.value("state.forces_total", total);
-  r.value("state.timers", s.timers);
-  s.step = static_cast<long>(step);
-  s.snapshot_number = snapshot;
-  s.have_old_acceleration = old_acc != 0;
-  s.forces_since_decomposition = since;
-  s.forces_total = total;
+  s.for_each_member([&](const char* name, auto& v) { r.value(std::string("state.") + name, v); });
   return s;
 }
 

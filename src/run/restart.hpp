@@ -31,6 +31,17 @@ struct RunState {
   double injected_outflow = 0, injected_turbulence = 0;  // cumulative, all ranks
   long long forces_since_decomposition = 0, forces_total = 0;
   StepTimers timers;                // cumulative over every job of the run (cpu.txt)
+
+  // Every member with its record name, in file order: a new member is added here too.
+  template <class F>
+  void for_each_member(F&& f) {
+    f("time", time); f("step", step); f("fixed_index", fixed_index); f("next_output", next_output);
+    f("next_output_time", next_output_time); f("snapshot_number", snapshot_number);
+    f("statistics_count", statistics_count); f("have_old_acceleration", have_old_acceleration);
+    f("injected_outflow", injected_outflow); f("injected_turbulence", injected_turbulence);
+    f("forces_since_decomposition", forces_since_decomposition); f("forces_total", forces_total);
+    f("timers", timers);
+  }
 };
 
 // The keys a restart may change (Gadget-2 begrun.c copies these from the new parameter
