@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "integrate/timestep.hpp"
+#include "io/restart_file.hpp"
 #include "turbulence/driving_config.hpp"
 
 namespace gcturb::turbulence {
@@ -75,7 +76,7 @@ CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& uni
 
 double CubeKicks::drive(ParticleStore& particles, long step, double time, MPI_Comm comm, RunLog& info) {
   if (!log_) {
-    log_ = std::make_unique<TurbulenceLog>(log_path_, info.writes(), false);
+    log_ = std::make_unique<TurbulenceLog>(log_path_, info.writes(), info.appends());
     info.info(description_);
   }
   const std::int64_t tick = time_line_.tick(time);
@@ -90,6 +91,24 @@ double CubeKicks::drive(ParticleStore& particles, long step, double time, MPI_Co
   log_->record(time, rec);
   if (!rec.warning.empty()) info.info("warning: " + rec.warning);
   return rec.energy_injected;
+}
+
+
+// The cadence is the whole state: the sign and the random draws follow from the injection
+// index (cube_kicks.hpp, "Restarts"). Identical on every rank, so any rank's file restores it.
+void CubeKicks::save(io::RestartWriter& w) const {
+  const CadenceState& s = cadence_.state();
+  w.value("driver.injections_done", s.injections_done);
+  w.value("driver.next_step", s.next_step);
+  w.value("driver.next_tick", s.next_tick);
+}
+
+void CubeKicks::load(io::RestartReader& r) {
+  CadenceState s;
+  r.value("driver.injections_done", s.injections_done);
+  r.value("driver.next_step", s.next_step);
+  r.value("driver.next_tick", s.next_tick);
+  cadence_.restore(s);
 }
 
 }  // namespace gcturb::turbulence

@@ -35,6 +35,11 @@
 #include "turbulence/kick_injector.hpp"
 #include "turbulence/turbulence_log.hpp"
 
+namespace gcturb::io {
+class RestartWriter;
+class RestartReader;
+}  // namespace gcturb::io
+
 namespace gcturb::turbulence {
 
 class CubeKicks {
@@ -64,6 +69,8 @@ class CubeKicks {
 
   const CadenceState& state() const { return cadence_.state(); }
   void restore(const CadenceState& s) { cadence_.restore(s); }
+  void save(io::RestartWriter& w) const;  // the restart files' driver records
+  void load(io::RestartReader& r);
   const KickInjector& injector() const { return injector_; }
 
   // The integer time line: tick = round((time - begin + slack) / tick_duration). The slack

@@ -5,9 +5,12 @@
 //   static D from_params(const ParameterSet&, const Units&, MPI_Comm);
 //   double drive(ParticleStore&, long step, double time, MPI_Comm, RunLog&);
 //       after the closing kick of each step: injects if due; the energy added, all ranks
+//   void save(io::RestartWriter&) const;        its state into the restart files (cadence
+//   void load(io::RestartReader&);              counters; sign and random stream follow from them)
 // Outflow interface (filled by turbulence::NscOutflow, OUTFLOW=1):
 //   static O from_params(const ParameterSet&, const Units&);
 //   double apply(ParticleStore&, const Units&) const;   the kinetic energy it added
+//   void save(io::RestartWriter&) const;  void load(io::RestartReader&);   as the driver
 #pragma once
 
 #include <mpi.h>
@@ -17,6 +20,11 @@
 #include "core/run_log.hpp"
 #include "core/units.hpp"
 
+namespace gcturb::io {
+class RestartWriter;
+class RestartReader;
+}  // namespace gcturb::io
+
 namespace gcturb::turbulence {
 
 struct NoDriving {
@@ -24,6 +32,8 @@ struct NoDriving {
   static constexpr const char* name = "none";
   static NoDriving from_params(const params::ParameterSet&, const Units&, MPI_Comm) { return {}; }
   double drive(ParticleStore&, long, double, MPI_Comm, RunLog&) { return 0.0; }
+  void save(io::RestartWriter&) const {}
+  void load(io::RestartReader&) {}
 };
 
 struct NoOutflow {
@@ -31,6 +41,8 @@ struct NoOutflow {
   static constexpr const char* name = "none";
   static NoOutflow from_params(const params::ParameterSet&, const Units&) { return {}; }
   double apply(ParticleStore&, const Units&) const { return 0.0; }
+  void save(io::RestartWriter&) const {}
+  void load(io::RestartReader&) {}
 };
 
 }  // namespace gcturb::turbulence

@@ -34,8 +34,9 @@ struct StepTimers {
 
 class RunLog {
  public:
-  // Opens the four files on rank 0 (truncating: a fresh start), nothing elsewhere.
-  RunLog(const params::ParameterSet& p, int rank, int ranks);
+  // Opens the four files on rank 0 (truncating: a fresh start; appending to them: a
+  // restart, as Gadget-2 does), nothing elsewhere.
+  RunLog(const params::ParameterSet& p, int rank, int ranks, bool append = false);
   ~RunLog();
   RunLog(const RunLog&) = delete;
   RunLog& operator=(const RunLog&) = delete;
@@ -51,8 +52,10 @@ class RunLog {
   void progress(long step, double time, double dt, double wall_per_step, double eta_seconds,
                 const std::string& extra);
   bool writes() const { return rank_ == 0; }
+  bool appends() const { return append_; }  // a restarted run continues the files
 
  private:
+  bool append_ = false;
   int rank_, ranks_;
   std::FILE *info_ = nullptr, *energy_ = nullptr, *timings_ = nullptr, *cpu_ = nullptr;
 };

@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -46,7 +47,7 @@ std::string fmt(double x) {
 
 }  // namespace
 
-Simulation::Simulation(params::ParameterSet params, MPI_Comm comm)
+Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
     : params_(std::move(params)),
       units_(Units::from_params(params_)),
       comm_(comm),
@@ -55,7 +56,8 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm)
       outflow_(config::Outflow::from_params(params_, units_)),
       driver_(config::Driver::from_params(params_, units_, comm)),
       timestep_(integrate::Timestep::from_params(params_)),
-      outputs_(integrate::OutputSchedule::from_params(params_)) {
+      outputs_(integrate::OutputSchedule::from_params(params_)),
+      start_(start) {
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &ranks_);
   for (int t = 0; t < kNumTypes; ++t) {
@@ -74,6 +76,7 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm)
   statistics_every_ = params_.real("TimeBetStatistics");
   if (statistics_every_ < 0)
     throw Error(params_.where("TimeBetStatistics") + ": TimeBetStatistics: must not be negative");
+  if (start_ != Start::InitialConditions) return;  // from_restart() / from_snapshot() go on
 
   const io::IcInfo ic = io::read_initial_conditions(params_.string("InitCondFile"),
                                                     static_cast<int>(params_.integer("ICFormat")), particles_, comm_);
@@ -82,7 +85,7 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm)
   mass_table_ = ic.mass_table;
   if (total_particles_ == 0) throw Error(params_.string("InitCondFile") + ": the ICs hold no particles");
 
-  hydro_.total_gas = ic.total[kGasType];
+  count_gas();
   // Adaptive steps divide by the softening: a present type with zero softening would give
   // dt = 0 at the first step, so say it now. Without self-gravity the gas's step is the
   // Courant step (Gadget-2's NOGRAVITY): the softening criterion applies to gas only when
@@ -106,6 +109,11 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm)
   if (std::abs(ic.time - time_) > 1e-12 * std::max(1.0, std::abs(time_)) && rank_ == 0 && ic.time != 0)
     std::printf("note: the ICs' header time %.10g differs from TimeBegin %.10g; the run starts at TimeBegin\n",
                 ic.time, time_);
+}
+
+void Simulation::count_gas() {
+  auto local = static_cast<std::uint64_t>(std::count(particles_.type.begin(), particles_.type.end(), kGasType));
+  MPI_Allreduce(&local, &hydro_.total_gas, 1, MPI_UINT64_T, MPI_SUM, comm_);
 }
 
 void Simulation::decompose() {
@@ -325,8 +333,9 @@ void Simulation::run() {
     params_.write_used_values((out / "parameters-usedvalues").string());
   }
   MPI_Barrier(comm_);
-  log_ = std::make_unique<RunLog>(params_, rank_, ranks_);
+  log_ = std::make_unique<RunLog>(params_, rank_, ranks_, start_ != Start::InitialConditions);
   log_->info(std::string("gcturb ") + config::version + ", " + config::build_flags);
+  for (const std::string& note : start_notes_) log_->info(note);
   log_->info("running on " + std::to_string(ranks_) + " MPI ranks, " + std::to_string(total_particles_) +
              " particles");
   log_->info(timestep_.describe());
@@ -337,20 +346,24 @@ void Simulation::run() {
                                    fmt(params_.real("ErrTolTheta")) + ", quadrupoles)"
                              : "self-gravity by direct summation (GravitySolver direct)");
 
-  forces_since_decomposition_ = std::numeric_limits<long long>::max();  // decompose first
-  compute_forces();
-  write_statistics_if_due(true);
-  write_outputs_due(timestep_.fixed() ? timestep_.fixed_step() : timestep_.max_step());
+  if (start_ == Start::RestartFiles) {
+    // The restart files hold the forces of the current positions: the loop goes straight on.
+    log_->info("continuing from the restart files at step " + std::to_string(step_) + ", t = " + fmt(time_));
+  } else {
+    forces_since_decomposition_ = std::numeric_limits<long long>::max();  // decompose first
+    compute_forces();
+    write_statistics_if_due(true);
+    write_outputs_due(timestep_.fixed() ? timestep_.fixed_step() : timestep_.max_step());
+  }
 
   const double t_max = timestep_.time_max();
   const double time_limit = params_.real("TimeLimitCPU");
   double wall_last = MPI_Wtime(), wall_recent = 0;
-  std::int64_t fixed_index = 0;
   while (time_ < t_max) {
     const double step_wall_start = MPI_Wtime();
     double t_next;
     if (timestep_.fixed()) {
-      t_next = timestep_.fixed_time(fixed_index + 1);
+      t_next = timestep_.fixed_time(fixed_index_ + 1);
     } else {
       // Shorten the step to end exactly on the next output time or TimeMax.
       double dt = adaptive_step();
@@ -383,12 +396,12 @@ void Simulation::run() {
       ScopedTimer timer(timers_.sources);
       injected_turbulence_ += driver_.drive(particles_, step_, time_, comm_, *log_);
     }
-    ++fixed_index;
+    ++fixed_index_;
 
     write_statistics_if_due(time_ >= t_max);
     write_outputs_due(dt);
     const double now = MPI_Wtime();
-    timers_.total = now - wall_start_;
+    timers_.total = wall_earlier_jobs_ + (now - wall_start_);
     const double wall_step = now - step_wall_start;
     wall_recent = step_ == 1 ? wall_step : 0.9 * wall_recent + 0.1 * wall_step;
     log_->timings(step_, time_, dt, static_cast<long long>(total_particles_), forces_total_, 1.0);
@@ -400,15 +413,28 @@ void Simulation::run() {
     // TimeLimitCPU: Gadget-2 stops at 85% of it so that restart files can still be written.
     double elapsed = now - wall_start_;
     MPI_Bcast(&elapsed, 1, MPI_DOUBLE, 0, comm_);
-    if (elapsed > 0.85 * time_limit) {
+    if (elapsed > 0.85 * time_limit && time_ < t_max) {
       log_->info("stopping at t = " + fmt(time_) + ": 85% of TimeLimitCPU (" + fmt(time_limit) +
-                 " s) used (restart files, to continue from here, arrive with the restart issue)");
+                 " s) used; continue with start flag 1");
+      write_restart_files();
+      // Gadget-2's ResubmitOn: the restart files are in place, so the job may follow itself.
+      if (params_.integer("ResubmitOn") != 0 && rank_ == 0) {
+        log_->info("ResubmitOn: running " + params_.string("ResubmitCommand"));
+        if (std::system(params_.string("ResubmitCommand").c_str()) != 0)
+          log_->info("warning: ResubmitCommand did not exit with status 0");
+      }
       break;
     }
+    if (time_ < t_max && elapsed - elapsed_at_last_restart_ >= params_.real("CpuTimeBetRestartFile")) {
+      write_restart_files();
+      elapsed_at_last_restart_ = elapsed;
+    }
   }
-  if (time_ >= t_max)
+  if (time_ >= t_max) {
+    write_restart_files();  // Gadget-2 too: a restart may go on past TimeMax
     log_->info("reached TimeMax " + fmt(t_max) + " after " + std::to_string(step_) + " steps in " +
                format_duration(MPI_Wtime() - wall_start_));
+  }
 }
 
 }  // namespace gcturb
