@@ -79,18 +79,24 @@ MODULE_DEFINES := $(foreach f,POTENTIAL FRAME EOS KERNEL,-DGCTURB_$(f)=$(call co
   -DGCTURB_SETUP_NAME='"$(SETUP)"' -DGCTURB_BUILD_FLAGS='"$(FLAG_LINE)"'
 # -fno-math-errno: a loop calling sqrt vectorises only if sqrt need not set errno (gravity pair
 # loops); nothing in gcturb reads errno after a math call.
-CXXFLAGS := -std=c++20 $(OPT) -fno-math-errno -DOMPI_SKIP_MPICXX -DMPICH_SKIP_MPICXX -Wall -Wextra -Wpedantic -Wshadow -Werror=return-type \
-  -I. -Isrc -I$(BUILD)/generated $(HDF5_CFLAGS) $(MODULE_DEFINES) -MMD -MP
 # OpenMP: threads within a rank (the gravity tree walk runs over target groups in parallel).
-CXXFLAGS += -fopenmp
+COMMON_CXXFLAGS := -std=c++20 $(OPT) -fno-math-errno -DOMPI_SKIP_MPICXX -DMPICH_SKIP_MPICXX -Wall -Wextra -Wpedantic \
+  -Wshadow -Werror=return-type -fopenmp -I. -Isrc $(HDF5_CFLAGS) -MMD -MP
+CXXFLAGS := $(COMMON_CXXFLAGS) -I$(BUILD)/generated $(MODULE_DEFINES)
 LDFLAGS += -fopenmp
 LDLIBS := $(HDF5_LIBS) -lfftw3 -lpthread -lm
 ifeq ($(DEBUG),1)
 LDFLAGS += -fsanitize=address,undefined
 endif
 
+# Only the sources that see the module flags (config.hpp, a GCTURB_* macro or a generated
+# header, directly or through headers) are compiled per setup; every other engine source is
+# compiled once into $(COMMON) and shared by all setups, since the flags cannot change it.
+COMMON := build/common$(if $(filter 1,$(DEBUG)),-debug)
 ENGINE_SRC := $(filter-out src/main.cpp,$(wildcard src/*.cpp src/*/*.cpp potentials/*.cpp turbulence/*.cpp))
-ENGINE_OBJ := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(ENGINE_SRC))
+SETUP_SRC := $(filter $(shell sh scripts/config_dependents.sh src potentials turbulence),$(ENGINE_SRC))
+COMMON_SRC := $(filter-out $(SETUP_SRC),$(ENGINE_SRC))
+ENGINE_OBJ := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(SETUP_SRC)) $(patsubst %.cpp,$(COMMON)/obj/%.o,$(COMMON_SRC))
 UNIT_SRC := $(filter-out tests/unit/gtest_mpi_main.cpp,$(wildcard tests/unit/*.cpp))
 UNIT_BIN := $(patsubst tests/unit/%.cpp,$(BUILD)/tests/%,$(UNIT_SRC))
 
@@ -122,6 +128,14 @@ $(BUILD)/obj/%.o: %.cpp $(BUILD)/flags.txt | $(BUILD)/generated/setups.inc $(BUI
 	@mkdir -p $(@D)
 	@echo "CXX $<"
 	$(Q)$(CXX) $(CXXFLAGS) -c $< -o $@
+
+$(COMMON)/flags.txt: FORCE
+	@mkdir -p $(@D)
+	@echo 'OPT=$(OPT)' | cmp -s - $@ || echo 'OPT=$(OPT)' > $@
+$(COMMON)/obj/%.o: %.cpp $(COMMON)/flags.txt
+	@mkdir -p $(@D)
+	@echo "CXX $<"
+	$(Q)$(CXX) $(COMMON_CXXFLAGS) -c $< -o $@
 
 $(BUILD)/libgcturb.a: $(ENGINE_OBJ)
 	@rm -f $@
