@@ -70,3 +70,14 @@ def run_gcturb(param_file, ranks=1, setup="generic", args=(), timeout=900, check
     if check and proc.returncode != 0:
         raise AssertionError(f"gcturb failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
     return proc
+
+
+def read_parameters(path):
+    """The keys and values of a parameter file (e.g. a paramfiles/examples file, for a test to
+    run it with a few keys changed), as strings, comments dropped."""
+    values = {}
+    for line in Path(path).read_text().splitlines():
+        words = line.split("%", 1)[0].split()
+        if words:
+            values[words[0]] = " ".join(words[1:])
+    return values
