@@ -19,6 +19,7 @@ issue 4 (acceptance 2-4), in code units with G = 1 where gravity matters:
 Lattices need no random numbers; --seed (where given) jitters them reproducibly.
 """
 import argparse
+import functools
 import math
 import sys
 from pathlib import Path
@@ -67,6 +68,7 @@ def jitter(pos, amplitude, seed):
 
 # --- Sedov-Taylor ----------------------------------------------------------------------------
 
+@functools.lru_cache(maxsize=4)
 def sedov_profiles(gamma=GAMMA, n_steps=4000, lam_min=1e-3):
     """The self-similar blast (Sedov 1959) in units of the shock: lambda = r/R, and
     rho/rho_0 = D, v / Rdot = U, p / (rho_0 Rdot^2) = P, integrated with RK4 from the strong
@@ -104,6 +106,7 @@ def sedov_profiles(gamma=GAMMA, n_steps=4000, lam_min=1e-3):
     return np.exp(s), out[:, 0], out[:, 1], out[:, 2]
 
 
+@functools.lru_cache(maxsize=4)
 def sedov_xi(gamma=GAMMA):
     """xi of R = xi (E t^2/rho)^(1/5): the blast energy E = 4 pi rho Rdot^2 R^3 I with
     I = int_0^1 lambda^2 (D U^2/2 + P/(g-1)) dlambda and Rdot^2 R^3 = (4/25) R^5/t^2, so
@@ -168,6 +171,40 @@ def shock_radius(pos, density, mass, centre=(0.5, 0.5, 0.5), box=1.0, width=None
         if curvature < 0:
             radius = r[k] + 0.5 * width * (y0 - y2) / curvature
     return radius, rho[k]
+
+
+def sedov_density(r, t, energy=1.0, rho=1.0, gamma=GAMMA):
+    """The exact density at radii r and time t (rho outside the shock)."""
+    lam, d, _, _ = sedov_profiles(gamma)
+    x = np.asarray(r, dtype=float) / sedov_radius(t, energy, rho, gamma)
+    return rho * np.where(x < 1.0, np.interp(x, lam[::-1], d[::-1]), 1.0)
+
+
+def smoothed_density(s, r, rho, h):
+    """The cubic-spline kernel estimate of a spherically symmetric density rho(r) (given on
+    the fine, increasing grid r) at radius s: int rho(|x|) W(|x - s e|, h) d^3x, which with
+    d = |x - s e| as variable is (2 pi/s) int r rho(r) [Q(r + s) - Q(|r - s|)] dr,
+    Q(d) = int_0^d W(x) x dx = (8/(pi h)) q(d/h), q(u) = int_0^min(u,1) w(v) v dv."""
+    v = np.linspace(0.0, 1.0, 2001)
+    q = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] * cubic_spline(v[1:]) + v[:-1] * cubic_spline(v[:-1])) * np.diff(v))])
+    Q = lambda d: np.interp(d / h, v, q) / h  # cubic_spline() holds the 8/pi
+    return 2.0 * math.pi / s * np.trapz(r * rho * (Q(r + s) - Q(np.abs(r - s))), r)
+
+
+def smoothed_sedov_peak(t, h, energy=1.0, rho=1.0, gamma=GAMMA):
+    """Where the exact density, smoothed with the kernel of support h as an SPH density
+    estimate smooths it, peaks. Most of the swept-up mass sits in a shell a few percent of R
+    thick behind the shock, so the smoothed profile peaks inside R, by a part of h: the bias
+    that a density-peak shock radius has for a kernel estimate at resolution h/R, whatever the
+    solver. Returns (radius, peak density)."""
+    R = sedov_radius(t, energy, rho, gamma)
+    best = (0.0, 0.0)
+    for s in np.linspace(max(R - 1.2 * h, 0.5 * h), R + 0.2 * h, 141):
+        r = np.linspace(max(s - h, 0.0), s + h, 4001)
+        value = smoothed_density(s, r, sedov_density(r, t, energy, rho, gamma), h)
+        if value > best[1]:
+            best = (float(s), float(value))
+    return best
 
 
 # --- Evrard ---------------------------------------------------------------------------------

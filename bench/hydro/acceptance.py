@@ -1,0 +1,92 @@
+#!/usr/bin/env python3
+"""The acceptance-size runs of issue 4, items 2-4, too long for make test; each runs the
+problem of its test module (tests/physics/test_{sedov,evrard,external_pressure}.py) at full
+size through the program and prints its numbers and PASS/FAIL against the issue's criterion:
+
+  sedov     64^3 particles (--n), 2 ranks: shock radius (density peak) within 3% of
+            R(t) = 1.1517 (E t^2/rho)^(1/5) at t = 0.01, 0.03, 0.05; with the solver's own
+            offset from the kernel-smoothed exact solution beside it.
+  evrard    2e4 particles (--n), tree gravity, 2 ranks, to t = 3: total energy within 1%;
+            the energy plot (bench/hydro/plot_energy.py) as evrard_energy.png in --dir.
+  pressure  uniform isothermal sphere, 2e4 particles (--n): R90 within 2% for 10
+            sound-crossing times with P_ext = P; expanding with 0, contracting with 10 P.
+
+    /usr/bin/python3 bench/hydro/acceptance.py sedov|evrard|pressure [--n N] [--dir DIR] [--ranks 2]
+
+Needs the builds: hydro (sedov), generic (evrard), isothermal_pext (pressure).
+"""
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent.parent
+for p in (ROOT, ROOT / "tests", ROOT / "tests/physics", ROOT / "bench/hydro"):
+    sys.path.insert(0, str(p))
+
+
+def sedov(d, n, ranks):
+    import test_sedov as t
+
+    results, energy, _ = t.run_sedov(d, n or 64, ranks=ranks)
+    print(f"Sedov {n or 64}^3, {ranks} ranks\n" + t.report(results, energy))
+    ok = all(abs(r["error"]) < t.TOLERANCE for r in results)
+    print(f"shock radius within {t.TOLERANCE:.0%} of R(t): {'PASS' if ok else 'FAIL'}; "
+          f"solver offset from the smoothed exact peak within {t.TOLERANCE:.0%}: "
+          f"{'PASS' if all(abs(r['solver_error']) < t.TOLERANCE for r in results) else 'FAIL'}")
+    return ok
+
+
+def evrard(d, n, ranks):
+    import test_evrard as t
+    import plot_energy
+
+    energy, _ = t.run_evrard(d, n or 20000, t_max=3.0, ranks=ranks, solver="tree")
+    text, change = t.summary(energy)
+    png = d / "evrard_energy.png"
+    plot_energy.plot(d / "out/energy.txt", png, title=f"Evrard collapse, {n or 20000} particles")
+    ok = change < t.TOLERANCE
+    print(f"Evrard, {n or 20000} particles, tree, {ranks} ranks: {text}\nplot: {png}\n"
+          f"energy within {t.TOLERANCE:.0%}: {'PASS' if ok else 'FAIL'}")
+    return ok
+
+
+def pressure(d, n, ranks):
+    import test_external_pressure as t
+
+    n = n or 20000
+    ok = True
+    for ratio, crossings in ((1.0, t.CROSSINGS), (0.0, t.SHORT), (10.0, t.SHORT)):
+        sub = d / f"pext_{ratio:g}"
+        sub.mkdir()
+        radii, _ = t.run_sphere(sub, n, ratio, crossings, ranks=ranks)
+        r0 = radii[0][1]
+        print(f"P_ext = {ratio:g} P, {n} particles: R90/R90(0) at t = {t.describe(radii)}")
+        if ratio == 1.0:
+            worst = max(abs(r / r0 - 1) for _, r in radii)
+            passed = worst < t.TOLERANCE
+            print(f"  largest change {worst:.2%}: {'PASS' if passed else 'FAIL'} (within {t.TOLERANCE:.0%})")
+        else:
+            end = [r for tt, r in radii if tt <= 1.0 + 1e-9][-1] / r0 - 1
+            passed = end > t.CHANGE if ratio == 0 else end < -t.CHANGE
+            print(f"  R90 change after one crossing time {end:+.2%}: {'PASS' if passed else 'FAIL'}")
+        ok &= passed
+    return ok
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("problem", choices=("sedov", "evrard", "pressure"))
+    ap.add_argument("--n", type=int, help="particles (sedov: per side)")
+    ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--dir", help="run directory, kept (default: a new temporary one, kept)")
+    a = ap.parse_args(argv)
+    d = Path(a.dir or tempfile.mkdtemp(prefix=f"acceptance_{a.problem}_"))
+    d.mkdir(parents=True, exist_ok=True)
+    print(f"run directory: {d}")
+    ok = {"sedov": sedov, "evrard": evrard, "pressure": pressure}[a.problem](d, a.n, a.ranks)
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
