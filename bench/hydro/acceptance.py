@@ -9,7 +9,8 @@ size through the program and prints its numbers and PASS/FAIL against the issue'
   evrard    2e4 particles (--n), tree gravity, 2 ranks, to t = 3: total energy within 1%;
             the energy plot (bench/hydro/plot_energy.py) as evrard_energy.png in --dir.
   pressure  uniform isothermal sphere, 2e4 particles (--n): R90 within 2% for 10
-            sound-crossing times with P_ext = P; expanding with 0, contracting with 10 P.
+            sound-crossing times with P_ext = P; expanding with 0, contracting with 10 P
+            (over the first quarter crossing time).
 
     /usr/bin/python3 bench/hydro/acceptance.py sedov|evrard|pressure [--n N] [--dir DIR] [--ranks 2]
 
@@ -59,17 +60,19 @@ def pressure(d, n, ranks):
     for ratio, crossings in ((1.0, t.CROSSINGS), (0.0, t.SHORT), (10.0, t.SHORT)):
         sub = d / f"pext_{ratio:g}"
         sub.mkdir()
-        radii, _ = t.run_sphere(sub, n, ratio, crossings, ranks=ranks)
+        radii, _ = t.run_sphere(sub, n, ratio, crossings, ranks=ranks, snapshot_every=0.5 if ratio == 1 else 0.0625)
         r0 = radii[0][1]
         print(f"P_ext = {ratio:g} P, {n} particles: R90/R90(0) at t = {t.describe(radii)}")
         if ratio == 1.0:
             worst = max(abs(r / r0 - 1) for _, r in radii)
             passed = worst < t.TOLERANCE
-            print(f"  largest change {worst:.2%}: {'PASS' if passed else 'FAIL'} (within {t.TOLERANCE:.0%})")
+            settled = [r for tt, r in radii if tt >= t.SETTLED - 1e-9]
+            print(f"  largest change {worst:.2%}: {'PASS' if passed else 'FAIL'} (within {t.TOLERANCE:.0%}); "
+                  f"after t = {t.SETTLED:g}: {max(abs(r / settled[0] - 1) for r in settled):.2%}")
         else:
-            end = [r for tt, r in radii if tt <= 1.0 + 1e-9][-1] / r0 - 1
+            end = radii[-1][1] / r0 - 1
             passed = end > t.CHANGE if ratio == 0 else end < -t.CHANGE
-            print(f"  R90 change after one crossing time {end:+.2%}: {'PASS' if passed else 'FAIL'}")
+            print(f"  R90 change by t = {t.SHORT:g}: {end:+.2%}: {'PASS' if passed else 'FAIL'}")
         ok &= passed
     return ok
 
