@@ -167,7 +167,7 @@ test-deps:
 
 # The setups the tests need besides generic are built one after the other, then every test
 # runs; the last line is "N passed, N failed".
-TEST_SETUPS := bar_orbits nsc_orbits hydro
+TEST_SETUPS := bar_orbits nsc_orbits hydro isothermal_pext
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 test: test-deps
 	@$(MAKE) --no-print-directory -j$(JOBS) SETUP=generic all unit-tests

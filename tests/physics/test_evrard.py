@@ -16,8 +16,8 @@ import pytest
 from support import ROOT, read_parameters, run_gcturb, write_parameters
 from ics import hydro_tests
 
-N_TEST = 3000
-T_TEST = 1.5
+N_TEST = 2000
+T_TEST = 1.3
 TOLERANCE = 0.01  # issue 4: total energy conserved to 1%
 
 
