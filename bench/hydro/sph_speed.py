@@ -3,7 +3,9 @@
 and forces) on the clumpy CMZ-like set of 1e5 gas particles (bench/hydro/cmz_set, the set of
 the gravity benchmarks: 100 clouds of 1000 particles, radius 4 pc, annulus 30-200 pc, scale
 height 30 pc), through the program: the hydro column of cpu.txt over STEPS fixed steps after
-the first (whose h solve starts from nothing), on 2 ranks x 1 thread and 1 rank x 2 threads.
+the first (whose h solve starts from nothing), on 2 ranks x 1 thread, 1 rank x 2 threads and
+1 rank x 1 thread. cpu.txt holds wall seconds: on a loaded machine they overstate the cost
+(the load average is printed with the table).
 
 Compared with the issue's numbers on this machine: the reference Gadget-2 fork 0.57 s per
 step on 2 cores, the target 5x less (0.114 s), SWIFT's Gadget-2 scheme 0.066 s.
@@ -92,7 +94,8 @@ def main(argv=None):
     workdir.mkdir(parents=True, exist_ok=True)
     try:
         n = write_ics(workdir, a.setup)
-        print(f"SPH step on the clumpy CMZ set, N = {n}, build {a.setup}, {a.steps} fixed steps (the first not timed)")
+        print(f"SPH step on the clumpy CMZ set, N = {n}, build {a.setup}, {a.steps} fixed steps (the first not timed); "
+              f"wall seconds from cpu.txt, load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
         print(f"{'layout':>18} {'s/step':>8} {'s/particle-step':>16} {'vs ref 0.57':>12} {'vs SWIFT':>9}")
         for ranks, threads in ((2, 1), (1, 2), (1, 1)):
             steps, per_step = run(workdir, a.setup, ranks, threads, a.steps)
