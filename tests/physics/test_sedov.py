@@ -77,6 +77,13 @@ def test_sedov_constant():
     assert hydro_tests.sedov_xi(1.4) == pytest.approx(1.03275, abs=2e-4)
 
 
+def test_kernel_smoothing_of_a_profile():
+    # the kernel estimate of uniform density is that density; of rho = r, r + h^2-order terms
+    r = np.linspace(0.3, 0.5, 2001)
+    assert hydro_tests.smoothed_density(0.4, r, np.ones_like(r), 0.1) == pytest.approx(1.0, rel=1e-9)
+    assert hydro_tests.smoothed_density(0.4, r, r, 0.1) == pytest.approx(0.4, rel=0.01)
+
+
 def test_blast_energy_deposit():
     ics = hydro_tests.sedov_ics(16, energy=1.0, u_background=0.0)
     assert np.sum(ics["mass"] * ics["u"]) == pytest.approx(1.0, rel=1e-12)
