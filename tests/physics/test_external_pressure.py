@@ -8,10 +8,10 @@ erg/cm^3 equals the code pressure.
 At a free surface the SPH density is underestimated (the kernel is half empty), so there
 P_i - P_ext < 0 and the outer layer, about h thick, is pushed inward until its SPH density
 reaches rho: the sphere settles within the first crossing time at a radius smaller by a part
-of h/R (R90 -2.5% to -3.3% at 8000 particles, h/R ~ 0.2; -1.4% at 20000), and then stays. make test checks
-that it stays (R90 within 2% of its value after one crossing time, up to 10 crossings); the
-issue's criterion, from the initial radius, needs h/R small and is checked at acceptance
-size by `bench/hydro/acceptance.py pressure`.
+of h/R (R90 -2.5% to -3.3% at 8000 particles, h/R ~ 0.2; -1.4% at 20000), and then stays.
+make test checks that it stays (R90 within 2% of its value after one crossing time, up to 10
+crossings); the issue's criterion, from the initial radius, needs h/R smaller and is checked
+at 20000 particles by `bench/hydro/acceptance.py pressure`.
 
 With P_ext = 10 P the sphere implodes and overshoots (rho ~ 30 at t ~ 0.5), then re-expands
 as a shell of rho ~ 10 (P = P_ext: force-free in the P - P_ext formulation, which gives an
