@@ -97,7 +97,7 @@ UNIT_BIN := $(patsubst tests/unit/%.cpp,$(BUILD)/tests/%,$(UNIT_SRC))
 .SECONDARY:
 
 .PHONY: all deps test test-deps docs clean demo bench bench-bins bench-turbulence
-all: $(BUILD)/gcturb $(BUILD)/gcturb-cubes
+all: $(BUILD)/gcturb $(BUILD)/gcturb-cubes $(BUILD)/gcturb-ics
 
 # The flags stamp: rewritten only when the flags change, and every object depends on it,
 # so a build never reuses objects compiled with other flags.
@@ -134,6 +134,11 @@ $(BUILD)/gcturb: $(BUILD)/obj/src/main.o $(BUILD)/libgcturb.a
 
 # Tools: one program per turbulence/tools/*.cpp (not part of the engine library's glob).
 $(BUILD)/gcturb-cubes: $(BUILD)/obj/turbulence/tools/gcturb_cubes.o $(BUILD)/libgcturb.a
+	@echo "LD $@"
+	$(Q)$(CXX) $(LDFLAGS) $^ $(LDLIBS) -o $@
+
+# The scenes' initial conditions (ics/gcturb_ics.cpp; `gcturb-ics cmz|ring|cnd --help`).
+$(BUILD)/gcturb-ics: $(BUILD)/obj/ics/gcturb_ics.o $(BUILD)/libgcturb.a
 	@echo "LD $@"
 	$(Q)$(CXX) $(LDFLAGS) $^ $(LDLIBS) -o $@
 
@@ -184,5 +189,5 @@ demo:
 clean:
 	rm -rf build
 
--include $(ENGINE_OBJ:.o=.d) $(BUILD)/obj/src/main.d $(BUILD)/obj/turbulence/tools/gcturb_cubes.d \
+-include $(ENGINE_OBJ:.o=.d) $(BUILD)/obj/src/main.d $(BUILD)/obj/turbulence/tools/gcturb_cubes.d $(BUILD)/obj/ics/gcturb_ics.d \
   $(BENCH_SRC:%.cpp=$(BUILD)/obj/%.d) $(UNIT_SRC:tests/unit/%.cpp=$(BUILD)/obj/tests/unit/%.d)
