@@ -1,0 +1,205 @@
+#!/usr/bin/env python3
+"""Writes the parameter files of the thesis runs (paramfiles/{cmz,ring,cnd}/*.param) and their
+`quick` siblings from one table, so that the 16 runs share every value they share and each
+value is written (with its thesis reference) once. Run it after editing this table:
+
+    /usr/bin/python3 paramfiles/make_paramfiles.py
+
+Code units everywhere: pc, Msun, km/s (time unit pc/(km/s) = 0.9778 Myr), the units of
+gcturb-ics. Each file says how to make its ICs and how to run it.
+"""
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+PC_CM, MSUN_G, KMS_CMS, YR_S = 3.0856775814913673e18, 1.98841e33, 1e5, 3.15576e7
+TIME_UNIT_YR = PC_CM / KMS_CMS / YR_S  # 9.7779e5 yr
+
+
+def yr(t):
+    """Years -> code time, written with 7 significant digits."""
+    return float(f"{t / TIME_UNIT_YR:.7g}")
+
+
+# --- values shared by all scenes -----------------------------------------------------------------
+COMMON = [
+    ("ICFormat", 3, "HDF5 ICs from gcturb-ics"),
+    ("SnapFormat", 3, "HDF5 snapshots (Gadget-2 layout; yt reads them)"),
+    ("TimeBegin", 0.0, ""),
+    ("UnitLength_in_cm", PC_CM, "1 pc"),
+    ("UnitMass_in_g", MSUN_G, "1 Msun"),
+    ("UnitVelocity_in_cm_per_s", KMS_CMS, "1 km/s (time unit 0.9778 Myr)"),
+    ("GravityConstantInternal", 0, "G from the units"),
+    ("MeanMolecularWeight", 2.0, "molecular hydrogen (the ICs' --mean-molecular-weight)"),
+    ("DesNumNgb", 64, "thesis §2.2.1: Gadget-2's default 64"),
+    ("MaxNumNgbDeviation", 2, "thesis §2.2.1: +-2"),
+    ("ArtBulkViscConst", 0.75, "thesis §2.2.1: alpha_MB = 0.75"),
+    ("SofteningGas", 0.001, "pc; thesis §2.2/§2.5: softening = minimum smoothing length = 0.001 pc"),
+    ("MinGasHsmlFractional", 0.3571429, "h_min = this x 2.8 SofteningGas = 0.001 pc (thesis §2.2)"),
+    ("ErrTolForceAcc", 0.005, "Gadget-2's default"),
+    ("TypeOfOpeningCriterion", 1, "Gadget-2's relative criterion"),
+]
+
+BAR = [
+    ("BarAlpha", 0.25, "thesis §2.2.3"),
+    ("BarB20", 0.3, "thesis §2.2.3"),
+    ("BarB22", 0.1, "thesis §2.2.3"),
+    ("BarRho0", 40, "Msun/pc^3, thesis §2.2.3"),
+    ("BarR0", 100, "pc, thesis §2.2.3"),
+    ("BarCoreRadius", 0.05, "pc, the thesis code's"),
+    ("BarBlackHoleMass", 4e6, "Msun, Sgr A* (thesis §4.2.1; in the thesis code's CMZ runs)"),
+    ("BarBlackHoleSoftening", 0.05, "pc"),
+]
+
+NSC = [
+    ("BlackHoleMass", 4e6, "Msun, thesis eq. 4.2"),
+    ("BlackHoleSoftening", 0.01, "pc"),
+    ("NscCircularSpeed", 98.6, "km/s, thesis eq. 4.3"),
+    ("NscCoreRadius", 2, "pc, thesis eq. 4.3"),
+]
+
+
+def library(points):
+    return [
+        ("TurbLibraryFile", "generate", "build the cube library at start-up"),
+        ("TurbLibraryCubes", 10, "thesis §2.3: a library of 10 cubes"),
+        ("TurbLibraryPoints", points, "thesis §2.3: 128^3" if points == 128 else "quick run: 32^3 (thesis: 128^3)"),
+        ("TurbSpectralIndex", -4, "thesis §2.3: P(k) ~ k^-4"),
+        ("TurbKMin", 2, "thesis §2.3"),
+        ("TurbKMax", 128, "thesis §2.3"),
+    ]
+
+
+def driving(energy_erg, density_factor, cube_pc, tiles, steps=None, every_yr=None, active=0, points=128):
+    d = [("TurbEnergyIn", energy_erg, "erg per injection, Delta E_in"),
+         ("DensityDepenTurb", density_factor, {0: "F = 1", 1: "F = sqrt(G rho), thesis eq. 2.10",
+                                               2: "F = rho^-1/4, thesis eq. 4.4"}[density_factor])]
+    if steps is not None:
+        d.append(("TurbStepsBetweenInjections", steps, "N_t"))
+    else:
+        d += [("TurbStepsBetweenInjections", 0, "inject by time instead:"),
+              ("TurbTimeBetweenInjections", yr(every_yr), f"{every_yr:g} yr, Delta t of thesis Table 4.1")]
+    d += [("TurbCubeSize", cube_pc, "pc, L_cube"),
+          ("TurbCubesX", tiles[0], ""), ("TurbCubesY", tiles[1], ""), ("TurbCubesZ", tiles[2], "")]
+    if active:
+        d.append(("TurbActiveCubes", active, "one randomly chosen quadrant per injection (thesis §4.2.3)"))
+    return d + library(points)
+
+
+def write(path, title, how, entries):
+    width = max(len(k) for k, _, _ in entries) + 2
+    lines = [f"% {t}" for t in title] + ["%"] + [f"% {h}" for h in how] + [""]
+    for k, v, c in entries:
+        value = f"{v:.16g}" if isinstance(v, float) else str(v)
+        lines.append((f"{k:{width}s}{value:16s}" + (f" % {c}" if c else "")).rstrip())
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+
+
+def run_entries(ics, out, t_max_yr, dt_yr, snap_yr, stats_yr, extra):
+    return [("InitCondFile", ics, "made by gcturb-ics (see above)"),
+            ("OutputDir", out, ""),
+            ("TimeMax", yr(t_max_yr), f"{t_max_yr / 1e6:g} Myr"),
+            ("TimeBetSnapshot", yr(snap_yr), f"{snap_yr / 1e6:g} Myr"),
+            ("TimeOfFirstSnapshot", 0.0, ""),
+            ("TimeBetStatistics", yr(stats_yr), f"{stats_yr / 1e6:g} Myr"),
+            ("MaxSizeTimestep", yr(dt_yr), f"{dt_yr:g} yr: a fixed step (Max = Min)"),
+            ("MinSizeTimestep", yr(dt_yr), "")] + COMMON + extra
+
+
+# --- CMZ, thesis ch. 2 ---------------------------------------------------------------------------
+def cmz():
+    runs = {  # name: (title, setup, P_ext, driven, Myr)
+        "cmz_fiducial": ("the fiducial CMZ run: N_t = 2, Delta E_in = 1e47 erg, P_ext = 1e-10 (thesis §2.5-2.6, Fig. 2.3)",
+                         "cmz", 1e-10, True, 250),
+        "cmz_pext0": ("Fig. 2.5, left: vacuum boundaries, P_ext = 0 (thesis §2.6.1.1), shown at 100 Myr",
+                      "cmz", 0.0, True, 100),
+        "cmz_pext1e-9": ("Fig. 2.5, right: P_ext = 1e-9 erg/cm^3 (thesis §2.6.1.1), shown at 100 Myr",
+                         "cmz", 1e-9, True, 100),
+        "cmz_noturb": ("the comparison run without turbulence and without self-gravity (thesis §2.6, Figs. 2.3-2.4)",
+                       "cmz_noturb", 1e-10, False, 250),
+    }
+    for name, (title, setup, pext, driven, myr) in runs.items():
+        for quick in (False, True):
+            ics = "cmz_quick_ics.hdf5" if quick else "cmz_ics.hdf5"
+            gen = (f"build/{setup}/gcturb-ics cmz --scale 0.03 --cube-points 32 -o cmz_quick_ics   (3e4 particles)"
+                   if quick else f"build/{setup}/gcturb-ics cmz -o cmz_ics   (thesis §2.4: 1e6 particles)")
+            t_max = 5e6 if quick else myr * 1e6
+            extra = [("ExternalPressure", pext, "erg/cm^3, thesis §2.2.2 / §2.6.1.1")]
+            extra += [("OmegaBar", 40, "km/s/kpc, thesis §2.2.3")] + BAR
+            if driven:
+                extra += driving(1e47, 1, 8, (64, 64, 64), steps=2, points=32 if quick else 128)
+            stem = name + ("_quick" if quick else "")
+            write(HERE / "cmz" / f"{stem}.param",
+                  [("QUICK (3e4 particles, 5 Myr, minutes on 2 cores): " if quick else "") + title],
+                  [f"make SETUP={setup}", gen, f"mpirun -np 2 build/{setup}/gcturb paramfiles/cmz/{stem}.param",
+                   "Fixed 1000-yr steps (thesis §2.3); 64^3 tiles of 8 pc (§2.3)."],
+                  run_entries(ics, f"output/{stem}", t_max, 1000, 0.5e6 if quick else 5e6, 1e5 if quick else 1e6, extra))
+
+
+# --- nuclear rings, thesis ch. 3, Table 3.1 -----------------------------------------------------
+def ring():
+    table = {  # name: (turbulence N_t or None, c_s km/s, self-gravity, Omega_bar)
+        "SBLSP": (None, 0.6, False, 40), "SBHSP": (None, 10, True, 40),
+        "SBLT": (100, 0.6, True, 40), "SBHT": (2, 0.6, True, 40),
+        "FBLSP": (None, 0.6, False, 63), "FBHSP": (None, 10, True, 63),
+        "FBLT": (100, 0.6, True, 63), "FBHT": (2, 0.6, True, 63),
+    }
+    for name, (n_t, cs, sg, omega) in table.items():
+        setup = "ring" if n_t else ("ring_noturb" if sg else "ring_nosg")
+        bar = "sb" if omega == 40 else "fb"
+        for quick in (False, True):
+            ics = f"ring_{bar}_cs{cs:g}" + ("_quick" if quick else "")
+            gen = (f"build/{setup}/gcturb-ics ring --omega-bar {omega} --sound-speed {cs:g}"
+                   + (" --scale 0.04" if quick else "") + f" -o {ics}"
+                   + ("   (30769 particles)" if quick else "   (thesis §3.3: 1e8 Msun / 130 Msun = 769231)"))
+            turb = {None: "no turbulence", 100: "low turbulence, N_t = 100", 2: "high turbulence, N_t = 2"}[n_t]
+            title = (f"{name} (thesis Table 3.1): {turb}, c_s = {cs:g} km/s, self-gravity {'on' if sg else 'off'}, "
+                     f"Omega_bar = {omega} km/s/kpc")
+            extra = [("OmegaBar", omega, "km/s/kpc, Table 3.1 / §3.2")] + BAR
+            if n_t:
+                extra += driving(1e47, 1, 64, (64, 64, 64), steps=n_t, points=32 if quick else 128)
+            stem = name + ("_quick" if quick else "")
+            write(HERE / "ring" / f"{stem}.param",
+                  [("QUICK (3e4 particles, 5 Myr, minutes on 2 cores): " if quick else "") + title],
+                  [f"make SETUP={setup}", gen, f"mpirun -np 2 build/{setup}/gcturb paramfiles/ring/{stem}.param",
+                   "Fixed 1000-yr steps (§3.2); 200 Myr (§3.4); 64^3 tiles of 64 pc (§3.2); no P_ext (§3.2)."],
+                  run_entries(ics + ".hdf5", f"output/{stem}", 5e6 if quick else 200e6, 1000,
+                              0.5e6 if quick else 10e6, 1e5 if quick else 1e6, extra))
+
+
+# --- CND, thesis ch. 4, Table 4.1 ----------------------------------------------------------------
+def cnd():
+    table = {  # name: (STS?, Delta E_in erg, Delta t yr)
+        "STS-t100-47": (True, 1e47, 100), "STS-t500-47": (True, 1e47, 500),
+        "LTS-t5-49": (False, 1e49, 1e5), "LTS-t5-50": (False, 1e50, 1e5),
+    }
+    for name, (sts, e_in, every) in table.items():
+        setup = "cnd" if sts else "cnd_lts"
+        for quick in (False, True):
+            ics = "cnd_quick_ics" if quick else "cnd_ics"
+            gen = (f"build/{setup}/gcturb-ics cnd" + (" --scale 0.03" if quick else "") + f" -o {ics}"
+                   + ("   (3e4 particles)" if quick else "   (thesis §4.3: 1e6 particles)"))
+            if sts:  # §4.2.3 Model 1: L_cube 0.1 pc, 100^3 tiles over 10 pc, F = 1
+                turb = driving(e_in, 0, 0.1, (100, 100, 100), every_yr=every, points=32 if quick else 128)
+                model = "small turbulence scales: L_cube 0.1 pc, 100^3 tiles, F = 1 (§4.2.3 Model 1)"
+            else:  # §4.2.3 Model 2: L_cube 4 pc, 2x2x1 quadrants, one active, F = rho^-1/4, outflow
+                turb = driving(e_in, 2, 4, (2, 2, 1), every_yr=every, active=1, points=32 if quick else 128)
+                turb += [("OutflowRadius", 1.5, "pc, thesis eq. 4.7"), ("OutflowThresholdDensity", 10, "cm^-3, n_0"),
+                         ("OutflowFraction", 0.15, "f, thesis §4.6")]
+                model = "large turbulence scales: L_cube 4 pc, 2x2x1 quadrants, one active, F = rho^-1/4, outflow (§4.2.3 Model 2)"
+            extra = [("ExternalPressure", 1e-10, "erg/cm^3: 'identical to Section 2.2.2' (thesis §4.2)")] + NSC + turb
+            stem = name + ("_quick" if quick else "")
+            title = f"{name} (thesis Table 4.1): Delta E_in = {e_in:g} erg every {every:g} yr, {model}"
+            write(HERE / "cnd" / f"{stem}.param",
+                  [("QUICK (3e4 particles, 0.2 Myr, minutes on 2 cores): " if quick else "") + title],
+                  [f"make SETUP={setup}", gen, f"mpirun -np 2 build/{setup}/gcturb paramfiles/cnd/{stem}.param",
+                   "3 Myr (Figs. 4.1-4.3). Fixed 100-yr steps: the thesis gives Delta t = N_t Delta t_s but not",
+                   "Delta t_s for the CND; 100 yr is the shortest injection interval (ours)."],
+                  run_entries(ics + ".hdf5", f"output/{stem}", 0.2e6 if quick else 3e6, 100,
+                              0.02e6 if quick else 0.1e6, 1e4, extra))
+
+
+if __name__ == "__main__":
+    cmz()
+    ring()
+    cnd()

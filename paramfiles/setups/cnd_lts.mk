@@ -1,0 +1,10 @@
+# cnd_lts: the large-turbulence-scale CND runs of Table 4.1 (LTS-t5-49, LTS-t5-50): the cnd
+# setup plus the artificial NSC outflow (§4.2.3, §4.6).
+POTENTIAL        = smbh_nsc
+FRAME            = inertial
+SELFGRAVITY      = 1
+EOS              = isothermal
+EXTERNALPRESSURE = 1
+DRIVING          = 1
+OUTFLOW          = 1
+KERNEL           = cubic

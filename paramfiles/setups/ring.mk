@@ -1,0 +1,10 @@
+# ring: the turbulent nuclear-ring runs of thesis Table 3.1 (SBLT, SBHT, FBLT, FBHT): Zhao bar
+# in its rotating frame, self-gravity, isothermal gas, driving; no external pressure (§3.2).
+POTENTIAL        = zhao_bar
+FRAME            = rotating
+SELFGRAVITY      = 1
+EOS              = isothermal
+EXTERNALPRESSURE = 0
+DRIVING          = 1
+OUTFLOW          = 0
+KERNEL           = cubic

@@ -1,0 +1,10 @@
+# ring_noturb: the high-sound-speed ring runs of Table 3.1 (SBHSP, FBHSP): no turbulence,
+# self-gravity on.
+POTENTIAL        = zhao_bar
+FRAME            = rotating
+SELFGRAVITY      = 1
+EOS              = isothermal
+EXTERNALPRESSURE = 0
+DRIVING          = 0
+OUTFLOW          = 0
+KERNEL           = cubic
