@@ -96,14 +96,21 @@ def write(path, title, how, entries):
 
 
 def run_entries(ics, out, t_max_yr, dt_yr, snap_yr, stats_yr, extra):
+    """The run's times as whole numbers of the fixed step (written rounded to 7 digits), so
+    that TimeMax, the snapshot and the statistics times fall exactly on step ends."""
+    dt = yr(dt_yr)
+
+    def steps(t_yr):
+        return float(f"{round(t_yr / dt_yr) * dt:.12g}")
+
     return [("InitCondFile", ics, "made by gcturb-ics (see above)"),
             ("OutputDir", out, ""),
-            ("TimeMax", yr(t_max_yr), f"{t_max_yr / 1e6:g} Myr"),
-            ("TimeBetSnapshot", yr(snap_yr), f"{snap_yr / 1e6:g} Myr"),
+            ("TimeMax", steps(t_max_yr), f"{t_max_yr / 1e6:g} Myr = {round(t_max_yr / dt_yr)} steps"),
+            ("TimeBetSnapshot", steps(snap_yr), f"{snap_yr / 1e6:g} Myr"),
             ("TimeOfFirstSnapshot", 0.0, ""),
-            ("TimeBetStatistics", yr(stats_yr), f"{stats_yr / 1e6:g} Myr"),
-            ("MaxSizeTimestep", yr(dt_yr), f"{dt_yr:g} yr: a fixed step (Max = Min)"),
-            ("MinSizeTimestep", yr(dt_yr), "")] + COMMON + extra
+            ("TimeBetStatistics", steps(stats_yr), f"{stats_yr / 1e6:g} Myr"),
+            ("MaxSizeTimestep", dt, f"{dt_yr:g} yr: a fixed step (Max = Min)"),
+            ("MinSizeTimestep", dt, "")] + COMMON + extra
 
 
 # --- CMZ, thesis ch. 2 ---------------------------------------------------------------------------
