@@ -96,7 +96,7 @@ UNIT_BIN := $(patsubst tests/unit/%.cpp,$(BUILD)/tests/%,$(UNIT_SRC))
 # Keep the test main object (make would delete it as an intermediate and relink every time).
 .SECONDARY:
 
-.PHONY: all deps test test-deps docs clean demo bench bench-bins bench-turbulence
+.PHONY: all deps test test-deps docs clean demo reference bench bench-bins bench-turbulence
 all: $(BUILD)/gcturb $(BUILD)/gcturb-cubes $(BUILD)/gcturb-ics
 
 # The flags stamp: rewritten only when the flags change, and every object depends on it,
@@ -183,8 +183,17 @@ test: test-deps
 docs: $(BUILD)/gcturb
 	$(BUILD)/gcturb --parameters-markdown > docs/parameters.md
 
+# The CMZ at small scale, from nothing to pictures in a few minutes (scripts/demo.sh says what
+# it does; output in demo-output/).
 demo:
-	@echo "make demo arrives with the scenes issue (CMZ ICs, parameter files); it is not in this version." >&2; exit 2
+	@sh scripts/demo.sh
+
+# The regression references (tests/regression/cases.py): a deliberate act, from a committed
+# state of the code; builds the scenes' setups one after the other first.
+REGRESSION_SETUPS := cmz ring cnd_lts
+reference:
+	@for s in $(REGRESSION_SETUPS); do $(MAKE) --no-print-directory -j$(JOBS) SETUP=$$s all || exit 1; done
+	@$(PYTHON) tests/regression/cases.py --reference
 
 clean:
 	rm -rf build

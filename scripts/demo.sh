@@ -1,0 +1,56 @@
+#!/bin/sh
+# make demo: the CMZ of thesis ch. 2 at small scale, from nothing to pictures.
+#   1. installs the Debian packages that are missing (scripts/install-deps.sh demo)
+#   2. builds SETUP=cmz
+#   3. makes 100 clouds of 300 particles (3e4, --scale 0.03; thesis §2.4 has 1e6)
+#   4. runs paramfiles/cmz/cmz_fiducial_quick.param under mpirun -np 2: 5 Myr of fixed
+#      1000-yr steps with the fiducial turbulence (N_t = 2, 1e47 erg), P_ext = 1e-10, the bar
+#      rotating at 40 km/s/kpc; an orbit at 100 pc takes ~6 Myr, so the clouds shear
+#   5. draws face-on and edge-on column-density maps (log colour, cm^-3 pc, as thesis Figs.
+#      2.2-2.4) of the first and last snapshots with analysis/maps.py
+# Everything goes to $DEMO_DIR (default demo-output/); the last lines say where and how long.
+set -eu
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+cd "$ROOT"
+DEMO_DIR=${DEMO_DIR:-demo-output}
+JOBS=${JOBS:-2}
+PYTHON=${PYTHON:-/usr/bin/python3}
+MPIRUN="mpirun --allow-run-as-root --oversubscribe -np 2"
+start=$(date +%s)
+stamp() { echo "[demo $(( $(date +%s) - start )) s] $*"; }
+
+sh scripts/install-deps.sh demo
+stamp "building SETUP=cmz"
+make --no-print-directory -j"$JOBS" SETUP=cmz all
+mkdir -p "$DEMO_DIR"
+run="$ROOT/$DEMO_DIR"
+stamp "initial conditions: build/cmz/gcturb-ics cmz --scale 0.03 --cube-points 32"
+(cd "$run" && "$ROOT/build/cmz/gcturb-ics" cmz --scale 0.03 --cube-points 32 -o cmz_quick_ics)
+stamp "running: $MPIRUN build/cmz/gcturb paramfiles/cmz/cmz_fiducial_quick.param (log: $DEMO_DIR/run.log)"
+rm -rf "$run/output/cmz_fiducial_quick"
+(cd "$run" && $MPIRUN "$ROOT/build/cmz/gcturb" "$ROOT/paramfiles/cmz/cmz_fiducial_quick.param" > run.log 2>&1) || {
+  tail -20 "$run/run.log" >&2; echo "demo: the run failed (log: $DEMO_DIR/run.log)" >&2; exit 1; }
+snaps=$(ls "$run"/output/cmz_fiducial_quick/snapshot_*.hdf5)
+first=$(echo "$snaps" | head -1)
+last=$(echo "$snaps" | tail -1)
+stamp "maps of $(basename "$first") and $(basename "$last")"
+pngs=""
+for s in "$first" "$last"; do
+  t=$(basename "$s" .hdf5)
+  for view in 0:faceon 90:edgeon; do
+    inc=${view%%:*}
+    name=${view#*:}
+    # the same colour range for every picture (cm^-3 pc), so that they compare
+    "$PYTHON" -m analysis.maps "$s" --inclination "$inc" --width 500 --npix 400 --vmin 1 --vmax 1e6 \
+      --output "$run/cmz_${t}_${name}" > /dev/null
+    pngs="$pngs $run/cmz_${t}_${name}.png"
+  done
+done
+elapsed=$(( $(date +%s) - start ))
+tmax=$(awk '$1 == "TimeMax" {print $2}' paramfiles/cmz/cmz_fiducial_quick.param)
+echo
+echo "demo: done in ${elapsed} s: 3e4-particle CMZ run for $tmax code time units (5 Myr) on 2 ranks"
+echo "  snapshots (HDF5):  $run/output/cmz_fiducial_quick/"
+echo "  run log:           $run/run.log and $run/output/cmz_fiducial_quick/{info,energy,timings,cpu}.txt"
+echo "  column density (log, cm^-3 pc), face-on and edge-on, first and last snapshot:"
+for p in $pngs; do echo "    $p"; done
