@@ -128,7 +128,7 @@ def cmz():
     for name, (title, setup, pext, driven, myr) in runs.items():
         for quick in (False, True):
             ics = "cmz_quick_ics.hdf5" if quick else "cmz_ics.hdf5"
-            gen = (f"build/{setup}/gcturb-ics cmz --scale 0.03 --cube-points 32 -o cmz_quick_ics   (3e4 particles)"
+            gen = (f"build/{setup}/gcturb-ics cmz --scale 0.02 --cube-points 32 -o cmz_quick_ics   (2e4 particles)"
                    if quick else f"build/{setup}/gcturb-ics cmz -o cmz_ics   (thesis §2.4: 1e6 particles)")
             t_max = 5e6 if quick else myr * 1e6
             extra = [("ExternalPressure", pext, "erg/cm^3, thesis §2.2.2 / §2.6.1.1")]
@@ -137,7 +137,7 @@ def cmz():
                 extra += driving(1e47, 1, 8, (64, 64, 64), steps=2, points=32 if quick else 128)
             stem = name + ("_quick" if quick else "")
             write(HERE / "cmz" / f"{stem}.param",
-                  [("QUICK (3e4 particles, 5 Myr, minutes on 2 cores): " if quick else "") + title],
+                  [("QUICK (2e4 particles, 5 Myr, minutes on 2 cores): " if quick else "") + title],
                   [f"make SETUP={setup}", gen, f"mpirun -np 2 build/{setup}/gcturb paramfiles/cmz/{stem}.param",
                    "Fixed 1000-yr steps (thesis §2.3); 64^3 tiles of 8 pc (§2.3)."],
                   run_entries(ics, f"output/{stem}", t_max, 1000, 0.5e6 if quick else 5e6, 1e5 if quick else 1e6, extra))

@@ -2,7 +2,7 @@
 # make demo: the CMZ of thesis ch. 2 at small scale, from nothing to pictures.
 #   1. installs the Debian packages that are missing (scripts/install-deps.sh demo)
 #   2. builds SETUP=cmz
-#   3. makes 100 clouds of 300 particles (3e4, --scale 0.03; thesis §2.4 has 1e6)
+#   3. makes 100 clouds of 200 particles (2e4, --scale 0.02; thesis §2.4 has 1e6)
 #   4. runs paramfiles/cmz/cmz_fiducial_quick.param under mpirun -np 2: 5 Myr of fixed
 #      1000-yr steps with the fiducial turbulence (N_t = 2, 1e47 erg), P_ext = 1e-10, the bar
 #      rotating at 40 km/s/kpc; an orbit at 100 pc takes ~6 Myr, so the clouds shear
@@ -16,6 +16,8 @@ DEMO_DIR=${DEMO_DIR:-demo-output}
 JOBS=${JOBS:-2}
 PYTHON=${PYTHON:-/usr/bin/python3}
 MPIRUN="mpirun --allow-run-as-root --oversubscribe -np 2"
+# one thread per rank: 2 ranks fill the 2 cores
+export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 start=$(date +%s)
 stamp() { echo "[demo $(( $(date +%s) - start )) s] $*"; }
 
@@ -24,8 +26,8 @@ stamp "building SETUP=cmz"
 make --no-print-directory -j"$JOBS" SETUP=cmz all
 mkdir -p "$DEMO_DIR"
 run="$ROOT/$DEMO_DIR"
-stamp "initial conditions: build/cmz/gcturb-ics cmz --scale 0.03 --cube-points 32"
-(cd "$run" && "$ROOT/build/cmz/gcturb-ics" cmz --scale 0.03 --cube-points 32 -o cmz_quick_ics)
+stamp "initial conditions: build/cmz/gcturb-ics cmz --scale 0.02 --cube-points 32"
+(cd "$run" && "$ROOT/build/cmz/gcturb-ics" cmz --scale 0.02 --cube-points 32 -o cmz_quick_ics)
 stamp "running: $MPIRUN build/cmz/gcturb paramfiles/cmz/cmz_fiducial_quick.param (log: $DEMO_DIR/run.log)"
 rm -rf "$run/output/cmz_fiducial_quick"
 (cd "$run" && $MPIRUN "$ROOT/build/cmz/gcturb" "$ROOT/paramfiles/cmz/cmz_fiducial_quick.param" > run.log 2>&1) || {
@@ -49,7 +51,7 @@ done
 elapsed=$(( $(date +%s) - start ))
 tmax=$(awk '$1 == "TimeMax" {print $2}' paramfiles/cmz/cmz_fiducial_quick.param)
 echo
-echo "demo: done in ${elapsed} s: 3e4-particle CMZ run for $tmax code time units (5 Myr) on 2 ranks"
+echo "demo: done in ${elapsed} s: 2e4-particle CMZ run for $tmax code time units (5 Myr) on 2 ranks"
 echo "  snapshots (HDF5):  $run/output/cmz_fiducial_quick/"
 echo "  run log:           $run/run.log and $run/output/cmz_fiducial_quick/{info,energy,timings,cpu}.txt"
 echo "  column density (log, cm^-3 pc), face-on and edge-on, first and last snapshot:"

@@ -13,6 +13,7 @@ the tree build from scratch) gives the time per step. Extrapolated wall time = t
 machine-readable line `full-run <name> <particles> <s/step> <steps> <hours>`.
 """
 import argparse
+import os
 import re
 import shlex
 import subprocess
@@ -87,7 +88,8 @@ def main():
         p = run_dir / "timing.param"
         p.write_text("".join(f"{k:32s} {v}\n" for k, v in values.items()))
         t0 = time.time()
-        proc = subprocess.run(MPIRUN + [str(exe), str(p)], cwd=run_dir, capture_output=True, text=True)
+        proc = subprocess.run(MPIRUN + [str(exe), str(p)], cwd=run_dir, capture_output=True, text=True,
+                              env=dict(os.environ, OMP_NUM_THREADS="1"))  # 2 ranks x 1 thread: 2 cores
         wall = time.time() - t0
         if proc.returncode != 0:
             print(f"{param.stem:14s} {setup:12s} run failed ({proc.returncode}): {proc.stderr.strip()[-300:]}")

@@ -11,6 +11,7 @@ was made from). Regenerating the references is a deliberate, reviewed act (desig
 refuses a working tree with uncommitted changes unless --allow-dirty is given.
 """
 import argparse
+import os
 import shutil
 import subprocess
 import sys
@@ -78,7 +79,7 @@ def run_case(name, workdir, build_root=ROOT / "build", overrides=None):
                    capture_output=True, text=True)
     param = write_case_parameters(case, workdir, overrides)
     proc = subprocess.run(MPIRUN + ["-np", str(RANKS), str(build / "gcturb"), str(param)], cwd=workdir,
-                          capture_output=True, text=True, timeout=600)
+                          capture_output=True, text=True, timeout=600, env=dict(os.environ, OMP_NUM_THREADS="1"))
     if proc.returncode != 0:
         raise RuntimeError(f"case {name}: gcturb failed ({proc.returncode}):\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
     snaps = sorted((workdir / "out").glob("snapshot_*.hdf5"))
