@@ -10,11 +10,15 @@ command), runs the parameter file with TimeMax = STEPS fixed steps and no snapsh
 reads cpu.txt: the wall time of steps 2..STEPS (step 1 includes the first density solve and
 the tree build from scratch) gives the time per step. Extrapolated wall time = time per step x
 (TimeMax / step) of the real parameter file. Prints one table row per run and a
-machine-readable line `full-run <name> <particles> <s/step> <steps> <hours>`.
+machine-readable line `full-run <name> <particles> <s/step> <steps> <hours> <load>`. The
+machine's 1-minute load average at the start of each run is printed with it: on a shared
+machine the wall time per step is that of the share the run got (the CPU seconds of the
+whole run, all ranks, are printed too).
 """
 import argparse
 import os
 import re
+import resource
 import shlex
 import subprocess
 import sys
@@ -61,7 +65,8 @@ def main():
     work = Path(a.work)
     work.mkdir(parents=True, exist_ok=True)
     made = {}
-    print(f"{'run':14s} {'setup':12s} {'N':>8s} {'ICs s':>6s} {'start s':>8s} {'s/step':>8s} {'steps':>8s} {'wall (2 cores)':>15s}")
+    print(f"{'run':14s} {'setup':12s} {'N':>8s} {'ICs s':>6s} {'start s':>8s} {'s/step':>8s} {'steps':>8s} "
+          f"{'wall (2 cores)':>18s} {'load':>5s} {'CPU s':>6s}")
     for param in params:
         setup, ics_cmd = header_commands(param)
         exe = ROOT / "build" / setup / "gcturb"
@@ -87,10 +92,14 @@ def main():
                       TimeOfFirstSnapshot=f"{1000 * dt:.12g}", TimeBetStatistics=f"{a.steps * dt:.12g}")
         p = run_dir / "timing.param"
         p.write_text("".join(f"{k:32s} {v}\n" for k, v in values.items()))
+        load = os.getloadavg()[0]
+        cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.time()
         proc = subprocess.run(MPIRUN + [str(exe), str(p)], cwd=run_dir, capture_output=True, text=True,
                               env=dict(os.environ, OMP_NUM_THREADS="1"))  # 2 ranks x 1 thread: 2 cores
         wall = time.time() - t0
+        cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = cpu1.ru_utime + cpu1.ru_stime - cpu0.ru_utime - cpu0.ru_stime
         if proc.returncode != 0:
             print(f"{param.stem:14s} {setup:12s} run failed ({proc.returncode}): {proc.stderr.strip()[-300:]}")
             continue
@@ -100,8 +109,8 @@ def main():
         n = int(snapshot.read_snapshot(str(work / made[ics_cmd]))[0]["NumPart_Total"][0])
         hours = per_step * full_steps / 3600
         print(f"{param.stem:14s} {setup:12s} {n:8d} {t_ics:6.0f} {wall - tot[steps[-1]]:8.1f} {per_step:8.2f} "
-              f"{full_steps:8d} {hours:10.0f} h ({hours / 24:.0f} d)", flush=True)
-        print(f"full-run {param.stem} {n} {per_step:.4g} {full_steps} {hours:.4g}", flush=True)
+              f"{full_steps:8d} {hours:10.0f} h ({hours / 24:4.0f} d) {load:5.1f} {cpu:6.0f}", flush=True)
+        print(f"full-run {param.stem} {n} {per_step:.4g} {full_steps} {hours:.4g} {load:.1f}", flush=True)
 
 
 if __name__ == "__main__":
