@@ -189,7 +189,7 @@ demo:
 
 # The regression references (tests/regression/cases.py): a deliberate act, from a committed
 # state of the code; builds the scenes' setups one after the other first.
-REGRESSION_SETUPS := cmz ring cnd_lts
+REGRESSION_SETUPS := cmz_noturb ring_noturb
 reference:
 	@for s in $(REGRESSION_SETUPS); do $(MAKE) --no-print-directory -j$(JOBS) SETUP=$$s all || exit 1; done
 	@$(PYTHON) tests/regression/cases.py --reference
