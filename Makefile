@@ -172,7 +172,9 @@ test-deps:
 
 # The setups the tests need besides generic are built one after the other, then every test
 # runs; the last line is "N passed, N failed".
-TEST_SETUPS := bar_orbits nsc_orbits
+# The scenes' regression cases (tests/regression/cases.py) need their SETUPs.
+REGRESSION_SETUPS := cmz_noturb ring_noturb
+TEST_SETUPS := bar_orbits nsc_orbits $(REGRESSION_SETUPS)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 test: test-deps
 	@$(MAKE) --no-print-directory -j$(JOBS) SETUP=generic all unit-tests
@@ -189,7 +191,6 @@ demo:
 
 # The regression references (tests/regression/cases.py): a deliberate act, from a committed
 # state of the code; builds the scenes' setups one after the other first.
-REGRESSION_SETUPS := cmz_noturb ring_noturb
 reference:
 	@for s in $(REGRESSION_SETUPS); do $(MAKE) --no-print-directory -j$(JOBS) SETUP=$$s all || exit 1; done
 	@$(PYTHON) tests/regression/cases.py --reference
