@@ -13,6 +13,10 @@ set -eu
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 cd "$ROOT"
 DEMO_DIR=${DEMO_DIR:-demo-output}
+# The scene: the fiducial CMZ (SETUP=cmz); DEMO_SETUP=cmz_noturb DEMO_RUN=cmz_noturb_quick
+# shows the thesis's no-turbulence comparison run instead (§2.6).
+SETUP=${DEMO_SETUP:-cmz}
+RUN=${DEMO_RUN:-cmz_fiducial_quick}
 JOBS=${JOBS:-2}
 PYTHON=${PYTHON:-/usr/bin/python3}
 MPIRUN="mpirun --allow-run-as-root --oversubscribe -np 2"
@@ -22,17 +26,17 @@ start=$(date +%s)
 stamp() { echo "[demo $(( $(date +%s) - start )) s] $*"; }
 
 sh scripts/install-deps.sh demo
-stamp "building SETUP=cmz"
-make --no-print-directory -j"$JOBS" SETUP=cmz all
+stamp "building SETUP=$SETUP"
+make --no-print-directory -j"$JOBS" SETUP="$SETUP" all
 mkdir -p "$DEMO_DIR"
 run="$ROOT/$DEMO_DIR"
-stamp "initial conditions: build/cmz/gcturb-ics cmz --scale 0.02 --cube-points 32"
-(cd "$run" && "$ROOT/build/cmz/gcturb-ics" cmz --scale 0.02 --cube-points 32 -o cmz_quick_ics)
-stamp "running: $MPIRUN build/cmz/gcturb paramfiles/cmz/cmz_fiducial_quick.param (log: $DEMO_DIR/run.log)"
-rm -rf "$run/output/cmz_fiducial_quick"
-(cd "$run" && $MPIRUN "$ROOT/build/cmz/gcturb" "$ROOT/paramfiles/cmz/cmz_fiducial_quick.param" > run.log 2>&1) || {
+stamp "initial conditions: build/$SETUP/gcturb-ics cmz --scale 0.02 --cube-points 32"
+(cd "$run" && "$ROOT/build/$SETUP/gcturb-ics" cmz --scale 0.02 --cube-points 32 -o cmz_quick_ics)
+stamp "running: $MPIRUN build/$SETUP/gcturb paramfiles/cmz/$RUN.param (log: $DEMO_DIR/run.log)"
+rm -rf "$run/output/$RUN"
+(cd "$run" && $MPIRUN "$ROOT/build/$SETUP/gcturb" "$ROOT/paramfiles/cmz/$RUN.param" > run.log 2>&1) || {
   tail -20 "$run/run.log" >&2; echo "demo: the run failed (log: $DEMO_DIR/run.log)" >&2; exit 1; }
-snaps=$(ls "$run"/output/cmz_fiducial_quick/snapshot_*.hdf5)
+snaps=$(ls "$run"/output/"$RUN"/snapshot_*.hdf5)
 first=$(echo "$snaps" | head -1)
 last=$(echo "$snaps" | tail -1)
 stamp "maps of $(basename "$first") and $(basename "$last")"
@@ -44,15 +48,15 @@ for s in "$first" "$last"; do
     name=${view#*:}
     # the same colour range for every picture (cm^-3 pc), so that they compare
     "$PYTHON" -m analysis.maps "$s" --inclination "$inc" --width 500 --npix 400 --vmin 1 --vmax 1e6 \
-      --output "$run/cmz_${t}_${name}" > /dev/null
-    pngs="$pngs $run/cmz_${t}_${name}.png"
+      --output "$run/${RUN}_${t}_${name}" > /dev/null
+    pngs="$pngs $run/${RUN}_${t}_${name}.png"
   done
 done
 elapsed=$(( $(date +%s) - start ))
-tmax=$(awk '$1 == "TimeMax" {print $2}' paramfiles/cmz/cmz_fiducial_quick.param)
+tmax=$(awk '$1 == "TimeMax" {print $2}' "paramfiles/cmz/$RUN.param")
 echo
-echo "demo: done in ${elapsed} s: 2e4-particle CMZ run for $tmax code time units (5 Myr) on 2 ranks"
-echo "  snapshots (HDF5):  $run/output/cmz_fiducial_quick/"
-echo "  run log:           $run/run.log and $run/output/cmz_fiducial_quick/{info,energy,timings,cpu}.txt"
+echo "demo: done in ${elapsed} s: 2e4-particle CMZ ($RUN, SETUP=$SETUP) run for $tmax code time units (5 Myr) on 2 ranks"
+echo "  snapshots (HDF5):  $run/output/$RUN/"
+echo "  run log:           $run/run.log and $run/output/$RUN/{info,energy,timings,cpu}.txt"
 echo "  column density (log, cm^-3 pc), face-on and edge-on, first and last snapshot:"
 for p in $pngs; do echo "    $p"; done
