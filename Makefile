@@ -174,7 +174,7 @@ test-deps:
 # runs; the last line is "N passed, N failed".
 # The scenes' regression cases (tests/regression/cases.py) need their SETUPs.
 REGRESSION_SETUPS := cmz_noturb ring_noturb
-TEST_SETUPS := bar_orbits nsc_orbits $(REGRESSION_SETUPS)
+TEST_SETUPS := bar_orbits nsc_orbits hydro $(REGRESSION_SETUPS)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 test: test-deps
 	@$(MAKE) --no-print-directory -j$(JOBS) SETUP=generic all unit-tests
