@@ -26,7 +26,9 @@ EXISTS_SELFGRAVITY      := 0 1
 EXISTS_EOS              := adiabatic isothermal
 # SPH is in the time loop (issue 4): every kernel and P_ext exist.
 EXISTS_EXTERNALPRESSURE := 0 1
-EXISTS_DRIVING          := 0
+# DRIVING=1: F(rho) = sqrt(G rho) and rho^-1/4 use the gas densities: SPH's, or with no SPH
+# force in the loop the ICs' Density block.
+EXISTS_DRIVING          := 0 1
 EXISTS_OUTFLOW          := 0 1
 EXISTS_KERNEL           := cubic wendland_c2 wendland_c4
 
@@ -174,7 +176,7 @@ test-deps:
 # runs; the last line is "N passed, N failed".
 # The scenes' regression cases (tests/regression/cases.py) need their SETUPs.
 REGRESSION_SETUPS := cmz_noturb ring_noturb
-TEST_SETUPS := bar_orbits nsc_orbits hydro $(REGRESSION_SETUPS)
+TEST_SETUPS := bar_orbits nsc_orbits hydro driven driven_cloud $(REGRESSION_SETUPS)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 test: test-deps
 	@$(MAKE) --no-print-directory -j$(JOBS) SETUP=generic all unit-tests
