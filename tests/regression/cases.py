@@ -28,13 +28,20 @@ STEPS = 30
 RANKS = 2
 
 CASES = {
-    # 10 clouds of 300 particles of 1000 Msun in the rotating bar with P_ext, the thesis's
-    # no-turbulence comparison run (cmz_noturb, §2.6)
-    "cmz": dict(setup="cmz_noturb", param="paramfiles/cmz/cmz_noturb_quick.param",
+    # 10 clouds of 300 particles of 1000 Msun: bar + rotating frame, self-gravity, P_ext and
+    # an injection every 2 steps (the fiducial CMZ, thesis §2.3-2.5)
+    "cmz": dict(setup="cmz", param="paramfiles/cmz/cmz_fiducial_quick.param",
                 ics=["cmz", "--clouds", "10", "--scale", "0.03", "--cube-points", "8"], overrides={}),
-    # SBHSP: 3077 ring particles, self-gravity, c_s = 10 km/s (Table 3.1)
-    "ring": dict(setup="ring_noturb", param="paramfiles/ring/SBHSP_quick.param",
-                 ics=["ring", "--scale", "0.004", "--sound-speed", "10"], overrides={}),
+}
+# Ready, not yet in CASES (their references are not made yet: see tests/regression/README.md).
+PENDING_CASES = {
+    # SBHT: 3077 ring particles, self-gravity, an injection every 2 steps (Table 3.1)
+    "ring": dict(setup="ring", param="paramfiles/ring/SBHT_quick.param",
+                 ics=["ring", "--scale", "0.004"], overrides={}),
+    # LTS-t5-50: 3000 CND particles, one active quadrant (F = rho^-1/4), the outflow; an
+    # injection every 10 steps (1000 yr) instead of 1e5 yr, so that the run contains three
+    "cnd": dict(setup="cnd_lts", param="paramfiles/cnd/LTS-t5-50_quick.param",
+                ics=["cnd", "--scale", "0.003"], overrides={"TurbTimeBetweenInjections": "steps:10"}),
 }
 
 
