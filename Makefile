@@ -103,8 +103,8 @@ UNIT_BIN := $(patsubst tests/unit/%.cpp,$(BUILD)/tests/%,$(UNIT_SRC))
 # Keep the test main object (make would delete it as an intermediate and relink every time).
 .SECONDARY:
 
-.PHONY: all deps test test-deps docs clean demo bench bench-bins bench-turbulence
-all: $(BUILD)/gcturb $(BUILD)/gcturb-cubes
+.PHONY: all deps test test-deps docs clean demo reference bench bench-bins bench-turbulence
+all: $(BUILD)/gcturb $(BUILD)/gcturb-cubes $(BUILD)/gcturb-ics
 
 # The flags stamp: rewritten only when the flags change, and every object depends on it,
 # so a build never reuses objects compiled with other flags.
@@ -152,6 +152,11 @@ $(BUILD)/gcturb-cubes: $(BUILD)/obj/turbulence/tools/gcturb_cubes.o $(BUILD)/lib
 	@echo "LD $@"
 	$(Q)$(CXX) $(LDFLAGS) $^ $(LDLIBS) -o $@
 
+# The scenes' initial conditions (ics/gcturb_ics.cpp; `gcturb-ics cmz|ring|cnd --help`).
+$(BUILD)/gcturb-ics: $(BUILD)/obj/ics/gcturb_ics.o $(BUILD)/libgcturb.a
+	@echo "LD $@"
+	$(Q)$(CXX) $(LDFLAGS) $^ $(LDLIBS) -o $@
+
 # Benchmarks of the turbulence driving: one program per bench/turbulence/*.cpp.
 
 $(BUILD)/tests/%: $(BUILD)/obj/tests/unit/%.o $(BUILD)/obj/tests/unit/gtest_mpi_main.o $(BUILD)/libgcturb.a
@@ -183,7 +188,9 @@ test-deps:
 
 # The setups the tests need besides generic are built one after the other, then every test
 # runs; the last line is "N passed, N failed".
-TEST_SETUPS := bar_orbits nsc_orbits hydro isothermal_pext driven driven_cloud
+# The scenes' regression cases (tests/regression/cases.py) need their SETUPs.
+REGRESSION_SETUPS := cmz
+TEST_SETUPS := bar_orbits nsc_orbits hydro isothermal_pext driven driven_cloud $(REGRESSION_SETUPS)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 test: test-deps
 	@$(MAKE) --no-print-directory -j$(JOBS) SETUP=generic all unit-tests
@@ -193,11 +200,19 @@ test: test-deps
 docs: $(BUILD)/gcturb
 	$(BUILD)/gcturb --parameters-markdown > docs/parameters.md
 
+# The CMZ at small scale, from nothing to pictures in a few minutes (scripts/demo.sh says what
+# it does; output in demo-output/).
 demo:
-	@echo "make demo arrives with the scenes issue (CMZ ICs, parameter files); it is not in this version." >&2; exit 2
+	@sh scripts/demo.sh
+
+# The regression references (tests/regression/cases.py): a deliberate act, from a committed
+# state of the code; builds the scenes' setups one after the other first.
+reference:
+	@for s in $(REGRESSION_SETUPS); do $(MAKE) --no-print-directory -j$(JOBS) SETUP=$$s all || exit 1; done
+	@$(PYTHON) tests/regression/cases.py --reference
 
 clean:
 	rm -rf build
 
--include $(ENGINE_OBJ:.o=.d) $(BUILD)/obj/src/main.d $(BUILD)/obj/turbulence/tools/gcturb_cubes.d \
+-include $(ENGINE_OBJ:.o=.d) $(BUILD)/obj/src/main.d $(BUILD)/obj/turbulence/tools/gcturb_cubes.d $(BUILD)/obj/ics/gcturb_ics.d \
   $(BENCH_SRC:%.cpp=$(BUILD)/obj/%.d) $(UNIT_SRC:tests/unit/%.cpp=$(BUILD)/obj/tests/unit/%.d)
