@@ -84,6 +84,17 @@ inline double max0(double a, double b) {
 inline double gap(double p, double lo, double hi) { return max0(lo - p, p - hi); }
 inline double larger(double a, double b) { return a > b ? a : b; }
 
+// The shift that moves p to its periodic image nearest ref (|p - ref| < side per
+// dimension: positions and boxes lie in [0, side)). Zero without a period.
+inline Vec3 image_shift(const Vec3& p, const Vec3& ref, const Vec3& period) {
+  Vec3 s{};
+  for (int k = 0; k < 3; ++k) {
+    const double d = p[k] - ref[k], half = 0.5 * period[k];
+    s[k] = d > half ? -period[k] : (d < -half ? period[k] : 0.0);
+  }
+  return s;
+}
+
 inline double distance2_to_box(const Vec3& p, const Vec3& lo, const Vec3& hi) {
   const double ex = gap(p.x, lo.x, hi.x), ey = gap(p.y, lo.y, hi.y), ez = gap(p.z, lo.z, hi.z);
   return ex * ex + ey * ey + ez * ez;
@@ -159,10 +170,11 @@ struct Sources {
 class Walker {
  public:
   Walker(const Octree& tree, const Sources& sources, const TargetTable& table, const TreeGravityOptions& options,
-         double G, GravityField& field)
+         const kernels::SplitTables& split, double G, GravityField& field)
       : tree_(tree), src_(sources), table_(table), theta2_(options.criterion.error_tol_theta * options.criterion.error_tol_theta),
-        quadrupole_(options.quadrupole), G_(G), max_group_(static_cast<std::uint32_t>(options.max_group_size)),
-        field_(field), passed_(kMaxDepth + 2) {}
+        quadrupole_(options.quadrupole), split_on_(options.split.on()), cut2_(options.split.cut * options.split.cut),
+        periodic_(options.periodic()), period_(options.period), split_(split), G_(G),
+        max_group_(static_cast<std::uint32_t>(options.max_group_size)), field_(field), passed_(kMaxDepth + 2) {}
 
   void run_task(std::uint32_t task_node) {
     inherited_.clear();
@@ -189,16 +201,17 @@ class Walker {
   // c's centre of mass to T.
   // All tests are evaluated and combined without short-circuits: one unpredictable branch
   // per node instead of one per test.
-  bool accepted(const TreeNode& c, double r2, const TargetBox& T) const {
+  // com: c's centre of mass at the image used (periodic boxes).
+  bool accepted(const TreeNode& c, const Vec3& com, double r2, const TargetBox& T) const {
     const double l = c.side, l2 = l * l;
     const bool geometric_ok = l2 <= theta2_ * r2;
     const bool relative_ok = c.mass * l2 <= T.accept_threshold * r2 * r2;
     const bool criterion_ok = T.geometric ? geometric_ok : relative_ok;
     // the guard: T within 0.6 l of the cube's centre in every dimension
     const double lim = 0.6 * l;
-    const bool inside_guard = (gap(c.com.x + c.centre_offset[0], T.lower.x, T.upper.x) < lim) &
-                              (gap(c.com.y + c.centre_offset[1], T.lower.y, T.upper.y) < lim) &
-                              (gap(c.com.z + c.centre_offset[2], T.lower.z, T.upper.z) < lim);
+    const bool inside_guard = (gap(com.x + c.centre_offset[0], T.lower.x, T.upper.x) < lim) &
+                              (gap(com.y + c.centre_offset[1], T.lower.y, T.upper.y) < lim) &
+                              (gap(com.z + c.centre_offset[2], T.lower.z, T.upper.z) < lim);
     // ADAPTIVE_GRAVSOFT_FORGAS: a node holding a softening larger than a target's, and
     // closer than it, is opened; otherwise it may be used softened, h = max(h_i, h_node)
     const double hnode = c.max_softening;
@@ -206,16 +219,19 @@ class Walker {
     return criterion_ok & !inside_guard & !too_soft;
   }
 
-  // Adds accepted node c (squared distance r2 to T) to `lists`, coordinates from `origin`.
-  void push_node(std::uint32_t c, double r2, const TargetBox& T, InteractionLists& lists, const Vec3& origin) {
+  // Adds accepted node c (squared distance r2 to T) to `lists`, coordinates from `origin`,
+  // at its image displaced by `shift`.
+  void push_node(std::uint32_t c, const Vec3& shift, double r2, const TargetBox& T, InteractionLists& lists,
+                 const Vec3& origin) {
     const TreeNode& node = src_.nodes[c];
     const double hs = larger(T.max_softening, node.max_softening);
     if (node.count == 1) {
-      push_particles(node.first, 1, r2, node.max_softening, T, lists, origin);
+      push_particles(node.first, 1, shift, r2, node.max_softening, T, lists, origin);
       return;
     }
-    const float x = static_cast<float>(node.com.x - origin.x), y = static_cast<float>(node.com.y - origin.y),
-                z = static_cast<float>(node.com.z - origin.z);
+    const Vec3 o = origin - shift;
+    const float x = static_cast<float>(node.com.x - o.x), y = static_cast<float>(node.com.y - o.y),
+                z = static_cast<float>(node.com.z - o.z);
     if (r2 < hs * hs) {  // softened monopole (Gadget-2 uses monopoles for every node)
       auto& s = lists.softened;
       const int i = s.extend(1);
@@ -238,9 +254,14 @@ class Walker {
   // Particles [first, first + count) at squared distance >= distance2 from T: into the
   // softened list those that may be within a pair's softening of a target, else the
   // unsoftened one. "<=" puts T's own particles (distance 0) in the softened list even
-  // when h = 0 (the self-pair is skipped by index).
-  void push_particles(std::uint32_t first, std::uint32_t count, double distance2, double source_max_softening,
-                      const TargetBox& T, InteractionLists& lists, const Vec3& origin) {
+  // when h = 0 (the self-pair is skipped by index). All are taken at the image of their
+  // node (`shift`): a particle whose own nearest image differs lies ~side/2 away in some
+  // dimension, beyond the cut at either image.
+  void push_particles(std::uint32_t first, std::uint32_t count, const Vec3& shift, double distance2,
+                      double source_max_softening, const TargetBox& T, InteractionLists& lists, const Vec3& list_origin) {
+    const Vec3 origin = list_origin - shift;  // x + shift - list_origin = x - origin
+    const TargetBox Ts{T.lower - shift, T.upper - shift, T.min_softening, T.max_softening, T.geometric,
+                       T.accept_threshold};
     const double h = larger(T.max_softening, source_max_softening);
     const Vec3* x = src_.position + first;
     const double* m = src_.mass + first;
@@ -259,7 +280,7 @@ class Walker {
         const double hj = larger(T.max_softening, hs[j]);
         const float rx = static_cast<float>(x[j].x - origin.x), ry = static_cast<float>(x[j].y - origin.y),
                     rz = static_cast<float>(x[j].z - origin.z), mj = static_cast<float>(m[j]);
-        if (distance2_to_box(x[j], T.lower, T.upper) <= hj * hj) {
+        if (distance2_to_box(x[j], Ts.lower, Ts.upper) <= hj * hj) {
           const int i = s.size++;
           s.column[0][i] = rx; s.column[1][i] = ry; s.column[2][i] = rz; s.column[3][i] = mj;
           s.column[4][i] = static_cast<float>(hs[j]);
@@ -288,6 +309,7 @@ class Walker {
     const double t0 = omp_get_wtime();
     const TreeNode& tn = tree_.nodes[t];
     const TargetBox T = target_box(t);
+    const Vec3 target_centre = 0.5 * (T.lower + T.upper);
     const bool group = tn.count <= max_group_ || tn.is_leaf();
     const InteractionLists::Mark mark = inherited_.mark();
     Vec3 group_origin{};
@@ -310,18 +332,23 @@ class Walker {
       const TreeNode& cn = nodes[c];
       ++visited;
       if (cn.mass == 0) continue;  // no source here (massless tracers)
-      const double r2 = distance2_to_box(cn.com, T.lower, T.upper);
+      const Vec3 shift = periodic_ ? image_shift(cn.com, target_centre, period_) : Vec3{};
+      const Vec3 com = cn.com + shift;
+      // TreePM: a node wholly beyond the cut adds nothing (Springel 2005 §2.2)
+      if (split_on_ && box_distance2(cn.lower() + shift, cn.upper() + shift, T.lower, T.upper) > cut2_) continue;
+      const double r2 = distance2_to_box(com, T.lower, T.upper);
       // a node imported without its children (count 0) was accepted by its sender for
       // every target here, conservatively (tree_gravity_mpi.cpp): it is never opened
-      if (accepted(cn, r2, T) | (cn.count == 0)) {
+      if (accepted(cn, com, r2, T) | (cn.count == 0)) {
         if (cn.count == 1 && group) {
-          push_particles(cn.first, 1, r2, cn.max_softening, T, local_, group_origin);
+          push_particles(cn.first, 1, shift, r2, cn.max_softening, T, local_, group_origin);
         } else {
-          push_node(c, r2, T, inherited_, task_origin_);
+          push_node(c, shift, r2, T, inherited_, task_origin_);
         }
       } else if (group) {
         if (cn.is_leaf()) {
-          push_particles(cn.first, cn.count, box_distance2(cn.lower(), cn.upper(), T.lower, T.upper),
+          push_particles(cn.first, cn.count, shift,
+                         box_distance2(cn.lower() + shift, cn.upper() + shift, T.lower, T.upper),
                          cn.max_softening, T, local_, group_origin);
         } else {
           push_children(c);
@@ -373,11 +400,19 @@ class Walker {
       const float hk = static_cast<float>(tree_.softening[k]), hkinv = 1.0f / hk;
       const auto self = static_cast<std::int32_t>(k);
       kernels::Sums sum[5];
-      sum[0] = multipole_sum(I.multipole, ix, iy, iz);
-      sum[1] = monopole_sum(I.monopole, ix, iy, iz);
-      sum[2] = I.softened.size > 0 ? softened_sum(I.softened, ix, iy, iz, hk, hkinv, self) : kernels::Sums{};
-      sum[3] = monopole_sum(L.monopole, lx, ly, lz);
-      sum[4] = softened_sum(L.softened, lx, ly, lz, hk, hkinv, self);
+      if (split_on_) {
+        sum[0] = multipole_sum<true>(I.multipole, ix, iy, iz);
+        sum[1] = monopole_sum<true>(I.monopole, ix, iy, iz);
+        sum[2] = I.softened.size > 0 ? softened_sum<true>(I.softened, ix, iy, iz, hk, hkinv, self) : kernels::Sums{};
+        sum[3] = monopole_sum<true>(L.monopole, lx, ly, lz);
+        sum[4] = softened_sum<true>(L.softened, lx, ly, lz, hk, hkinv, self);
+      } else {
+        sum[0] = multipole_sum<false>(I.multipole, ix, iy, iz);
+        sum[1] = monopole_sum<false>(I.monopole, ix, iy, iz);
+        sum[2] = I.softened.size > 0 ? softened_sum<false>(I.softened, ix, iy, iz, hk, hkinv, self) : kernels::Sums{};
+        sum[3] = monopole_sum<false>(L.monopole, lx, ly, lz);
+        sum[4] = softened_sum<false>(L.softened, lx, ly, lz, hk, hkinv, self);
+      }
       double ax = 0, ay = 0, az = 0, phi = 0;
       for (const auto& s : sum) { ax += s.ax; ay += s.ay; az += s.az; phi += s.phi; }
       const std::uint32_t i = tree_.particle_index[k];
@@ -390,15 +425,20 @@ class Walker {
     eval_seconds += omp_get_wtime() - t0;
   }
 
-  static kernels::Sums multipole_sum(const FloatList<10>& q, float x, float y, float z) {
-    return kernels::quadrupole_sum(q.size, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8], q[9], x, y, z);
+  template <bool Split>
+  kernels::Sums multipole_sum(const FloatList<10>& q, float x, float y, float z) const {
+    return kernels::quadrupole_sum<Split>(q.size, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8], q[9], x, y,
+                                          z, split_);
   }
-  static kernels::Sums monopole_sum(const FloatList<4>& p, float x, float y, float z) {
-    return kernels::monopole_sum(p.size, p[0], p[1], p[2], p[3], x, y, z);
+  template <bool Split>
+  kernels::Sums monopole_sum(const FloatList<4>& p, float x, float y, float z) const {
+    return kernels::monopole_sum<Split>(p.size, p[0], p[1], p[2], p[3], x, y, z, split_);
   }
-  static kernels::Sums softened_sum(const FloatList<6>& s, float x, float y, float z, float h, float hinv,
-                                    std::int32_t self) {
-    return kernels::softened_sum(s.size, s[0], s[1], s[2], s[3], s[4], s[5], s.index.data(), x, y, z, h, hinv, self);
+  template <bool Split>
+  kernels::Sums softened_sum(const FloatList<6>& s, float x, float y, float z, float h, float hinv,
+                             std::int32_t self) const {
+    return kernels::softened_sum<Split>(s.size, s[0], s[1], s[2], s[3], s[4], s[5], s.index.data(), x, y, z, h,
+                                        hinv, self, split_);
   }
 
   const Octree& tree_;  // the targets
@@ -406,6 +446,11 @@ class Walker {
   const TargetTable& table_;
   double theta2_;
   bool quadrupole_;
+  bool split_on_;
+  double cut2_;
+  bool periodic_;
+  Vec3 period_;
+  const kernels::SplitTables& split_;
   double G_;
   std::uint32_t max_group_;
   GravityField& field_;
@@ -422,6 +467,16 @@ namespace {
 
 void check_options(const TreeGravityOptions& options, bool first_step) {
   if (options.max_group_size < 1) throw Error("tree_gravity: max_group_size must be >= 1");
+  if (options.split.on() && !(options.split.cut > 0))
+    throw Error("tree_gravity: the force split needs a cut radius > 0");
+  if (options.periodic()) {
+    if (!options.split.on())
+      throw Error("tree_gravity: a periodic box needs the TreePM force split (the mesh carries the images)");
+    for (int k = 0; k < 3; ++k)
+      if (!(2 * options.split.cut < options.period[k]))
+        throw Error("tree_gravity: the short-range cut " + std::to_string(options.split.cut) +
+                    " must be below half the periodic box side " + std::to_string(options.period[k]));
+  }
   const OpeningCriterion& crit = options.criterion;
   if (crit.type == OpeningCriterion::Type::BarnesHut || first_step) {
     if (!(crit.error_tol_theta > 0)) throw Error("tree_gravity: ErrTolTheta must be > 0");
@@ -446,6 +501,17 @@ void walk(const Octree& tree, const Sources& sources, std::span<const double> ol
     for (std::size_t k = 0; k < n; ++k) old_acc_tree[k] = old_acceleration[tree.particle_index[k]];
   }
   const TargetTable table = make_target_table(tree, old_acc_tree, G, options.criterion);
+  const ShortRangeTable split_table(options.split);
+  kernels::SplitTables split;
+  if (options.split.on()) {
+    for (int c = 0; c < 4; ++c) {
+      split.value[c] = split_table.value[c].data();
+      split.slope[c] = split_table.slope[c].data();
+    }
+    split.bins_per_length = split_table.bins_per_length;
+    split.cut2 = split_table.cut2;
+    split.last_bin = ShortRangeTable::kBins;
+  }
   // Tasks: subtrees of at most ~n/64 particles (independent of the thread count, so the
   // result is too), each walked by one thread.
   const auto task_size = std::max<std::uint32_t>(static_cast<std::uint32_t>(options.max_group_size),
@@ -458,7 +524,7 @@ void walk(const Octree& tree, const Sources& sources, std::span<const double> ol
 #pragma omp parallel reduction(+ : walk_s, eval_s, cpu_s, groups, visited, n_multipole, n_particle, n_softened)
   {
     const double cpu0 = thread_cpu_seconds();
-    Walker walker(tree, sources, table, options, G, field);
+    Walker walker(tree, sources, table, options, split, G, field);
 #pragma omp for schedule(dynamic, 1)
     for (std::int64_t i = 0; i < ntasks; ++i) walker.run_task(tasks[i]);
     walk_s += walker.walk_seconds;

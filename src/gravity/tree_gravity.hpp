@@ -38,6 +38,7 @@
 
 #include "core/vec3.hpp"
 #include "gravity/octree.hpp"
+#include "gravity/short_range.hpp"
 
 namespace gcturb::gravity {
 
@@ -54,6 +55,14 @@ struct TreeGravityOptions {
   // Targets that share one walk and one interaction list. 128 (with 16-particle leaves) was
   // the fastest at equal error on the clumpy galactic-centre set (bench/gravity).
   int max_group_size = 128;
+  // TreePM (pm_force.hpp): the short-range force only, and nodes wholly beyond split.cut
+  // from a group are skipped (Springel 2005 §2.2). Off by default: the Newtonian tree.
+  ForceSplit split;
+  // Periodic box sides (all > 0), particles in [0, side): every source is taken at its
+  // image nearest the target group (needs split.cut < side / 2, which pm_force ensures).
+  // Zeros: vacuum.
+  Vec3 period{};
+  bool periodic() const { return period.x > 0; }
 };
 
 // Where the time went, for benchmarks and the timings log (CPU seconds summed over threads).

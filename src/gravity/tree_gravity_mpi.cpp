@@ -66,13 +66,22 @@ Domain local_domain(const ParticleStore& local, const std::vector<double>& h, co
 
 inline double gap(double p, double lo, double hi) { return std::max({lo - p, p - hi, 0.0}); }
 
+// In a periodic box, the smallest gap over the images of p (conservative for every target
+// group of the domain, which each takes the image nearest to itself). period 0: plain.
+inline double image_gap(double p, double lo, double hi, double period) {
+  if (!(period > 0)) return gap(p, lo, hi);
+  return std::min({gap(p, lo, hi), gap(p - period, lo, hi), gap(p + period, lo, hi)});
+}
+
 // The essential tree of `tree` for domain D: node records (children consecutive, indices
 // local to this message) and particles, appended to nodes/particles.
 class EssentialWalk {
  public:
-  EssentialWalk(const Octree& tree, const Domain& D, const OpeningCriterion& crit, double G,
+  EssentialWalk(const Octree& tree, const Domain& D, const TreeGravityOptions& options, double G,
                 std::vector<TreeNode>& nodes, std::vector<ParticleRecord>& particles)
-      : tree_(tree), D_(D), nodes_(nodes), particles_(particles), base_(nodes.size()), particle_base_(particles.size()) {
+      : tree_(tree), D_(D), nodes_(nodes), particles_(particles), base_(nodes.size()), particle_base_(particles.size()),
+        period_(options.period), cut2_(options.split.on() ? options.split.cut * options.split.cut : -1.0) {
+    const OpeningCriterion& crit = options.criterion;
     theta2_ = crit.error_tol_theta * crit.error_tol_theta;
     geometric_ = D.any_geometric > 0;
     relative_ = D.min_old_acceleration < kInf;
@@ -81,16 +90,29 @@ class EssentialWalk {
   }
 
   void run() {
-    if (tree_.nodes.empty() || D_.count == 0 || !(tree_.nodes[0].mass > 0)) return;
+    if (tree_.nodes.empty() || D_.count == 0 || !(tree_.nodes[0].mass > 0) || beyond_cut(tree_.nodes[0])) return;
     nodes_.emplace_back();
     emit(0, nodes_.size() - 1);
   }
 
  private:
+  // TreePM: the node's particles all lie beyond the short-range cut of every target here.
+  bool beyond_cut(const TreeNode& c) const {
+    if (!(cut2_ > 0)) return false;
+    const Vec3 lo = c.lower(), hi = c.upper();
+    double d2 = 0;
+    for (int k = 0; k < 3; ++k) {
+      // the gap between [lo, hi] and the domain: that of its centre to the widened domain
+      const double half = 0.5 * (hi[k] - lo[k]);
+      const double e = image_gap(0.5 * (lo[k] + hi[k]), D_.lower[k] - half, D_.upper[k] + half, period_[k]);
+      d2 += e * e;
+    }
+    return d2 > cut2_;
+  }
   bool accepted(const TreeNode& c) const {
     double r2 = 0;
     for (int k = 0; k < 3; ++k) {
-      const double e = gap(c.com[k], D_.lower[k], D_.upper[k]);
+      const double e = image_gap(c.com[k], D_.lower[k], D_.upper[k], period_[k]);
       r2 += e * e;
     }
     const double l2 = static_cast<double>(c.side) * c.side;
@@ -98,8 +120,9 @@ class EssentialWalk {
     if (relative_ && !(c.mass * l2 <= threshold_ * r2 * r2)) return false;
     const Vec3 centre = c.centre();
     const double lim = 0.6 * c.side;
-    if (gap(centre.x, D_.lower[0], D_.upper[0]) < lim && gap(centre.y, D_.lower[1], D_.upper[1]) < lim &&
-        gap(centre.z, D_.lower[2], D_.upper[2]) < lim)
+    if (image_gap(centre.x, D_.lower[0], D_.upper[0], period_[0]) < lim &&
+        image_gap(centre.y, D_.lower[1], D_.upper[1], period_[1]) < lim &&
+        image_gap(centre.z, D_.lower[2], D_.upper[2], period_[2]) < lim)
       return false;
     const double hnode = c.max_softening;
     if (hnode > D_.min_softening && r2 < hnode * hnode) return false;
@@ -126,7 +149,7 @@ class EssentialWalk {
       std::uint32_t massive[8];
       std::uint32_t k = 0;
       for (std::uint32_t ch = node.child; ch < node.child + node.child_count; ++ch)
-        if (tree_.nodes[ch].mass > 0) massive[k++] = ch;
+        if (tree_.nodes[ch].mass > 0 && !beyond_cut(tree_.nodes[ch])) massive[k++] = ch;
       const std::size_t first = nodes_.size();
       nodes_.resize(first + k);
       rec.child = static_cast<std::uint32_t>(first - base_);
@@ -142,6 +165,8 @@ class EssentialWalk {
   std::vector<TreeNode>& nodes_;
   std::vector<ParticleRecord>& particles_;
   std::size_t base_, particle_base_;  // where this message begins
+  Vec3 period_;
+  double cut2_;  // < 0: no cut
   double theta2_ = 0, threshold_ = 0;
   bool geometric_ = false, relative_ = false;
 };
@@ -226,7 +251,7 @@ std::vector<std::uint32_t> tree_gravity_mpi(ParticleStore& local, const std::vec
   for (int r = 0; r < ranks; ++r) {
     if (r == rank) continue;
     const std::size_t nb = send_nodes.size(), pb = send_particles.size();
-    EssentialWalk(tree, domains[r], options.criterion, G, send_nodes, send_particles).run();
+    EssentialWalk(tree, domains[r], options, G, send_nodes, send_particles).run();
     node_count[r] = static_cast<int>(std::min<std::size_t>(send_nodes.size() - nb, kMaxInt));
     particle_count[r] = static_cast<int>(std::min<std::size_t>(send_particles.size() - pb, kMaxInt));
   }

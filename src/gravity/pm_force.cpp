@@ -1,0 +1,306 @@
+// The PM mesh (pm_force.hpp): CIC assignment, FFTW3 r2c / c2r in place, Green's function
+// with the Gaussian filter and CIC deconvolution, four-point differences, CIC interpolation.
+#include "gravity/pm_force.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <fftw3.h>
+
+#include "core/error.hpp"
+
+namespace gcturb::gravity {
+namespace {
+
+inline int wrap(int i, int n) { return i < 0 ? i + n : (i >= n ? i - n : i); }
+
+// sinc(pi n / M)^-4: the CIC window, once for assignment and once for interpolation.
+inline double cic_deconvolution(int nx, int ny, int nz, int m) {
+  double w = 1.0;
+  for (int n : {nx, ny, nz}) {
+    if (n == 0) continue;
+    const double x = M_PI * n / m;
+    w *= std::sin(x) / x;
+  }
+  const double w2 = w * w;
+  return 1.0 / (w2 * w2);
+}
+
+// CIC nodes and weights of coordinate u (in cells from node 0) along one dimension.
+struct Cic {
+  int i0;
+  double w1;  // weight of node i0 + 1; i0 has 1 - w1
+};
+inline Cic cic(double u) {
+  const double f = std::floor(u);
+  return {static_cast<int>(f), u - f};
+}
+
+double wall() { return MPI_Wtime(); }
+
+}  // namespace
+
+PmLongRange::PmLongRange(const PmOptions& options) : options_(options), n_(options.grid) {
+  if (n_ < 8) throw Error("PM: PMGRID = " + std::to_string(n_) + ": the mesh needs at least 8 cells per side");
+  if (!(options_.asmth > 0)) throw Error("PM: ASMTH must be > 0");
+  if (!(options_.rcut > 0)) throw Error("PM: RCUT must be > 0");
+  const bool any = options_.period.x > 0 || options_.period.y > 0 || options_.period.z > 0;
+  const bool all = options_.period.x > 0 && options_.period.y > 0 && options_.period.z > 0;
+  if (any && !all) throw Error("PM: a periodic box needs three sides > 0");
+  fft_n_ = options_.periodic() ? n_ : 2 * n_;
+  padded_ = 2 * (static_cast<std::size_t>(fft_n_) / 2 + 1);
+  const std::size_t m = static_cast<std::size_t>(fft_n_);
+  mesh_ = static_cast<double*>(fftw_malloc(sizeof(double) * m * m * padded_));
+  if (!mesh_) throw Error("PM: cannot allocate the " + std::to_string(fft_n_) + "^3 mesh");
+  auto* complex_mesh = reinterpret_cast<fftw_complex*>(mesh_);
+  forward_ = fftw_plan_dft_r2c_3d(fft_n_, fft_n_, fft_n_, mesh_, complex_mesh, FFTW_ESTIMATE);
+  backward_ = fftw_plan_dft_c2r_3d(fft_n_, fft_n_, fft_n_, complex_mesh, mesh_, FFTW_ESTIMATE);
+  density_.assign(static_cast<std::size_t>(n_) * n_ * n_, 0.0);
+  kernel_.assign(m * m * (padded_ / 2), 0.0);
+  if (options_.periodic()) {
+    const Vec3& L = options_.period;
+    cell_ = {L.x / n_, L.y / n_, L.z / n_};
+    scale_ = options_.asmth * std::max({cell_.x, cell_.y, cell_.z});
+    const double cut = options_.rcut * scale_;
+    if (!(2 * cut < std::min({L.x, L.y, L.z})))
+      throw Error("PM: the short-range cut RCUT x ASMTH x cell = " + std::to_string(cut) +
+                  " is not below half the box side; use a larger PMGRID");
+    // phi_k = -4 pi G rho_k exp(-k^2 r_s^2) / k^2 (Springel 2005 eq. 20), with rho_k the
+    // DFT of the cell masses over the volume V; the c2r sum then gives phi at the nodes.
+    const double volume = L.x * L.y * L.z, rs2 = scale_ * scale_;
+    const int half = fft_n_ / 2;
+#pragma omp parallel for
+    for (int i = 0; i < fft_n_; ++i) {
+      const int nx = i < half ? i : i - fft_n_;
+      for (int j = 0; j < fft_n_; ++j) {
+        const int ny = j < half ? j : j - fft_n_;
+        for (int k = 0; k <= half; ++k) {
+          const double kx = 2 * M_PI * nx / L.x, ky = 2 * M_PI * ny / L.y, kz = 2 * M_PI * k / L.z;
+          const double k2 = kx * kx + ky * ky + kz * kz;
+          const std::size_t c = (static_cast<std::size_t>(i) * fft_n_ + j) * (padded_ / 2) + k;
+          kernel_[c] = k2 > 0 ? -4 * M_PI * std::exp(-k2 * rs2) / k2 * cic_deconvolution(nx, ny, k, fft_n_) / volume
+                              : 0.0;
+        }
+      }
+    }
+  }
+}
+
+PmLongRange::~PmLongRange() {
+  if (forward_) fftw_destroy_plan(static_cast<fftw_plan>(forward_));
+  if (backward_) fftw_destroy_plan(static_cast<fftw_plan>(backward_));
+  fftw_free(mesh_);
+}
+
+// The sampled long-range kernel -erf(r / 2 r_s) / r on the doubled mesh (nearest image of
+// the doubling, Hockney & Eastwood §6-5), transformed: every pair within the grid^3 region
+// is then convolved exactly.
+void PmLongRange::setup_isolated_kernel() {
+  const double t0 = wall();
+  const double h = cell_.x, rs = scale_;
+  const int m = fft_n_, half = m / 2;
+#pragma omp parallel for
+  for (int i = 0; i < m; ++i) {
+    const int di = i < half ? i : i - m;
+    for (int j = 0; j < m; ++j) {
+      const int dj = j < half ? j : j - m;
+      for (int k = 0; k < m; ++k) {
+        const int dk = k < half ? k : k - m;
+        const double r = h * std::sqrt(static_cast<double>(di * di + dj * dj + dk * dk));
+        mesh_[real_index(i, j, k)] = r > 0 ? -std::erf(0.5 * r / rs) / r : -1.0 / (std::sqrt(M_PI) * rs);
+      }
+    }
+  }
+  fftw_execute(static_cast<fftw_plan>(forward_));
+  const auto* K = reinterpret_cast<const fftw_complex*>(mesh_);
+  const double norm = 1.0 / (static_cast<double>(m) * m * m);
+#pragma omp parallel for
+  for (int i = 0; i < m; ++i) {
+    const int nx = i < half ? i : i - m;
+    for (int j = 0; j < m; ++j) {
+      const int ny = j < half ? j : j - m;
+      for (int k = 0; k <= half; ++k) {
+        const std::size_t c = (static_cast<std::size_t>(i) * m + j) * (padded_ / 2) + k;
+        kernel_[c] = K[c][0] * norm * cic_deconvolution(nx, ny, k, m);  // the kernel is even: K is real
+      }
+    }
+  }
+  ++stats.kernel_setups;
+  stats.fft_seconds += wall() - t0;
+}
+
+ForceSplit PmLongRange::prepare(std::span<const Vec3> position, MPI_Comm comm) {
+  if (options_.periodic()) return split();
+  double ext[6];  // -lower, upper
+  for (double& e : ext) e = -std::numeric_limits<double>::infinity();
+  for (const Vec3& x : position)
+    for (int k = 0; k < 3; ++k) {
+      ext[k] = std::max(ext[k], -x[k]);
+      ext[3 + k] = std::max(ext[3 + k], x[k]);
+    }
+  MPI_Allreduce(MPI_IN_PLACE, ext, 6, MPI_DOUBLE, MPI_MAX, comm);
+  const Vec3 lo{-ext[0], -ext[1], -ext[2]}, hi{ext[3], ext[4], ext[5]};
+  if (!(lo.x <= hi.x)) return split();  // no particles anywhere
+  for (int k = 0; k < 3; ++k)
+    if (!std::isfinite(lo[k]) || !std::isfinite(hi[k])) throw Error("PM: a particle has a non-finite position");
+  const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+  // Particles must lie within nodes [2, grid - 4) of the region: CIC reaches i + 1, the
+  // stencil i +- 2, and the doubled mesh is exact for nodes [0, grid).
+  const double usable = (n_ - 6) * cell_.x;
+  bool keep = have_region_ && extent >= 0.4 * usable;
+  for (int k = 0; k < 3 && keep; ++k)
+    keep = lo[k] >= origin_[k] + 2 * cell_.x && hi[k] < origin_[k] + (n_ - 4) * cell_.x;
+  if (!keep) {
+    const double h = 1.25 * (extent > 0 ? extent : 1.0) / (n_ - 6);  // 25% room to grow
+    cell_ = {h, h, h};
+    const Vec3 centre = 0.5 * (lo + hi);
+    origin_ = centre - Vec3{1, 1, 1} * (0.5 * (n_ - 2) * h);
+    scale_ = options_.asmth * h;
+    have_region_ = true;
+    setup_isolated_kernel();
+  }
+  return split();
+}
+
+void PmLongRange::add_long_range(std::span<const Vec3> position, std::span<const double> mass, double G,
+                                 std::span<Vec3> acceleration, std::span<double> potential, MPI_Comm comm) {
+  const std::size_t np = position.size();
+  if (mass.size() != np || acceleration.size() != np || potential.size() != np)
+    throw Error("PM: particle arrays of different sizes");
+  if (!options_.periodic() && !have_region_) {
+    long long any = static_cast<long long>(np);
+    MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_LONG_LONG, MPI_SUM, comm);
+    if (any == 0) return;
+    throw Error("PM: add_long_range before prepare()");
+  }
+  const bool periodic = options_.periodic();
+  const int n = n_, m = fft_n_;
+  const Vec3 inv_cell{1 / cell_.x, 1 / cell_.y, 1 / cell_.z};
+  auto node = [&](const Vec3& x, int k) { return cic((x[k] - origin_[k]) * inv_cell[k]); };
+
+  // CIC assignment (Hockney & Eastwood §5-3) to the grid^3 masses.
+  double t0 = wall();
+  std::fill(density_.begin(), density_.end(), 0.0);
+  std::string problem;
+  for (std::size_t p = 0; p < np; ++p) {
+    const Cic c[3] = {node(position[p], 0), node(position[p], 1), node(position[p], 2)};
+    int i[3][2];
+    for (int k = 0; k < 3; ++k) {
+      i[k][0] = c[k].i0;
+      i[k][1] = c[k].i0 + 1;
+      if (periodic) {
+        i[k][0] = wrap(i[k][0], n);
+        i[k][1] = wrap(i[k][1], n);
+        if (i[k][0] < 0 || i[k][0] >= n) problem = "PM: a particle lies outside the periodic box";
+      } else if (c[k].i0 < 2 || c[k].i0 >= n - 4) {
+        problem = "PM: a particle lies outside the mesh region (prepare() not called for these positions)";
+      }
+    }
+    if (!problem.empty()) throw Error(problem + " (particle " + std::to_string(p) + ")");
+    for (int a = 0; a < 2; ++a)
+      for (int b = 0; b < 2; ++b)
+        for (int d = 0; d < 2; ++d) {
+          const double w = (a ? c[0].w1 : 1 - c[0].w1) * (b ? c[1].w1 : 1 - c[1].w1) * (d ? c[2].w1 : 1 - c[2].w1);
+          density_[(static_cast<std::size_t>(i[0][a]) * n + i[1][b]) * n + i[2][d]] += w * mass[p];
+        }
+  }
+  double t1 = wall();
+  stats.assign_seconds += t1 - t0;
+  MPI_Allreduce(MPI_IN_PLACE, density_.data(), static_cast<int>(density_.size()), MPI_DOUBLE, MPI_SUM, comm);
+  double t2 = wall();
+  stats.reduce_seconds += t2 - t1;
+
+  // Potential mesh: FFT, Green's function, inverse FFT.
+  const std::size_t total = static_cast<std::size_t>(m) * m * padded_;
+  std::fill(mesh_, mesh_ + total, 0.0);
+  double total_mass = 0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        const double v = density_[(static_cast<std::size_t>(i) * n + j) * n + k];
+        mesh_[real_index(i, j, k)] = v;
+        total_mass += v;
+      }
+  fftw_execute(static_cast<fftw_plan>(forward_));
+  auto* C = reinterpret_cast<fftw_complex*>(mesh_);
+  const std::size_t ncomplex = kernel_.size();
+#pragma omp parallel for
+  for (std::size_t c = 0; c < ncomplex; ++c) {
+    C[c][0] *= kernel_[c];
+    C[c][1] *= kernel_[c];
+  }
+  const int half = m / 2;
+  if (options_.spectral_gradient) {
+    // a_k = -i k phi_k per dimension (the Nyquist planes have no derivative: 0)
+    phi_k_.assign(mesh_, mesh_ + total);
+    const Vec3 dk{2 * M_PI / (m * cell_.x), 2 * M_PI / (m * cell_.y), 2 * M_PI / (m * cell_.z)};
+    for (int d = 0; d < 3; ++d) {
+#pragma omp parallel for
+      for (int i = 0; i < m; ++i) {
+        const int nx = i < half ? i : i - m;
+        for (int j = 0; j < m; ++j) {
+          const int ny = j < half ? j : j - m;
+          for (int k = 0; k <= half; ++k) {
+            const int nd = d == 0 ? nx : (d == 1 ? ny : k);
+            const double kd = (nd == half || nd == -half) ? 0.0 : nd * dk[d];
+            const std::size_t c = (static_cast<std::size_t>(i) * m + j) * (padded_ / 2) + k;
+            const double re = phi_k_[2 * c], im = phi_k_[2 * c + 1];
+            C[c][0] = kd * im;   // -i kd (re + i im) = kd im - i kd re
+            C[c][1] = -kd * re;
+          }
+        }
+      }
+      fftw_execute(static_cast<fftw_plan>(backward_));
+      force_[d].assign(mesh_, mesh_ + total);
+    }
+    std::copy(phi_k_.begin(), phi_k_.end(), mesh_);
+  }
+  fftw_execute(static_cast<fftw_plan>(backward_));
+  double t3 = wall();
+  stats.fft_seconds += t3 - t2;
+
+  // Four-point differences at the 8 CIC nodes of each particle, interpolated with the
+  // assignment's weights (the same window: no self-force, Hockney & Eastwood §5-4).
+  auto phi = [&](int i, int j, int k) {
+    if (periodic) { i = wrap(i, m); j = wrap(j, m); k = wrap(k, m); }
+    return mesh_[real_index(i, j, k)];
+  };
+  const double fd[3] = {1 / (2 * cell_.x), 1 / (2 * cell_.y), 1 / (2 * cell_.z)};
+  // periodic: the zero of the Ewald potential, +G M pi / (alpha^2 V), alpha = 1 / (2 r_s)
+  const double ewald_zero =
+      periodic ? G * total_mass * 4 * M_PI * scale_ * scale_ / (options_.period.x * options_.period.y * options_.period.z)
+               : 0.0;
+  const double self = G / (std::sqrt(M_PI) * scale_);  // -G m erf(r / 2 r_s) / r at r -> 0
+  const auto count = static_cast<std::int64_t>(np);
+#pragma omp parallel for
+  for (std::int64_t p = 0; p < count; ++p) {
+    const Cic c[3] = {node(position[p], 0), node(position[p], 1), node(position[p], 2)};
+    Vec3 a{};
+    double pot = 0;
+    for (int da = 0; da < 2; ++da)
+      for (int db = 0; db < 2; ++db)
+        for (int dd = 0; dd < 2; ++dd) {
+          const double w =
+              (da ? c[0].w1 : 1 - c[0].w1) * (db ? c[1].w1 : 1 - c[1].w1) * (dd ? c[2].w1 : 1 - c[2].w1);
+          const int i = c[0].i0 + da, j = c[1].i0 + db, k = c[2].i0 + dd;
+          pot += w * phi(i, j, k);
+          if (options_.spectral_gradient) {
+            const std::size_t at = periodic ? real_index(wrap(i, m), wrap(j, m), wrap(k, m)) : real_index(i, j, k);
+            a += w * Vec3{force_[0][at], force_[1][at], force_[2][at]};
+            continue;
+          }
+          // -dphi/dx ~ -[4/3 (phi(+1) - phi(-1)) - 1/6 (phi(+2) - phi(-2))] / (2h)
+          const double gx = (4.0 / 3.0) * (phi(i + 1, j, k) - phi(i - 1, j, k)) - (1.0 / 6.0) * (phi(i + 2, j, k) - phi(i - 2, j, k));
+          const double gy = (4.0 / 3.0) * (phi(i, j + 1, k) - phi(i, j - 1, k)) - (1.0 / 6.0) * (phi(i, j + 2, k) - phi(i, j - 2, k));
+          const double gz = (4.0 / 3.0) * (phi(i, j, k + 1) - phi(i, j, k - 1)) - (1.0 / 6.0) * (phi(i, j, k + 2) - phi(i, j, k - 2));
+          a -= w * Vec3{gx * fd[0], gy * fd[1], gz * fd[2]};
+        }
+    acceleration[p] += G * a;
+    potential[p] += G * pot + self * mass[p] + ewald_zero;
+  }
+  stats.interpolate_seconds += wall() - t3;
+}
+
+}  // namespace gcturb::gravity
