@@ -48,8 +48,15 @@ $(foreach f,$(FLAGS),$(eval $(call check_flag,$(f))))
 ifneq ($(shell echo '$(PMGRID)' | grep -Ex '[0-9]+'),$(PMGRID))
 $(error PMGRID=$(PMGRID): give the mesh size as a whole number, 0 for no PM)
 endif
+# PMGRID > 0: TreePM self-gravity with a PMGRID^3 mesh (src/gravity/pm_force.hpp); needs
+# SELFGRAVITY=1 and at least 8 cells.
 ifneq ($(PMGRID),0)
-$(error PMGRID=$(PMGRID): the PM long-range force is not in gcturb yet (PMGRID=0 only))
+ifneq ($(SELFGRAVITY),1)
+$(error PMGRID=$(PMGRID): the PM mesh is self-gravity; it needs SELFGRAVITY=1)
+endif
+ifeq ($(shell test $(PMGRID) -ge 8 && echo ok),)
+$(error PMGRID=$(PMGRID): the mesh needs at least 8 cells per side)
+endif
 endif
 
 index_of = $(words $(call _upto,$(1),$(2)))

@@ -140,6 +140,12 @@ std::vector<KeySpec> engine_keys() {
           "criterion G M/r^2 (l/r)^2 <= ErrTolForceAcc |a_old|"),
       key("ErrTolForceAcc", Real, "0.005", "-", G::Accuracy, "> 0",
           "alpha of the relative opening criterion"),
+      key("ASMTH", Real, "1.25", "mesh cells", G::Accuracy, "> 0",
+          "TreePM (builds with PMGRID > 0): the force-split scale r_s in mesh cells; the mesh "
+          "carries the long-range force filtered by exp(-k^2 r_s^2) (Springel 2005 eq. 20)"),
+      key("RCUT", Real, "4.5", "r_s", G::Accuracy, "> 0",
+          "TreePM (builds with PMGRID > 0): the tree's short-range force is cut off beyond "
+          "RCUT r_s, where erfc-truncation leaves 2e-3 of it"),
       key("TreeDomainUpdateFrequency", Real, "0.1", "-", G::Accuracy, ">= 0",
           "the domain decomposition and tree are rebuilt when the force computations since the "
           "last rebuild exceed this fraction of the particle number (0: every step)"),

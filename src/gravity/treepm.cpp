@@ -2,6 +2,9 @@
 #include "gravity/treepm.hpp"
 
 #include <cmath>
+#include <string>
+
+#include "core/error.hpp"
 
 namespace gcturb::gravity {
 
@@ -23,6 +26,35 @@ std::vector<std::uint32_t> treepm_gravity_mpi(ParticleStore& local, const std::v
       tree_gravity_mpi(local, spline_support, old_acceleration_magnitude, G, options, comm, stats, exchange);
   pm.add_long_range(local.position, local.mass, G, local.gravity_acceleration, local.potential, comm);
   return cost;
+}
+
+std::unique_ptr<PmLongRange> pm_from_parameters(const params::ParameterSet& params, int grid) {
+  const bool periodic = params.integer("PeriodicBoundariesOn") != 0;
+  if (grid == 0) {
+    if (periodic)
+      throw Error(params.where("PeriodicBoundariesOn") +
+                  ": PeriodicBoundariesOn 1 with self-gravity needs the TreePM mesh: build with PMGRID > 0 "
+                  "(e.g. make PMGRID=128)");
+    return nullptr;
+  }
+  if (params.string("GravitySolver") != "tree")
+    throw Error(params.where("GravitySolver") + ": GravitySolver " + params.string("GravitySolver") +
+                ": a PMGRID > 0 build computes gravity by TreePM; use GravitySolver tree");
+  PmOptions o;
+  o.grid = grid;
+  o.asmth = params.real("ASMTH");
+  o.rcut = params.real("RCUT");
+  if (periodic) {
+    const auto box = params.real3("BoxSize");
+    o.period = {box[0], box[1], box[2]};
+    if (!(box[0] > 0 && box[1] > 0 && box[2] > 0))
+      throw Error(params.where("BoxSize") + ": BoxSize: PeriodicBoundariesOn 1 needs a box > 0");
+  }
+  try {
+    return std::make_unique<PmLongRange>(o);
+  } catch (const Error& e) {
+    throw Error(params.where("ASMTH") + ": " + e.what());
+  }
 }
 
 }  // namespace gcturb::gravity

@@ -5,10 +5,12 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <mpi.h>
 
+#include "core/params.hpp"
 #include "core/particles.hpp"
 #include "gravity/pm_force.hpp"
 #include "gravity/tree_gravity_mpi.hpp"
@@ -23,5 +25,11 @@ std::vector<std::uint32_t> treepm_gravity_mpi(ParticleStore& local, const std::v
                                               TreeGravityOptions options, PmLongRange& pm, MPI_Comm comm,
                                               TreeGravityStats* stats = nullptr,
                                               EssentialTreeStats* exchange = nullptr);
+
+// The mesh of a run: PMGRID = grid (the build's), ASMTH and RCUT from the parameters, the
+// box BoxSize if PeriodicBoundariesOn is 1. Null for grid 0 (the plain tree). Throws
+// gcturb::Error naming the key for a mesh the parameters cannot have (PeriodicBoundariesOn 1
+// without PMGRID, GravitySolver direct with PMGRID, a cut beyond half the box).
+std::unique_ptr<PmLongRange> pm_from_parameters(const params::ParameterSet& params, int grid);
 
 }  // namespace gcturb::gravity

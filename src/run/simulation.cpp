@@ -61,10 +61,12 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm)
     if (softening_[t] < 0)
       throw Error(params_.where(kSofteningKeys[t]) + ": " + kSofteningKeys[t] + ": must not be negative");
   }
-  if (params_.integer("PeriodicBoundariesOn") != 0)
+  // TreePM hook: the mesh of PMGRID > 0 builds (periodic boxes need it with self-gravity)
+  if constexpr (config::self_gravity) pm_ = gravity::pm_from_parameters(params_, config::pm_grid);
+  else if (params_.integer("PeriodicBoundariesOn") != 0)
     throw Error(params_.where("PeriodicBoundariesOn") +
-                ": PeriodicBoundariesOn: periodic boxes arrive with the gravity and SPH issues; "
-                "this version integrates isolated systems only");
+                ": PeriodicBoundariesOn: periodic boxes arrive with the SPH issue; "
+                "this version has periodic self-gravity only (TreePM, PMGRID > 0)");
   domain_update_frequency_ = params_.real("TreeDomainUpdateFrequency");
   tree_gravity_ = params_.string("GravitySolver") == "tree";
   tree_options_.criterion.type = params_.integer("TypeOfOpeningCriterion") == 0
@@ -141,9 +143,11 @@ void Simulation::compute_forces() {
       if (tree_gravity_) {
         // Gadget-2's relative criterion needs |a_old|; the first computation uses Barnes-Hut.
         static const std::vector<double> none;
-        const auto cost = gravity::tree_gravity_mpi(particles_, spline_support_,
-                                                    have_old_acceleration_ ? particles_.old_self_gravity : none,
-                                                    units_.G, tree_options_, comm_);
+        const auto& old = have_old_acceleration_ ? particles_.old_self_gravity : none;
+        const auto cost = pm_ ? gravity::treepm_gravity_mpi(particles_, spline_support_, old, units_.G, tree_options_,
+                                                            *pm_, comm_)  // TreePM hook
+                              : gravity::tree_gravity_mpi(particles_, spline_support_, old, units_.G, tree_options_,
+                                                          comm_);
         for (std::size_t i = 0; i < particles_.size(); ++i) particles_.gravity_cost[i] = cost[i];
       } else {
         gravity::direct_summation(particles_, spline_support_, units_.G, comm_);

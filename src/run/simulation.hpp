@@ -17,6 +17,7 @@
 #include "core/units.hpp"
 #include "domain/decomposition.hpp"
 #include "gravity/tree_gravity.hpp"
+#include "gravity/treepm.hpp"
 #include "integrate/output_schedule.hpp"
 #include "integrate/timestep.hpp"
 
@@ -60,6 +61,7 @@ class Simulation {
   std::vector<double> spline_support_;          // per particle: 2.8 x softening
   bool tree_gravity_ = true;                    // GravitySolver tree (else direct summation)
   gravity::TreeGravityOptions tree_options_{};
+  std::unique_ptr<gravity::PmLongRange> pm_;    // TreePM mesh (builds with PMGRID > 0), else null
   bool have_old_acceleration_ = false;          // false until the first force computation
 
   double time_ = 0;
