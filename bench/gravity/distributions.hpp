@@ -111,4 +111,27 @@ inline std::vector<double> neighbour_radii(const std::vector<Vec3>& position, in
   return h;
 }
 
+// A periodic test set: `clumps` Plummer spheres (scale 0.02 x the smallest side) of
+// per_clump particles at random centres and `uniform` particles spread over the box
+// [0, L), everything wrapped into it.
+inline std::vector<Vec3> clustered_periodic_box(const Vec3& L, int clumps, int per_clump, int uniform,
+                                                std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  const double scale = 0.02 * std::min({L.x, L.y, L.z});
+  std::vector<Vec3> x;
+  for (int c = 0; c < clumps; ++c) {
+    const Vec3 centre{u(rng) * L.x, u(rng) * L.y, u(rng) * L.z};
+    const ParticleSet p = plummer_sphere(static_cast<std::size_t>(per_clump), seed + 10 + static_cast<std::uint64_t>(c));
+    for (const Vec3& y : p.position) x.push_back(centre + scale * y);  // plummer_sphere: scale radius 1
+  }
+  for (int i = 0; i < uniform; ++i) x.push_back({u(rng) * L.x, u(rng) * L.y, u(rng) * L.z});
+  for (Vec3& y : x)
+    for (int k = 0; k < 3; ++k) {
+      y[k] -= L[k] * std::floor(y[k] / L[k]);
+      if (y[k] >= L[k]) y[k] = 0;
+    }
+  return x;
+}
+
 }  // namespace gcturb::bench

@@ -254,9 +254,9 @@ class Walker {
   // Particles [first, first + count) at squared distance >= distance2 from T: into the
   // softened list those that may be within a pair's softening of a target, else the
   // unsoftened one. "<=" puts T's own particles (distance 0) in the softened list even
-  // when h = 0 (the self-pair is skipped by index). All are taken at the image of their
-  // node (`shift`): a particle whose own nearest image differs lies ~side/2 away in some
-  // dimension, beyond the cut at either image.
+  // when h = 0 (the self-pair is skipped by index). All are taken at the image `shift`
+  // (periodic boxes: process() passes the particles of a leaf one by one, each with its own
+  // nearest image, since a leaf of a sparse tree may span a good part of the box).
   void push_particles(std::uint32_t first, std::uint32_t count, const Vec3& shift, double distance2,
                       double source_max_softening, const TargetBox& T, InteractionLists& lists, const Vec3& list_origin) {
     const Vec3 origin = list_origin - shift;  // x + shift - list_origin = x - origin
@@ -346,7 +346,13 @@ class Walker {
           push_node(c, shift, r2, T, inherited_, task_origin_);
         }
       } else if (group) {
-        if (cn.is_leaf()) {
+        if (cn.is_leaf() && periodic_) {
+          for (std::uint32_t k = cn.first; k < cn.first + cn.count; ++k) {
+            const Vec3 sk = image_shift(src_.position[k], target_centre, period_);
+            push_particles(k, 1, sk, distance2_to_box(src_.position[k] + sk, T.lower, T.upper), src_.softening[k], T,
+                           local_, group_origin);
+          }
+        } else if (cn.is_leaf()) {
           push_particles(cn.first, cn.count, shift,
                          box_distance2(cn.lower() + shift, cn.upper() + shift, T.lower, T.upper),
                          cn.max_softening, T, local_, group_origin);

@@ -52,20 +52,8 @@ Errors errors(const std::vector<Vec3>& a, const std::vector<Vec3>& ref, const st
   return {e[e.size() / 2], e[static_cast<std::size_t>(0.99 * static_cast<double>(e.size() - 1))]};
 }
 
-// 4 Plummer clumps (scale 0.02) of 200 and 400 uniform particles in [0, L)^3 (wrapped).
 std::vector<Vec3> clustered_box(const Vec3& L, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(0, 1);
-  std::vector<Vec3> x;
-  for (int c = 0; c < 4; ++c) {
-    const Vec3 centre{u(rng) * L.x, u(rng) * L.y, u(rng) * L.z};
-    const auto p = gcturb::bench::plummer_sphere(200, seed + 10 + c);
-    for (const Vec3& y : p.position) x.push_back(centre + 0.02 * y);  // plummer_sphere has scale 1
-  }
-  for (int i = 0; i < 400; ++i) x.push_back({u(rng) * L.x, u(rng) * L.y, u(rng) * L.z});
-  for (Vec3& y : x)
-    for (int k = 0; k < 3; ++k) y[k] -= L[k] * std::floor(y[k] / L[k]);
-  return x;
+  return gcturb::bench::clustered_periodic_box(L, 4, 200, 400, seed);
 }
 
 // Acceptance 3 asks for 1% at the 99th percentile. With Gadget-2's CIC mesh at ASMTH 1.25
