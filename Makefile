@@ -11,10 +11,11 @@ include $(SETUP_FILE)
 include paramfiles/setups/defaults.mk
 
 # --- module flags: every value, and the values that exist in this version -----------------
-FLAGS := POTENTIAL FRAME SELFGRAVITY PMGRID EOS EXTERNALPRESSURE DRIVING OUTFLOW KERNEL
+FLAGS := POTENTIAL FRAME SELFGRAVITY PMGRID ADAPTIVE_GRAVSOFT EOS EXTERNALPRESSURE DRIVING OUTFLOW KERNEL
 VALUES_POTENTIAL        := none zhao_bar smbh_nsc
 VALUES_FRAME            := inertial rotating
 VALUES_SELFGRAVITY      := 0 1
+VALUES_ADAPTIVE_GRAVSOFT := 0 1
 VALUES_EOS              := adiabatic isothermal
 VALUES_EXTERNALPRESSURE := 0 1
 VALUES_DRIVING          := 0 1
@@ -23,6 +24,8 @@ VALUES_KERNEL           := cubic wendland_c2 wendland_c4
 EXISTS_POTENTIAL        := none zhao_bar smbh_nsc
 EXISTS_FRAME            := inertial rotating
 EXISTS_SELFGRAVITY      := 0 1
+# 1: gas softening tied to the smoothing length (Gadget-2 ADAPTIVE_GRAVSOFT_FORGAS)
+EXISTS_ADAPTIVE_GRAVSOFT := 0 1
 EXISTS_EOS              := adiabatic isothermal
 # SPH (kernels, P_ext) is in the library and its tests, but not yet in the time loop: these
 # flags open when it is, so that no build claims physics it does not do.
@@ -80,7 +83,7 @@ HDF5_CFLAGS := $(shell pkg-config --cflags hdf5 2>/dev/null)
 HDF5_LIBS := $(shell pkg-config --libs hdf5 2>/dev/null)
 VERSION := $(shell git describe --always --dirty 2>/dev/null || echo unknown)
 MODULE_DEFINES := $(foreach f,POTENTIAL FRAME EOS KERNEL,-DGCTURB_$(f)=$(call code_of,$(f))) \
-  -DGCTURB_SELFGRAVITY=$(SELFGRAVITY) -DGCTURB_PMGRID=$(PMGRID) \
+  -DGCTURB_SELFGRAVITY=$(SELFGRAVITY) -DGCTURB_PMGRID=$(PMGRID) -DGCTURB_ADAPTIVE_GRAVSOFT=$(ADAPTIVE_GRAVSOFT) \
   -DGCTURB_EXTERNALPRESSURE=$(EXTERNALPRESSURE) -DGCTURB_DRIVING=$(DRIVING) -DGCTURB_OUTFLOW=$(OUTFLOW) \
   -DGCTURB_SETUP_NAME='"$(SETUP)"' -DGCTURB_BUILD_FLAGS='"$(FLAG_LINE)"'
 # -fno-math-errno: a loop calling sqrt vectorises only if sqrt need not set errno (gravity pair

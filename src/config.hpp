@@ -78,6 +78,8 @@ static_assert(!Outflow::present || std::is_same_v<Potential, potentials::SmbhNsc
 
 inline constexpr bool self_gravity = GCTURB_SELFGRAVITY != 0;
 inline constexpr int pm_grid = GCTURB_PMGRID;
+// ADAPTIVE_GRAVSOFT=1: gas spline support max(h, 2.8 SofteningGas) (thesis §2.2.1)
+inline constexpr bool adaptive_gravsoft = GCTURB_ADAPTIVE_GRAVSOFT != 0;
 inline constexpr bool external_pressure = GCTURB_EXTERNALPRESSURE != 0;
 
 // For the log, the snapshots' /Code group and error messages.

@@ -5,6 +5,7 @@ POTENTIAL        ?= none
 FRAME            ?= inertial
 SELFGRAVITY      ?= 1
 PMGRID           ?= 0
+ADAPTIVE_GRAVSOFT ?= 0
 EOS              ?= adiabatic
 EXTERNALPRESSURE ?= 0
 DRIVING          ?= 0

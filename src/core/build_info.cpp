@@ -37,6 +37,7 @@ params::BuildInfo current_build() {
       flag("FRAME", GCTURB_FRAME, {"inertial", "rotating"}),
       number_flag("SELFGRAVITY", GCTURB_SELFGRAVITY),
       number_flag("PMGRID", GCTURB_PMGRID),
+      number_flag("ADAPTIVE_GRAVSOFT", GCTURB_ADAPTIVE_GRAVSOFT),
       flag("EOS", GCTURB_EOS, {"adiabatic", "isothermal"}),
       number_flag("EXTERNALPRESSURE", GCTURB_EXTERNALPRESSURE),
       number_flag("DRIVING", GCTURB_DRIVING),

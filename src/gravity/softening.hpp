@@ -35,6 +35,14 @@ constexpr double potential_outer(double u, double uinv) {
 }
 }  // namespace spline
 
+// ADAPTIVE_GRAVSOFT_FORGAS (Gadget-2; thesis §2.2.1): a gas particle's spline support follows
+// its SPH smoothing length h, with the fixed softening as a floor. Pairs use max(h_i, h_j)
+// (interaction_kernels.hpp), so the pair force stays antisymmetric and momentum is conserved.
+inline double adaptive_gas_support(double smoothing_length, double softening_gas) {
+  const double floor = kSplineSupportPerPlummer * softening_gas;
+  return smoothing_length > floor ? smoothing_length : floor;
+}
+
 // Returns g(r, h) such that the acceleration on i from j is -G m_j g (x_i - x_j):
 // g = 1/r^3 for r >= h.
 inline double spline_force_factor(double r, double h) {

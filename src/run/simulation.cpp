@@ -133,6 +133,10 @@ void Simulation::update_domain() {
   spline_support_.resize(particles_.size());
   for (std::size_t i = 0; i < particles_.size(); ++i)
     spline_support_[i] = gravity::kSplineSupportPerPlummer * softening_[particles_.type[i]];
+  if constexpr (config::adaptive_gravsoft)  // ADAPTIVE_GRAVSOFT hook
+    for (std::size_t i = 0; i < particles_.size(); ++i)
+      if (particles_.type[i] == kGasType)
+        spline_support_[i] = gravity::adaptive_gas_support(particles_.smoothing_length[i], softening_[kGasType]);
 }
 
 void Simulation::compute_forces() {
