@@ -145,7 +145,7 @@ std::vector<KeySpec> engine_keys() {
           "carries the long-range force filtered by exp(-k^2 r_s^2) (Springel 2005 eq. 20)"),
       key("RCUT", Real, "4.5", "r_s", G::Accuracy, "> 0",
           "TreePM (builds with PMGRID > 0): the tree's short-range force is cut off beyond "
-          "RCUT r_s, where erfc-truncation leaves 2e-3 of it"),
+          "RCUT r_s, where it is 1.7% of the pair force for RCUT 4.5 (Gadget-2's default)"),
       key("TreeDomainUpdateFrequency", Real, "0.1", "-", G::Accuracy, ">= 0",
           "the domain decomposition and tree are rebuilt when the force computations since the "
           "last rebuild exceed this fraction of the particle number (0: every step)"),

@@ -1,5 +1,5 @@
-// The PM mesh (pm_force.hpp): CIC assignment, FFTW3 r2c / c2r in place, Green's function
-// with the Gaussian filter and CIC deconvolution, four-point differences, CIC interpolation.
+// The PM mesh (pm_force.hpp): TSC or CIC assignment, FFTW3 r2c / c2r in place, Green's function
+// with the Gaussian filter and the window's deconvolution, four-point differences, interpolation.
 #include "gravity/pm_force.hpp"
 
 #include <algorithm>
@@ -16,26 +16,33 @@ namespace {
 
 inline int wrap(int i, int n) { return i < 0 ? i + n : (i >= n ? i - n : i); }
 
-// sinc(pi n / M)^-4: the CIC window, once for assignment and once for interpolation.
-inline double cic_deconvolution(int nx, int ny, int nz, int m) {
+// The window's inverse, sinc(pi n / M)^-(2 p) per dimension with p = 2 (CIC) or 3 (TSC):
+// the window once for assignment and once for interpolation (Hockney & Eastwood §7-8).
+inline double deconvolution(int nx, int ny, int nz, int m, int p) {
   double w = 1.0;
   for (int n : {nx, ny, nz}) {
     if (n == 0) continue;
     const double x = M_PI * n / m;
     w *= std::sin(x) / x;
   }
-  const double w2 = w * w;
-  return 1.0 / (w2 * w2);
+  return 1.0 / std::pow(w, 2 * p);
 }
 
-// CIC nodes and weights of coordinate u (in cells from node 0) along one dimension.
-struct Cic {
+// The nodes i0 .. i0 + count - 1 of coordinate u (in cells from node 0) along one dimension
+// and their weights: CIC (2 nodes, linear) or TSC (3 nodes, quadratic; Hockney & Eastwood
+// §5-3).
+struct Window {
   int i0;
-  double w1;  // weight of node i0 + 1; i0 has 1 - w1
+  int count;
+  double w[3];
 };
-inline Cic cic(double u) {
-  const double f = std::floor(u);
-  return {static_cast<int>(f), u - f};
+inline Window window(double u, bool tsc) {
+  if (!tsc) {
+    const double f = std::floor(u);
+    return {static_cast<int>(f), 2, {1 - (u - f), u - f, 0}};
+  }
+  const double c = std::floor(u + 0.5), d = u - c;
+  return {static_cast<int>(c) - 1, 3, {0.5 * (0.5 - d) * (0.5 - d), 0.75 - d * d, 0.5 * (0.5 + d) * (0.5 + d)}};
 }
 
 double wall() { return MPI_Wtime(); }
@@ -70,6 +77,7 @@ PmLongRange::PmLongRange(const PmOptions& options) : options_(options), n_(optio
     // phi_k = -4 pi G rho_k exp(-k^2 r_s^2) / k^2 (Springel 2005 eq. 20), with rho_k the
     // DFT of the cell masses over the volume V; the c2r sum then gives phi at the nodes.
     const double volume = L.x * L.y * L.z, rs2 = scale_ * scale_;
+    const int order = options_.tsc ? 3 : 2;
     const int half = fft_n_ / 2;
 #pragma omp parallel for
     for (int i = 0; i < fft_n_; ++i) {
@@ -80,7 +88,7 @@ PmLongRange::PmLongRange(const PmOptions& options) : options_(options), n_(optio
           const double kx = 2 * M_PI * nx / L.x, ky = 2 * M_PI * ny / L.y, kz = 2 * M_PI * k / L.z;
           const double k2 = kx * kx + ky * ky + kz * kz;
           const std::size_t c = (static_cast<std::size_t>(i) * fft_n_ + j) * (padded_ / 2) + k;
-          kernel_[c] = k2 > 0 ? -4 * M_PI * std::exp(-k2 * rs2) / k2 * cic_deconvolution(nx, ny, k, fft_n_) / volume
+          kernel_[c] = k2 > 0 ? -4 * M_PI * std::exp(-k2 * rs2) / k2 * deconvolution(nx, ny, k, fft_n_, order) / volume
                               : 0.0;
         }
       }
@@ -100,6 +108,7 @@ PmLongRange::~PmLongRange() {
 void PmLongRange::setup_isolated_kernel() {
   const double t0 = wall();
   const double h = cell_.x, rs = scale_;
+  const int order = options_.tsc ? 3 : 2;
   const int m = fft_n_, half = m / 2;
 #pragma omp parallel for
   for (int i = 0; i < m; ++i) {
@@ -123,7 +132,7 @@ void PmLongRange::setup_isolated_kernel() {
       const int ny = j < half ? j : j - m;
       for (int k = 0; k <= half; ++k) {
         const std::size_t c = (static_cast<std::size_t>(i) * m + j) * (padded_ / 2) + k;
-        kernel_[c] = K[c][0] * norm * cic_deconvolution(nx, ny, k, m);  // the kernel is even: K is real
+        kernel_[c] = K[c][0] * norm * deconvolution(nx, ny, k, m, order);  // the kernel is even: K is real
       }
     }
   }
@@ -146,17 +155,18 @@ ForceSplit PmLongRange::prepare(std::span<const Vec3> position, MPI_Comm comm) {
   for (int k = 0; k < 3; ++k)
     if (!std::isfinite(lo[k]) || !std::isfinite(hi[k])) throw Error("PM: a particle has a non-finite position");
   const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
-  // Particles must lie within nodes [2, grid - 4) of the region: CIC reaches i + 1, the
-  // stencil i +- 2, and the doubled mesh is exact for nodes [0, grid).
-  const double usable = (n_ - 6) * cell_.x;
+  // Particles must lie within [3, grid - 4) cells of node 0: the window reaches nodes
+  // u - 1 .. u + 1 (TSC), the stencil 2 more, and the doubled mesh is exact for nodes
+  // [0, grid).
+  const double usable = (n_ - 7) * cell_.x;
   bool keep = have_region_ && extent >= 0.4 * usable;
   for (int k = 0; k < 3 && keep; ++k)
-    keep = lo[k] >= origin_[k] + 2 * cell_.x && hi[k] < origin_[k] + (n_ - 4) * cell_.x;
+    keep = lo[k] >= origin_[k] + 3 * cell_.x && hi[k] < origin_[k] + (n_ - 4) * cell_.x;
   if (!keep) {
-    const double h = 1.25 * (extent > 0 ? extent : 1.0) / (n_ - 6);  // 25% room to grow
+    const double h = 1.25 * (extent > 0 ? extent : 1.0) / (n_ - 7);  // 25% room to grow
     cell_ = {h, h, h};
     const Vec3 centre = 0.5 * (lo + hi);
-    origin_ = centre - Vec3{1, 1, 1} * (0.5 * (n_ - 2) * h);
+    origin_ = centre - Vec3{1, 1, 1} * (0.5 * (n_ - 1) * h);
     scale_ = options_.asmth * h;
     have_region_ = true;
     setup_isolated_kernel();
@@ -178,33 +188,30 @@ void PmLongRange::add_long_range(std::span<const Vec3> position, std::span<const
   const bool periodic = options_.periodic();
   const int n = n_, m = fft_n_;
   const Vec3 inv_cell{1 / cell_.x, 1 / cell_.y, 1 / cell_.z};
-  auto node = [&](const Vec3& x, int k) { return cic((x[k] - origin_[k]) * inv_cell[k]); };
+  const bool tsc = options_.tsc;
+  auto node = [&](const Vec3& x, int k) { return window((x[k] - origin_[k]) * inv_cell[k], tsc); };
 
-  // CIC assignment (Hockney & Eastwood §5-3) to the grid^3 masses.
+  // CIC / TSC assignment (Hockney & Eastwood §5-3) to the grid^3 masses.
   double t0 = wall();
   std::fill(density_.begin(), density_.end(), 0.0);
   std::string problem;
   for (std::size_t p = 0; p < np; ++p) {
-    const Cic c[3] = {node(position[p], 0), node(position[p], 1), node(position[p], 2)};
-    int i[3][2];
+    const Window c[3] = {node(position[p], 0), node(position[p], 1), node(position[p], 2)};
+    int i[3][3];
     for (int k = 0; k < 3; ++k) {
-      i[k][0] = c[k].i0;
-      i[k][1] = c[k].i0 + 1;
+      for (int q = 0; q < c[k].count; ++q) i[k][q] = periodic ? wrap(c[k].i0 + q, n) : c[k].i0 + q;
       if (periodic) {
-        i[k][0] = wrap(i[k][0], n);
-        i[k][1] = wrap(i[k][1], n);
         if (i[k][0] < 0 || i[k][0] >= n) problem = "PM: a particle lies outside the periodic box";
-      } else if (c[k].i0 < 2 || c[k].i0 >= n - 4) {
+      } else if (c[k].i0 < 2 || c[k].i0 + c[k].count - 1 > n - 3) {
         problem = "PM: a particle lies outside the mesh region (prepare() not called for these positions)";
       }
     }
     if (!problem.empty()) throw Error(problem + " (particle " + std::to_string(p) + ")");
-    for (int a = 0; a < 2; ++a)
-      for (int b = 0; b < 2; ++b)
-        for (int d = 0; d < 2; ++d) {
-          const double w = (a ? c[0].w1 : 1 - c[0].w1) * (b ? c[1].w1 : 1 - c[1].w1) * (d ? c[2].w1 : 1 - c[2].w1);
-          density_[(static_cast<std::size_t>(i[0][a]) * n + i[1][b]) * n + i[2][d]] += w * mass[p];
-        }
+    for (int a = 0; a < c[0].count; ++a)
+      for (int b = 0; b < c[1].count; ++b)
+        for (int d = 0; d < c[2].count; ++d)
+          density_[(static_cast<std::size_t>(i[0][a]) * n + i[1][b]) * n + i[2][d]] +=
+              c[0].w[a] * c[1].w[b] * c[2].w[d] * mass[p];
   }
   double t1 = wall();
   stats.assign_seconds += t1 - t0;
@@ -261,7 +268,7 @@ void PmLongRange::add_long_range(std::span<const Vec3> position, std::span<const
   double t3 = wall();
   stats.fft_seconds += t3 - t2;
 
-  // Four-point differences at the 8 CIC nodes of each particle, interpolated with the
+  // Four-point differences at the window's nodes of each particle, interpolated with the
   // assignment's weights (the same window: no self-force, Hockney & Eastwood §5-4).
   auto phi = [&](int i, int j, int k) {
     if (periodic) { i = wrap(i, m); j = wrap(j, m); k = wrap(k, m); }
@@ -276,14 +283,13 @@ void PmLongRange::add_long_range(std::span<const Vec3> position, std::span<const
   const auto count = static_cast<std::int64_t>(np);
 #pragma omp parallel for
   for (std::int64_t p = 0; p < count; ++p) {
-    const Cic c[3] = {node(position[p], 0), node(position[p], 1), node(position[p], 2)};
+    const Window c[3] = {node(position[p], 0), node(position[p], 1), node(position[p], 2)};
     Vec3 a{};
     double pot = 0;
-    for (int da = 0; da < 2; ++da)
-      for (int db = 0; db < 2; ++db)
-        for (int dd = 0; dd < 2; ++dd) {
-          const double w =
-              (da ? c[0].w1 : 1 - c[0].w1) * (db ? c[1].w1 : 1 - c[1].w1) * (dd ? c[2].w1 : 1 - c[2].w1);
+    for (int da = 0; da < c[0].count; ++da)
+      for (int db = 0; db < c[1].count; ++db)
+        for (int dd = 0; dd < c[2].count; ++dd) {
+          const double w = c[0].w[da] * c[1].w[db] * c[2].w[dd];
           const int i = c[0].i0 + da, j = c[1].i0 + db, k = c[2].i0 + dd;
           pot += w * phi(i, j, k);
           if (options_.spectral_gradient) {

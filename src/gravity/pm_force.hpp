@@ -4,13 +4,14 @@
 // with r_s = ASMTH mesh cells; the mesh carries the long-range part, the tree the rest
 // (short_range.hpp, TreeGravityOptions::split).
 //
-// Steps: cloud-in-cell (CIC) mass assignment to the mesh; FFT; multiplication by the Green's
-// function -4 pi G exp(-k^2 r_s^2) / k^2 and by the CIC deconvolution [sinc(pi n_d / M)]^-4
-// per dimension (assignment and interpolation each smooth by sinc^2); inverse FFT; the
+// Steps: TSC (default) or cloud-in-cell (CIC, Gadget-2's) mass assignment to the mesh; FFT;
+// multiplication by the Green's function -4 pi G exp(-k^2 r_s^2) / k^2 and by the window's
+// deconvolution [sinc(pi n_d / M)]^-2p per dimension (assignment and interpolation each
+// smooth by sinc^p, p = 3 TSC, 2 CIC); inverse FFT; the
 // acceleration from the potential mesh by four-point finite differences (Gadget-2's choice:
 // one inverse FFT instead of three for a spectral gradient, which is an option; the two
-// differ by less than the CIC window's error, measured in test_pm.cpp);
-// CIC interpolation to the particles.
+// differ by less than the window's error, measured in test_pm.cpp);
+// interpolation to the particles with the assignment's window.
 //
 // Periodic (PmOptions::period > 0, BoxSize one or three values): the mesh is the box,
 // `grid` cells per side (cells anisotropic for a non-cubic box; r_s = ASMTH x the largest
@@ -44,11 +45,17 @@ struct PmOptions {
   double rcut = 4.5;     // RCUT: the tree's short-range cut in units of r_s
   Vec3 period{};         // periodic box sides (all > 0), or zeros: isolated
   // true: the acceleration mesh from -i k phi_k (three more inverse FFTs and meshes);
-  // false: Gadget-2's four-point differences of the potential mesh. Measured (test_pm,
-  // PMGRID 32, ASMTH 1.25): p99 1.38% (differences) vs 1.29% (spectral) on the clustered
-  // periodic set, 1.7% vs 1.9% for probes at 1-3 r_s: the CIC window dominates, so the
-  // cheaper differences are the default.
+  // false: Gadget-2's four-point differences of the potential mesh. Measured with CIC
+  // (test_pm, PMGRID 32, ASMTH 1.25): p99 1.38% (differences) vs 1.29% (spectral) on the
+  // clustered periodic set, 1.7% vs 1.9% for probes at 1-3 r_s: the window dominates, so
+  // the cheaper differences are the default.
   bool spectral_gradient = false;
+  // true: triangular-shaped-cloud assignment and interpolation (27 nodes, window sinc^3);
+  // false: Gadget-2's cloud-in-cell (8 nodes, sinc^2). Measured (test_pm, PMGRID 32):
+  // TreePM vs Ewald p99 0.52% (TSC) vs 1.03% (CIC) on the clustered periodic set, 0.54% vs
+  // 1.7% for probes at 1-4.5 r_s: only TSC meets issue 3's 1%, for ~3x the (small) cost of
+  // assignment and interpolation.
+  bool tsc = true;
   bool periodic() const { return period.x > 0; }
 };
 

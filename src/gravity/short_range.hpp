@@ -3,7 +3,8 @@
 // the potential -G m erf(u)/r and the tree the rest,
 //   phi_short(r) = -G m erfc(u) / r,
 //   a_short(r)   = -G m x / r^3 [erfc(u) + 2u/sqrt(pi) exp(-u^2)]       (eq. 21),
-// cut off at r_cut = RCUT x r_s (where the factor is 2e-3 for RCUT 4.5).
+// cut off at r_cut = RCUT x r_s (where the force factor is 1.7% for RCUT 4.5, Gadget-2's
+// default: the largest pair-force error of the split, just beyond the cut).
 //
 // The tree also uses quadrupoles, which need the higher derivatives of psi(r) = erfc(u)/r.
 // With D_n = (1/r d/dr)^n psi and P = 2u/sqrt(pi) exp(-u^2), one finds

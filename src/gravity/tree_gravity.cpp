@@ -95,6 +95,27 @@ inline Vec3 image_shift(const Vec3& p, const Vec3& ref, const Vec3& period) {
   return s;
 }
 
+// Periodic: the squared distance between box [lo, hi] and box T over all images of the
+// first, per dimension the smallest (conservative for the cut), and whether the box, at the
+// image given, reaches beyond half a period from T in some dimension (then some of its
+// particles are nearer at another image, and it must not be used whole).
+struct PeriodicReach {
+  double distance2;
+  bool straddles;
+};
+inline PeriodicReach periodic_reach(const Vec3& lo, const Vec3& hi, const Vec3& tlo, const Vec3& thi,
+                                    const Vec3& period) {
+  PeriodicReach r{0.0, false};
+  for (int k = 0; k < 3; ++k) {
+    double e = max0(lo[k] - thi[k], tlo[k] - hi[k]);
+    e = std::min({e, max0(lo[k] + period[k] - thi[k], tlo[k] - hi[k] - period[k]),
+                  max0(lo[k] - period[k] - thi[k], tlo[k] - hi[k] + period[k])});
+    r.distance2 += e * e;
+    r.straddles = r.straddles || hi[k] - tlo[k] > 0.5 * period[k] || thi[k] - lo[k] > 0.5 * period[k];
+  }
+  return r;
+}
+
 inline double distance2_to_box(const Vec3& p, const Vec3& lo, const Vec3& hi) {
   const double ex = gap(p.x, lo.x, hi.x), ey = gap(p.y, lo.y, hi.y), ez = gap(p.z, lo.z, hi.z);
   return ex * ex + ey * ey + ez * ez;
@@ -334,12 +355,20 @@ class Walker {
       if (cn.mass == 0) continue;  // no source here (massless tracers)
       const Vec3 shift = periodic_ ? image_shift(cn.com, target_centre, period_) : Vec3{};
       const Vec3 com = cn.com + shift;
-      // TreePM: a node wholly beyond the cut adds nothing (Springel 2005 §2.2)
-      if (split_on_ && box_distance2(cn.lower() + shift, cn.upper() + shift, T.lower, T.upper) > cut2_) continue;
+      // TreePM: a node wholly beyond the cut adds nothing (Springel 2005 §2.2); periodic:
+      // at any image, and a node reaching past half the box from T is opened
+      bool whole_ok = true;
+      if (periodic_) {
+        const PeriodicReach reach = periodic_reach(cn.lower() + shift, cn.upper() + shift, T.lower, T.upper, period_);
+        if (reach.distance2 > cut2_) continue;
+        whole_ok = !reach.straddles;
+      } else if (split_on_ && box_distance2(cn.lower(), cn.upper(), T.lower, T.upper) > cut2_) {
+        continue;
+      }
       const double r2 = distance2_to_box(com, T.lower, T.upper);
       // a node imported without its children (count 0) was accepted by its sender for
       // every target here, conservatively (tree_gravity_mpi.cpp): it is never opened
-      if (accepted(cn, com, r2, T) | (cn.count == 0)) {
+      if ((accepted(cn, com, r2, T) & whole_ok) | (cn.count == 0)) {
         if (cn.count == 1 && group) {
           push_particles(cn.first, 1, shift, r2, cn.max_softening, T, local_, group_origin);
         } else {

@@ -126,6 +126,11 @@ class EssentialWalk {
       return false;
     const double hnode = c.max_softening;
     if (hnode > D_.min_softening && r2 < hnode * hnode) return false;
+    // periodic: a node used whole must lie within half a box of every target at one image
+    // (the receiver's walk opens one that does not: it must have the children)
+    for (int k = 0; k < 3; ++k)
+      if (period_[k] > 0 && (c.upper_offset[k] - c.lower_offset[k]) + (D_.upper[k] - D_.lower[k]) > 0.5 * period_[k])
+        return false;
     return true;
   }
 
