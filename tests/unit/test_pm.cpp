@@ -3,8 +3,8 @@
 // 99th percentile (TSC mesh), both for a clustered set (cubic and non-cubic box) and for
 // probes of one source at separations 0.1 .. 4.5 r_s (across the split scale; beyond RCUT the
 // cut's 1.7% is the bound); isolated, PM + tree against the tree alone and direct
-// summation, better than 1%. Also: the Ewald reference against itself (independent of
-// its splitting parameter), the short-range factors against their analytic derivatives, the
+// summation, better than 1%. Also: the Ewald reference against itself (the same lattice
+// described in a box of twice the side, where alpha and the images differ), the short-range factors against their analytic derivatives, the
 // mesh's momentum conservation, and the bad inputs that must throw.
 #include <gtest/gtest.h>
 #include <mpi.h>
@@ -83,7 +83,7 @@ TEST(ShortRange, FactorsAreTheDerivativesOfErfcOverR) {
   }
 }
 
-TEST(Ewald, IndependentOfTheSplittingParameterAndOfTheBox) {
+TEST(Ewald, SameLatticeInTheDoubledBox) {
   // Two boxes that hold the same periodic lattice: a particle at x in L = 1 equals 8 copies
   // in L = 2; the Ewald sum must give the same force (to its ~1e-6 truncation).
   const std::vector<Vec3> x1{{0.1, 0.2, 0.3}, {0.7, 0.4, 0.9}, {0.5, 0.55, 0.1}};
