@@ -222,7 +222,7 @@ TEST(Params, ThesisEraGadgetFileParses) {
   EXPECT_EQ(defaulted, (std::set<std::string>{"MeanMolecularWeight", "OutputAcceleration", "OutputPotential",
                                               "OutputInDoublePrecision", "GravitySolver", "BarAlpha", "BarB20", "BarB22",
                                               "BarRho0", "BarR0", "BarCoreRadius", "BarBlackHoleMass",
-                                              "BarBlackHoleSoftening", "BarTimestepFactor"}));
+                                              "BarBlackHoleSoftening", "BarTimestepFactor", "ASMTH", "RCUT"}));
 }
 
 TEST(Params, DefaultsFillIn) {
@@ -586,7 +586,7 @@ TEST(Registry, EveryKeyIsDocumentedAndItsDefaultPasses) {
   EXPECT_EQ(find_key("ExternalPressure")->module, "EXTERNALPRESSURE=1");
   EXPECT_EQ(find_key("OmegaBar")->module, "FRAME=rotating");
   EXPECT_EQ(find_key("NoSuchKey"), nullptr);
-  EXPECT_EQ(registry().size(), 92u) << "a key was added or removed: update this count";
+  EXPECT_EQ(registry().size(), 94u) << "a key was added or removed: update this count";
 }
 
 // docs/parameters.md is the generated page, byte for byte (the tests run from the repo root).
@@ -609,7 +609,7 @@ TEST(Registry, DocsPageIsTheGeneratedOne) {
 TEST(BuildInfo, CurrentBuildSpellsTheMakefileFlags) {
   const BuildInfo b = current_build();
   EXPECT_EQ(b.setup, GCTURB_SETUP_NAME);
-  ASSERT_EQ(b.modules.size(), 9u);
+  ASSERT_EQ(b.modules.size(), 10u);
   // GCTURB_BUILD_FLAGS is the Makefile's "SETUP=x POTENTIAL=y ..." line: every flag
   // current_build() reconstructs from the numeric macros must be spelled the same there.
   std::set<std::string> words;
