@@ -97,12 +97,19 @@ void check(const char* name, const ParticleStore& all, const std::vector<Vec3>& 
   for (bool scatter : {false, true}) {
     const ParticleStore many = gcturb::testing::gather_sorted(run(all, h, pmo, MPI_COMM_WORLD, scatter));
     ASSERT_EQ(many.size(), all.size());
-    std::vector<double> diff;
-    for (std::size_t i = 0; i < all.size(); ++i)
+    std::vector<double> diff, err_many;
+    for (std::size_t i = 0; i < all.size(); ++i) {
       diff.push_back(norm(many.gravity_acceleration[i] - one.gravity_acceleration[i]) / norm(exact[i]));
+      err_many.push_back(norm(many.gravity_acceleration[i] - exact[i]) / norm(exact[i]));
+    }
+    const double e_many = p99(err_many);
     if (comm_rank() == 0)
-      std::printf("  %d ranks (%s) vs 1 rank: p99 %.2e\n", comm_size(), scatter ? "scattered" : "decomposed", p99(diff));
-    EXPECT_LT(p99(diff), e1) << name << (scatter ? " scattered" : " decomposed");
+      std::printf("  %d ranks (%s): p99 vs exact %.2e, vs 1 rank %.2e\n", comm_size(),
+                  scatter ? "scattered" : "decomposed", e_many, p99(diff));
+    // "less than their error": the larger of the two runs' errors (independent tree
+    // truncations of equal size differ by ~sqrt(2) of either; the multi-rank walk is
+    // more accurate, its sender being conservative)
+    EXPECT_LT(p99(diff), std::max(e1, e_many)) << name << (scatter ? " scattered" : " decomposed");
   }
 }
 
