@@ -11,10 +11,11 @@ include $(SETUP_FILE)
 include paramfiles/setups/defaults.mk
 
 # --- module flags: every value, and the values that exist in this version -----------------
-FLAGS := POTENTIAL FRAME SELFGRAVITY PMGRID EOS EXTERNALPRESSURE DRIVING OUTFLOW KERNEL
+FLAGS := POTENTIAL FRAME SELFGRAVITY PMGRID ADAPTIVE_GRAVSOFT EOS EXTERNALPRESSURE DRIVING OUTFLOW KERNEL
 VALUES_POTENTIAL        := none zhao_bar smbh_nsc
 VALUES_FRAME            := inertial rotating
 VALUES_SELFGRAVITY      := 0 1
+VALUES_ADAPTIVE_GRAVSOFT := 0 1
 VALUES_EOS              := adiabatic isothermal
 VALUES_EXTERNALPRESSURE := 0 1
 VALUES_DRIVING          := 0 1
@@ -23,6 +24,8 @@ VALUES_KERNEL           := cubic wendland_c2 wendland_c4
 EXISTS_POTENTIAL        := none zhao_bar smbh_nsc
 EXISTS_FRAME            := inertial rotating
 EXISTS_SELFGRAVITY      := 0 1
+# 1: gas softening tied to the smoothing length (Gadget-2 ADAPTIVE_GRAVSOFT_FORGAS)
+EXISTS_ADAPTIVE_GRAVSOFT := 0 1
 EXISTS_EOS              := adiabatic isothermal
 # SPH is in the time loop (issue 4): every kernel and P_ext exist.
 EXISTS_EXTERNALPRESSURE := 0 1
@@ -49,8 +52,15 @@ $(foreach f,$(FLAGS),$(eval $(call check_flag,$(f))))
 ifneq ($(shell echo '$(PMGRID)' | grep -Ex '[0-9]+'),$(PMGRID))
 $(error PMGRID=$(PMGRID): give the mesh size as a whole number, 0 for no PM)
 endif
+# PMGRID > 0: TreePM self-gravity with a PMGRID^3 mesh (src/gravity/pm_force.hpp); needs
+# SELFGRAVITY=1 and at least 8 cells.
 ifneq ($(PMGRID),0)
-$(error PMGRID=$(PMGRID): the PM long-range force is not in gcturb yet (PMGRID=0 only))
+ifneq ($(SELFGRAVITY),1)
+$(error PMGRID=$(PMGRID): the PM mesh is self-gravity; it needs SELFGRAVITY=1)
+endif
+ifeq ($(shell test $(PMGRID) -ge 8 && echo ok),)
+$(error PMGRID=$(PMGRID): the mesh needs at least 8 cells per side)
+endif
 endif
 
 index_of = $(words $(call _upto,$(1),$(2)))
@@ -74,7 +84,7 @@ HDF5_CFLAGS := $(shell pkg-config --cflags hdf5 2>/dev/null)
 HDF5_LIBS := $(shell pkg-config --libs hdf5 2>/dev/null)
 VERSION := $(shell git describe --always --dirty 2>/dev/null || echo unknown)
 MODULE_DEFINES := $(foreach f,POTENTIAL FRAME EOS KERNEL,-DGCTURB_$(f)=$(call code_of,$(f))) \
-  -DGCTURB_SELFGRAVITY=$(SELFGRAVITY) -DGCTURB_PMGRID=$(PMGRID) \
+  -DGCTURB_SELFGRAVITY=$(SELFGRAVITY) -DGCTURB_PMGRID=$(PMGRID) -DGCTURB_ADAPTIVE_GRAVSOFT=$(ADAPTIVE_GRAVSOFT) \
   -DGCTURB_EXTERNALPRESSURE=$(EXTERNALPRESSURE) -DGCTURB_DRIVING=$(DRIVING) -DGCTURB_OUTFLOW=$(OUTFLOW) \
   -DGCTURB_SETUP_NAME='"$(SETUP)"' -DGCTURB_BUILD_FLAGS='"$(FLAG_LINE)"'
 # -fno-math-errno: a loop calling sqrt vectorises only if sqrt need not set errno (gravity pair

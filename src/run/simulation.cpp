@@ -66,6 +66,8 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
       throw Error(params_.where(kSofteningKeys[t]) + ": " + kSofteningKeys[t] + ": must not be negative");
   }
   setup_hydro();
+  // TreePM hook: the mesh of PMGRID > 0 builds (periodic boxes need it with self-gravity)
+  if constexpr (config::self_gravity) pm_ = gravity::pm_from_parameters(params_, config::pm_grid);
   domain_update_frequency_ = params_.real("TreeDomainUpdateFrequency");
   tree_gravity_ = params_.string("GravitySolver") == "tree";
   tree_options_.criterion.type = params_.integer("TypeOfOpeningCriterion") == 0
@@ -142,6 +144,10 @@ void Simulation::update_domain() {
   spline_support_.resize(particles_.size());
   for (std::size_t i = 0; i < particles_.size(); ++i)
     spline_support_[i] = gravity::kSplineSupportPerPlummer * softening_[particles_.type[i]];
+  if constexpr (config::adaptive_gravsoft)  // ADAPTIVE_GRAVSOFT hook
+    for (std::size_t i = 0; i < particles_.size(); ++i)
+      if (particles_.type[i] == kGasType)
+        spline_support_[i] = gravity::adaptive_gas_support(particles_.smoothing_length[i], softening_[kGasType]);
 }
 
 void Simulation::compute_forces() {
@@ -156,9 +162,11 @@ void Simulation::compute_forces() {
       if (tree_gravity_) {
         // Gadget-2's relative criterion needs |a_old|; the first computation uses Barnes-Hut.
         static const std::vector<double> none;
-        const auto cost = gravity::tree_gravity_mpi(particles_, spline_support_,
-                                                    have_old_acceleration_ ? particles_.old_self_gravity : none,
-                                                    units_.G, tree_options_, comm_);
+        const auto& old = have_old_acceleration_ ? particles_.old_self_gravity : none;
+        const auto cost = pm_ ? gravity::treepm_gravity_mpi(particles_, spline_support_, old, units_.G, tree_options_,
+                                                            *pm_, comm_)  // TreePM hook
+                              : gravity::tree_gravity_mpi(particles_, spline_support_, old, units_.G, tree_options_,
+                                                          comm_);
         for (std::size_t i = 0; i < particles_.size(); ++i) particles_.gravity_cost[i] = cost[i];
       } else {
         gravity::direct_summation(particles_, spline_support_, units_.G, comm_);

@@ -41,11 +41,8 @@ void Simulation::setup_hydro() {
   hydro_.parameters = sph::sph_parameters(params_);
   hydro_.external_pressure = config::ExternalPressure::from_params(params_, units_);
   const bool periodic = params_.integer("PeriodicBoundariesOn") != 0;
-  if (periodic && config::self_gravity)
-    throw Error(params_.where("PeriodicBoundariesOn") +
-                ": PeriodicBoundariesOn: periodic self-gravity (PM/Ewald) is not in gcturb yet; periodic boxes "
-                "work without self-gravity (build with SELFGRAVITY=0, e.g. make SETUP=hydro), or set "
-                "PeriodicBoundariesOn 0");
+  // Periodic self-gravity needs the TreePM mesh: gravity::pm_from_parameters refuses it in
+  // PMGRID = 0 builds.
   hydro_.box.periodic = periodic;
   hydro_.box.length = params_.real3("BoxSize");
   if (periodic)

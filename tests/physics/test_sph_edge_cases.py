@@ -64,9 +64,10 @@ def test_particles_with_no_neighbours_in_reach_are_handled(tmp_path, ranks):
     assert np.all(gas["Density"] > 0)
 
 
-def test_periodic_box_with_self_gravity_is_refused(tmp_path):
+def test_periodic_box_with_self_gravity_needs_the_pm_mesh(tmp_path):
     gas_ics(tmp_path, np.random.default_rng(1).random((50, 3)))
     proc = run_gcturb(params(tmp_path, PeriodicBoundariesOn=1, BoxSize=1.0), setup="generic", check=False)
     assert proc.returncode != 0
     assert "PeriodicBoundariesOn" in proc.stdout + proc.stderr
     assert "self-gravity" in proc.stdout + proc.stderr
+    assert "PMGRID" in proc.stdout + proc.stderr
