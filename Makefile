@@ -199,7 +199,7 @@ test-deps:
 # The setups the tests need besides generic are built one after the other, then every test
 # runs; the last line is "N passed, N failed".
 # The scenes' regression cases (tests/regression/cases.py) need their SETUPs.
-REGRESSION_SETUPS := cmz
+REGRESSION_SETUPS := cmz ring cnd_lts
 TEST_SETUPS := bar_orbits nsc_orbits hydro isothermal_pext driven driven_cloud $(REGRESSION_SETUPS)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 test: test-deps

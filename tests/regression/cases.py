@@ -32,9 +32,6 @@ CASES = {
     # an injection every 2 steps (the fiducial CMZ, thesis §2.3-2.5)
     "cmz": dict(setup="cmz", param="paramfiles/cmz/cmz_fiducial_quick.param",
                 ics=["cmz", "--clouds", "10", "--scale", "0.03", "--cube-points", "8"], overrides={}),
-}
-# Ready, not yet in CASES (their references are not made yet: see tests/regression/README.md).
-PENDING_CASES = {
     # SBHT: 3077 ring particles, self-gravity, an injection every 2 steps (Table 3.1)
     "ring": dict(setup="ring", param="paramfiles/ring/SBHT_quick.param",
                  ics=["ring", "--scale", "0.004"], overrides={}),

@@ -10,7 +10,7 @@ import pytest
 
 from support import BUILD_ROOT, ROOT
 
-SETUPS_BUILT_BY_MAKE_TEST = ("cmz",)
+SETUPS_BUILT_BY_MAKE_TEST = ("cmz", "ring", "cnd_lts")
 PARAMS = sorted(p for d in ("cmz", "ring", "cnd") for p in (ROOT / "paramfiles" / d).glob("*.param"))
 
 
