@@ -8,3 +8,5 @@ EXTERNALPRESSURE = 0
 DRIVING          = 0
 OUTFLOW          = 0
 KERNEL           = cubic
+# thesis §2.2.1: the gas softening follows h, with the SofteningGas floor (Gadget-2 ADAPTIVE_GRAVSOFT_FORGAS)
+ADAPTIVE_GRAVSOFT = 1
