@@ -133,11 +133,15 @@ def plot(panels, args, snap, png):
         norm = LogNorm(vmin=vmin, vmax=vmax)
     else:
         norm = Normalize(vmin=args.vmin or 0.0, vmax=vmax)
+    # Empty pixels and those below the scale take the scale's lowest colour (not white).
+    cmap = plt.get_cmap(args.cmap).copy()
+    cmap.set_under(cmap(0.0))
+    cmap.set_bad(cmap(0.0))
     for ax, (inc, n_col, extent) in zip(axes[0], panels):
         shown = np.where(n_col > 0, n_col, np.nan) if args.scale == "log" else n_col
-        im = ax.imshow(shown, origin="lower", extent=extent, norm=norm, cmap=args.cmap, interpolation="nearest")
+        im = ax.imshow(shown, origin="lower", extent=extent, norm=norm, cmap=cmap, interpolation="nearest")
         ax.set_xlabel("X [pc]")
-        ax.set_ylabel("Y [pc]")
+        ax.set_ylabel("Y [pc]" if inc == 0 else "Z [pc]" if inc == 90 else "y on the sky [pc]")
         ax.set_title("i = %g°, PA = %g°, t = %.3g Myr" % (inc, args.pa, snap.time * snap.units.myr), fontsize=9)
         fig.colorbar(im, ax=ax, label=r"$N$ [cm$^{-3}$ pc]")
     fig.tight_layout()

@@ -3,8 +3,8 @@
 #   1. installs the Debian packages that are missing (scripts/install-deps.sh demo)
 #   2. builds SETUP=cmz
 #   3. makes 100 clouds of 200 particles (2e4, --scale 0.02; thesis §2.4 has 1e6)
-#   4. runs paramfiles/cmz/cmz_fiducial_quick.param under mpirun -np 2: 5 Myr of fixed
-#      1000-yr steps with the fiducial turbulence (N_t = 2, 1e47 erg), P_ext = 1e-10, the bar
+#   4. runs paramfiles/cmz/cmz_fiducial_quick.param under mpirun -np 2, stopped at 4 Myr
+#      (DEMO_MYR; the quick run itself goes to 5 Myr): 4000 fixed 1000-yr steps with the fiducial turbulence (N_t = 2, 1e47 erg), P_ext = 1e-10, the bar
 #      rotating at 40 km/s/kpc; an orbit at 100 pc takes ~6 Myr, so the clouds shear
 #   5. draws face-on and edge-on column-density maps (log colour, cm^-3 pc, as thesis Figs.
 #      2.2-2.4) of the first and last snapshots with analysis/maps.py
@@ -34,7 +34,14 @@ stamp "initial conditions: build/$SETUP/gcturb-ics cmz --scale 0.02 --cube-point
 (cd "$run" && "$ROOT/build/$SETUP/gcturb-ics" cmz --scale 0.02 --cube-points 32 -o cmz_quick_ics)
 stamp "running: $MPIRUN build/$SETUP/gcturb paramfiles/cmz/$RUN.param (log: $DEMO_DIR/run.log)"
 rm -rf "$run/output/$RUN"
-(cd "$run" && $MPIRUN "$ROOT/build/$SETUP/gcturb" "$ROOT/paramfiles/cmz/$RUN.param" > run.log 2>&1) || {
+# The quick run's parameters with TimeMax at DEMO_MYR (a whole number of its fixed steps).
+MYR=${DEMO_MYR:-4}
+dt=$(awk '$1 == "MaxSizeTimestep" {print $2}' "paramfiles/cmz/$RUN.param")
+# code time unit pc/(km/s) = 0.977792 Myr
+tmax=$(awk -v dt="$dt" -v myr="$MYR" 'BEGIN {printf "%.10g", int(myr / 0.977792221 / dt + 0.5) * dt}')
+awk -v tmax="$tmax" -v myr="$MYR" '$1 == "TimeMax" {printf "%-27s %s  %% %s Myr (make demo)\n", "TimeMax", tmax, myr; next} {print}' \
+  "paramfiles/cmz/$RUN.param" > "$run/$RUN.param"
+(cd "$run" && $MPIRUN "$ROOT/build/$SETUP/gcturb" "$run/$RUN.param" > run.log 2>&1) || {
   tail -20 "$run/run.log" >&2; echo "demo: the run failed (log: $DEMO_DIR/run.log)" >&2; exit 1; }
 snaps=$(ls "$run"/output/"$RUN"/snapshot_*.hdf5)
 first=$(echo "$snaps" | head -1)
@@ -53,9 +60,8 @@ for s in "$first" "$last"; do
   done
 done
 elapsed=$(( $(date +%s) - start ))
-tmax=$(awk '$1 == "TimeMax" {print $2}' "paramfiles/cmz/$RUN.param")
 echo
-echo "demo: done in ${elapsed} s: 2e4-particle CMZ ($RUN, SETUP=$SETUP) run for $tmax code time units (5 Myr) on 2 ranks"
+echo "demo: done in ${elapsed} s: 2e4-particle CMZ ($RUN, SETUP=$SETUP) run for $tmax code time units ($MYR Myr) on 2 ranks"
 echo "  snapshots (HDF5):  $run/output/$RUN/"
 echo "  run log:           $run/run.log and $run/output/$RUN/{info,energy,timings,cpu}.txt"
 echo "  column density (log, cm^-3 pc), face-on and edge-on, first and last snapshot:"
