@@ -38,16 +38,20 @@ def build_parser():
                    help="velocity of the centre in km/s (default 0 0 0)")
     p.add_argument("--output", "-o", metavar="STEM", help="output stem (default: angular_momentum)")
     common.add_center_option(p)
+    common.add_frame_omega_option(p)
     common.add_type_option(p)
     common.add_unit_options(p)
     return p
 
 
-def specific_angular_momentum(snap, center_pc, center_kms):
-    """j per particle in km/s pc, (N, 3)."""
+def specific_angular_momentum(snap, center_pc, center_kms, frame_omega_km_s_kpc=0.0):
+    """j per particle in km/s pc, (N, 3), in the inertial frame: a rotating frame's velocities
+    (FRAME=rotating snapshots) get Omega z x r added back."""
     u = snap.units
     r = snap.pos * u.pc - np.asarray(center_pc)
     v = snap.vel * u.km_s - np.asarray(center_kms)
+    omega = frame_omega_km_s_kpc / 1000.0  # km/s/pc
+    v = v + omega * np.stack([-r[:, 1], r[:, 0], np.zeros(len(r))], axis=1)
     return np.cross(r, v)
 
 
@@ -60,7 +64,7 @@ def main(argv=None):
     rows, dists = [], []
     for path in args.snapshots:
         snap = common.load(path, args, types)
-        j = specific_angular_momentum(snap, args.center, args.center_velocity)
+        j = specific_angular_momentum(snap, args.center, args.center_velocity, common.frame_omega_of(snap, args))
         m = snap.mass
         rows.append({"snapshot": path, "time_myr": snap.time * snap.units.myr, "particles": len(m),
                      "l_sum_km_s_pc": float(j[:, 2].sum()),

@@ -191,6 +191,25 @@ def build_flag(header, name):
     return None
 
 
+def add_frame_omega_option(parser):
+    parser.add_argument("--frame-omega", type=float, metavar="KM_S_KPC",
+                        help="angular speed of the snapshot's frame in km/s/kpc, added back to make velocities "
+                        "inertial (default: /Parameters/OmegaBar when /Code/BuildFlags says FRAME=rotating, "
+                        "else 0)")
+
+
+def frame_omega_of(snap, args):
+    """The frame's angular speed in km/s/kpc (0: an inertial frame)."""
+    if getattr(args, "frame_omega", None) is not None:
+        return args.frame_omega
+    if build_flag(snap.header, "FRAME") == "rotating":
+        value = (snap.header.get("Parameters", {}) or {}).get("OmegaBar")
+        if value is None:
+            raise AnalysisError("%s: FRAME=rotating but no /Parameters/OmegaBar; give --frame-omega" % snap.path)
+        return float(value)
+    return 0.0
+
+
 def vertical_thickness(z, mass):
     """Two measures of a disk's thickness from heights z above its mid-plane: the
     mass-weighted RMS height sqrt(sum m z^2 / sum m) (the sigma of a Gaussian layer) and the

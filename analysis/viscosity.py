@@ -64,10 +64,7 @@ def build_parser():
     p.add_argument("--omega", type=float, metavar="KM_S_KPC",
                    help="angular velocity Omega in km/s/kpc for H = c_s/Omega (default: measured "
                         "from the gas's rotation)")
-    p.add_argument("--frame-omega", type=float, metavar="KM_S_KPC",
-                   help="angular speed of the frame the snapshot's velocities are in, added to the "
-                        "measured Omega (default: /Parameters/OmegaBar when /Code/BuildFlags says "
-                        "FRAME=rotating, else 0)")
+    common.add_frame_omega_option(p)
     p.add_argument("--spherical", action="store_true",
                    help="Mdot from M(<r) within spheres (default: cylinders about the z axis, as "
                         "analysis.profiles)")
@@ -97,19 +94,6 @@ def eos_of(snap, args, notes):
     return "isothermal"
 
 
-def frame_omega_of(snap, args):
-    """The frame's angular speed in km/s/kpc."""
-    if args.frame_omega is not None:
-        return args.frame_omega
-    if common.build_flag(snap.header, "FRAME") == "rotating":
-        value = (snap.header.get("Parameters", {}) or {}).get("OmegaBar")
-        if value is None:
-            raise common.AnalysisError("%s: FRAME=rotating but no /Parameters/OmegaBar; give --frame-omega"
-                                       % snap.path)
-        return float(value)
-    return 0.0
-
-
 def measure(snap, args, radii_pc, mdot_radii_pc, widths_pc, notes):
     """Per radius: M(<R_mdot), Sigma(R), c_s, Omega, H_rms, H_half of one snapshot."""
     u = snap.units
@@ -118,7 +102,7 @@ def measure(snap, args, radii_pc, mdot_radii_pc, widths_pc, notes):
     vel = snap.vel * u.km_s
     m = snap.mass * u.msun
     cs2 = None if args.cs is not None else sound_speed_sq(snap, eos_of(snap, args, notes), args.gamma)
-    frame = frame_omega_of(snap, args)
+    frame = common.frame_omega_of(snap, args)
     rows = []
     for R, R_mdot, dR in zip(radii_pc, mdot_radii_pc, widths_pc):
         k = np.abs(r_cyl - R) <= 0.5 * dR

@@ -68,3 +68,17 @@ def test_help_and_errors(tmp_path):
     bad.write_bytes(b"not a snapshot at all")
     r = run(str(bad))
     assert r.returncode == 2 and "Traceback" not in r.stderr
+
+
+def test_rotating_frame_velocities_are_made_inertial(tmp_path):
+    # A disk at rest in a frame rotating at Omega = V/A (FRAME=rotating, /Parameters/OmegaBar):
+    # inertially it rotates rigidly, j_z = Omega r^2, mean Omega A^2 / 2.
+    pos, _ = disk()
+    omega_km_s_kpc = 1000.0 * V / A
+    f = write_gas(tmp_path / "rot", pos, 1.0, vel=np.zeros((N, 3)), code={"BuildFlags": "SETUP=x FRAME=rotating"},
+                  parameters={"OmegaBar": omega_km_s_kpc})
+    stem = str(tmp_path / "am")
+    assert angular_momentum.main([f, "--output", stem]) == 0
+    assert json.load(open(stem + ".json"))["rows"][0]["j_mean_z_km_s_pc"] == pytest.approx(V * A / 2, rel=1e-4)
+    assert angular_momentum.main([f, "--output", stem, "--frame-omega", "0"]) == 0
+    assert json.load(open(stem + ".json"))["rows"][0]["j_mean_z_km_s_pc"] == pytest.approx(0.0, abs=1e-9)
