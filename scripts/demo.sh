@@ -32,7 +32,6 @@ mkdir -p "$DEMO_DIR"
 run="$ROOT/$DEMO_DIR"
 stamp "initial conditions: build/$SETUP/gcturb-ics cmz --scale 0.02 --cube-points 32"
 (cd "$run" && "$ROOT/build/$SETUP/gcturb-ics" cmz --scale 0.02 --cube-points 32 -o cmz_quick_ics)
-stamp "running: $MPIRUN build/$SETUP/gcturb paramfiles/cmz/$RUN.param (log: $DEMO_DIR/run.log)"
 rm -rf "$run/output/$RUN"
 # The quick run's parameters with TimeMax at DEMO_MYR (a whole number of its fixed steps).
 MYR=${DEMO_MYR:-4}
@@ -41,6 +40,7 @@ dt=$(awk '$1 == "MaxSizeTimestep" {print $2}' "paramfiles/cmz/$RUN.param")
 tmax=$(awk -v dt="$dt" -v myr="$MYR" 'BEGIN {printf "%.10g", int(myr / 0.977792221 / dt + 0.5) * dt}')
 awk -v tmax="$tmax" -v myr="$MYR" '$1 == "TimeMax" {printf "%-27s %s  %% %s Myr (make demo)\n", "TimeMax", tmax, myr; next} {print}' \
   "paramfiles/cmz/$RUN.param" > "$run/$RUN.param"
+stamp "running: $MPIRUN build/$SETUP/gcturb $DEMO_DIR/$RUN.param (paramfiles/cmz/$RUN.param to $MYR Myr; log: $DEMO_DIR/run.log)"
 (cd "$run" && $MPIRUN "$ROOT/build/$SETUP/gcturb" "$run/$RUN.param" > run.log 2>&1) || {
   tail -20 "$run/run.log" >&2; echo "demo: the run failed (log: $DEMO_DIR/run.log)" >&2; exit 1; }
 snaps=$(ls "$run"/output/"$RUN"/snapshot_*.hdf5)
