@@ -214,3 +214,45 @@ def test_restart_set_mixed_from_two_writes_is_refused(tmp_path):
     assert proc.returncode != 0
     assert "restart file out/restart.1 (step 4, t = 0.04) is not of the same set as out/restart.0" in proc.stderr, \
         proc.stderr
+
+
+DRIVING = {"TurbEnergyIn": 0.01, "DensityDepenTurb": 1, "TurbCubeSize": 0.5, "TurbCubesX": 4, "TurbCubesY": 4,
+           "TurbCubesZ": 4, "TurbLibraryCubes": 4, "TurbLibraryPoints": 16, "TurbKMax": 8,
+           "TurbStepsBetweenInjections": 2}
+
+
+# SPH's own state (the entropy set from u, the predicted v and A, the viscosity limiter's
+# step) and the turbulence driver's cadence (sign, injection index, random draws) are in the
+# restart files: a gas sphere run to 0.2 in one go and as 0.1 + a flag-1 restart, on one rank,
+# ends bit for bit the same. driven_cloud: isothermal, self-gravity, driven every 2 steps;
+# hydro: adiabatic SPH (the entropy formulation), no gravity.
+@pytest.mark.parametrize("setup,extra", [("driven_cloud", DRIVING), ("hydro", {})])
+def test_sph_run_restarts_bit_for_bit(tmp_path, setup, extra):
+    from analysis import snapshot
+    rng = np.random.default_rng(5)
+    pos = rng.uniform(-1, 1, (1200, 3))
+    pos = pos[np.sum(pos**2, axis=1) < 1][:300]
+    n = len(pos)
+    values = {"InitCondFile": "ics.hdf5", "GravitySolver": "direct", "SofteningGas": 0.02, "DesNumNgb": 32,
+              "MaxSizeTimestep": 0.01, "MinSizeTimestep": 0.01, "TimeBetSnapshot": 0.1, "TimeMax": 0.2, **extra}
+    runs = {}
+    for name in ("whole", "restarted"):
+        d = tmp_path / name
+        d.mkdir()
+        gas = dict(Coordinates=pos, Velocities=np.zeros((n, 3)), Masses=np.full(n, 1.0 / n),
+                   ParticleIDs=np.arange(1, n + 1, dtype=np.uint32), InternalEnergy=np.full(n, 0.04))
+        snapshot.write_snapshot(str(d / "ics"), {0: gas}, fmt=3, double_precision=True)
+        params = write_parameters(d / "run.param", values)
+        if name == "restarted":
+            run_gcturb(write_parameters(d / "half.param", dict(values, TimeMax=0.1)), setup=setup)
+            run_gcturb(params, setup=setup, args=(1,))
+        else:
+            run_gcturb(params, setup=setup)
+        runs[name] = d / "out"
+    with h5py.File(runs["whole"] / "snapshot_002.hdf5") as a, h5py.File(runs["restarted"] / "snapshot_002.hdf5") as b:
+        assert a["Header"].attrs["Time"] == b["Header"].attrs["Time"] == pytest.approx(0.2)
+        for field in ("Coordinates", "Velocities", "Density", "SmoothingLength", "InternalEnergy"):
+            assert np.array_equal(a["PartType0"][field][:], b["PartType0"][field][:]), field
+    if extra:
+        turb = (runs["whole"] / "turb.txt").read_text()
+        assert turb.count("\n") > 10 and turb == (runs["restarted"] / "turb.txt").read_text()
