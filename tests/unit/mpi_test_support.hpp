@@ -1,6 +1,6 @@
 // Test helpers for MPI unit tests: this rank and the rank count, a temporary directory that
-// every rank sees (made by rank 0, removed at the end of the test), and every rank's
-// particles gathered on every rank.
+// every rank sees (made by rank 0, removed at the end of the test), point masses as a
+// particle store, a store sorted by ID, and every rank's particles gathered on every rank.
 #pragma once
 
 #include <mpi.h>
@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <numeric>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/particles.hpp"
@@ -60,6 +61,27 @@ class SharedTempDir {
   std::filesystem::path path_;
 };
 
+// Point masses (type 1, IDs 1..N) at `x` with masses `m`.
+inline ParticleStore point_masses(const std::vector<Vec3>& x, const std::vector<double>& m) {
+  ParticleStore p;
+  p.resize(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    p.position[i] = x[i];
+    p.mass[i] = m[i];
+    p.id[i] = i + 1;
+    p.type[i] = 1;
+  }
+  return p;
+}
+
+inline ParticleStore sorted_by_id(ParticleStore p) {
+  std::vector<std::size_t> order(p.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  p.permute(order);
+  return p;
+}
+
 // Every particle of every rank, on every rank, sorted by ID. Collective.
 inline ParticleStore gather_sorted(const ParticleStore& local) {
   std::vector<char> mine;
@@ -72,11 +94,7 @@ inline ParticleStore gather_sorted(const ParticleStore& local) {
   MPI_Allgatherv(mine.data(), n, MPI_CHAR, all.data(), counts.data(), displs.data(), MPI_CHAR, MPI_COMM_WORLD);
   ParticleStore out;
   for (const char* p = all.data(); p < all.data() + all.size();) p = out.unpack_append(p);
-  std::vector<std::size_t> order(out.size());
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return out.id[a] < out.id[b]; });
-  out.permute(order);
-  return out;
+  return sorted_by_id(std::move(out));
 }
 
 }  // namespace gcturb::testing

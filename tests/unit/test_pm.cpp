@@ -22,24 +22,14 @@
 #include "gravity/ewald.hpp"
 #include "gravity/softening.hpp"
 #include "gravity/treepm.hpp"
+#include "mpi_test_support.hpp"
 
 namespace {
 
 using gcturb::ParticleStore;
 using gcturb::Vec3;
 using namespace gcturb::gravity;
-
-ParticleStore store(const std::vector<Vec3>& x, const std::vector<double>& m) {
-  ParticleStore p;
-  p.resize(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    p.position[i] = x[i];
-    p.mass[i] = m[i];
-    p.id[i] = i + 1;
-    p.type[i] = 1;
-  }
-  return p;
-}
+using gcturb::testing::point_masses;
 
 struct Errors {
   double median, p99;
@@ -115,7 +105,7 @@ struct TreePmRun {
 };
 TreePmRun treepm(const std::vector<Vec3>& x, const std::vector<double>& m, double h, const PmOptions& pmo,
                  const TreeGravityOptions& tree) {
-  ParticleStore p = store(x, m);
+  ParticleStore p = point_masses(x, m);
   PmLongRange pm(pmo);
   treepm_gravity_mpi(p, std::vector<double>(x.size(), h), {}, 1.0, tree, pm, MPI_COMM_SELF);
   return {p.gravity_acceleration, p.potential};
@@ -201,7 +191,7 @@ TEST(TreePm, IsolatedMatchesTreeAndDirectSummation) {
   const TreePmRun run = treepm(p.position, p.mass, h, pmo, tight_tree());
   const GravityField tree = tree_gravity(Octree::build(p.position, p.mass, std::vector<double>(n, h)), {}, p.G,
                                          tight_tree());
-  ParticleStore d = store(p.position, p.mass);
+  ParticleStore d = point_masses(p.position, p.mass);
   direct_summation(d, std::vector<double>(n, h), p.G, MPI_COMM_SELF);
   // (treepm ran with G = 1)
   std::vector<Vec3> a(run.a);

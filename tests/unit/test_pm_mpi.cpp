@@ -18,7 +18,7 @@
 #include "gravity/ewald.hpp"
 #include "gravity/softening.hpp"
 #include "gravity/treepm.hpp"
-#include "tests/unit/mpi_test_support.hpp"
+#include "mpi_test_support.hpp"
 
 namespace {
 
@@ -27,26 +27,8 @@ using gcturb::Vec3;
 using namespace gcturb::gravity;
 using gcturb::testing::comm_rank;
 using gcturb::testing::comm_size;
-
-ParticleStore store(const std::vector<Vec3>& x, const std::vector<double>& m) {
-  ParticleStore p;
-  p.resize(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    p.position[i] = x[i];
-    p.mass[i] = m[i];
-    p.id[i] = i + 1;
-    p.type[i] = 1;
-  }
-  return p;
-}
-
-ParticleStore sorted_by_id(ParticleStore p) {
-  std::vector<std::size_t> order(p.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
-  p.permute(order);
-  return p;
-}
+using gcturb::testing::point_masses;
+using gcturb::testing::sorted_by_id;
 
 double p99(std::vector<double> e) {
   std::sort(e.begin(), e.end());
@@ -125,7 +107,7 @@ TEST(TreePmMpi, PeriodicSameForcesOnEveryRankAndThreadCount) {
   std::vector<Vec3> exact(x.size());
   if (comm_rank() == 0) exact = ewald_summation(x, m, std::vector<double>(x.size(), h), L, 1.0).acceleration;
   MPI_Bcast(exact.data(), static_cast<int>(3 * exact.size()), MPI_DOUBLE, 0, MPI_COMM_WORLD);
-  check("periodic 1200", store(x, m), exact, h, pmo);
+  check("periodic 1200", point_masses(x, m), exact, h, pmo);
 }
 
 TEST(TreePmMpi, IsolatedSameForcesOnEveryRankAndThreadCount) {
@@ -133,11 +115,11 @@ TEST(TreePmMpi, IsolatedSameForcesOnEveryRankAndThreadCount) {
   std::vector<double> m(p.mass);
   for (double& v : m) v *= p.G;  // G = 1 in the runs
   const double h = kSplineSupportPerPlummer * 0.002;
-  ParticleStore d = store(p.position, m);
+  ParticleStore d = point_masses(p.position, m);
   direct_summation(d, std::vector<double>(d.size(), h), 1.0, MPI_COMM_SELF);
   PmOptions pmo;
   pmo.grid = 32;
-  check("isolated clumpy 2400", store(p.position, m), d.gravity_acceleration, h, pmo);
+  check("isolated clumpy 2400", point_masses(p.position, m), d.gravity_acceleration, h, pmo);
 }
 
 }  // namespace
