@@ -47,6 +47,22 @@ inline Window window(double u, bool tsc) {
 
 double wall() { return MPI_Wtime(); }
 
+// Every stored mode of an r2c transform of m^3 points (k_z = 0 ... m/2), over threads: f(nx,
+// ny, k, c) with the signed mode numbers of x and y (i >= m/2 is i - m), k_z >= 0 and the complex
+// index c for a row length `row` (padded / 2).
+template <class F>
+void for_each_mode(int m, std::size_t row, F&& f) {
+  const int half = m / 2;
+#pragma omp parallel for
+  for (int i = 0; i < m; ++i) {
+    const int nx = i < half ? i : i - m;
+    for (int j = 0; j < m; ++j) {
+      const int ny = j < half ? j : j - m;
+      for (int k = 0; k <= half; ++k) f(nx, ny, k, (static_cast<std::size_t>(i) * m + j) * row + k);
+    }
+  }
+}
+
 }  // namespace
 
 PmLongRange::PmLongRange(const PmOptions& options) : options_(options), n_(options.grid) {
@@ -78,21 +94,12 @@ PmLongRange::PmLongRange(const PmOptions& options) : options_(options), n_(optio
     // DFT of the cell masses over the volume V; the c2r sum then gives phi at the nodes.
     const double volume = L.x * L.y * L.z, rs2 = scale_ * scale_;
     const int order = options_.tsc ? 3 : 2;
-    const int half = fft_n_ / 2;
-#pragma omp parallel for
-    for (int i = 0; i < fft_n_; ++i) {
-      const int nx = i < half ? i : i - fft_n_;
-      for (int j = 0; j < fft_n_; ++j) {
-        const int ny = j < half ? j : j - fft_n_;
-        for (int k = 0; k <= half; ++k) {
-          const double kx = 2 * M_PI * nx / L.x, ky = 2 * M_PI * ny / L.y, kz = 2 * M_PI * k / L.z;
-          const double k2 = kx * kx + ky * ky + kz * kz;
-          const std::size_t c = (static_cast<std::size_t>(i) * fft_n_ + j) * (padded_ / 2) + k;
-          kernel_[c] = k2 > 0 ? -4 * M_PI * std::exp(-k2 * rs2) / k2 * deconvolution(nx, ny, k, fft_n_, order) / volume
-                              : 0.0;
-        }
-      }
-    }
+    for_each_mode(fft_n_, padded_ / 2, [&](int nx, int ny, int k, std::size_t c) {
+      const double kx = 2 * M_PI * nx / L.x, ky = 2 * M_PI * ny / L.y, kz = 2 * M_PI * k / L.z;
+      const double k2 = kx * kx + ky * ky + kz * kz;
+      kernel_[c] = k2 > 0 ? -4 * M_PI * std::exp(-k2 * rs2) / k2 * deconvolution(nx, ny, k, fft_n_, order) / volume
+                          : 0.0;
+    });
   }
 }
 
@@ -125,17 +132,9 @@ void PmLongRange::setup_isolated_kernel() {
   fftw_execute(static_cast<fftw_plan>(forward_));
   const auto* K = reinterpret_cast<const fftw_complex*>(mesh_);
   const double norm = 1.0 / (static_cast<double>(m) * m * m);
-#pragma omp parallel for
-  for (int i = 0; i < m; ++i) {
-    const int nx = i < half ? i : i - m;
-    for (int j = 0; j < m; ++j) {
-      const int ny = j < half ? j : j - m;
-      for (int k = 0; k <= half; ++k) {
-        const std::size_t c = (static_cast<std::size_t>(i) * m + j) * (padded_ / 2) + k;
-        kernel_[c] = K[c][0] * norm * deconvolution(nx, ny, k, m, order);  // the kernel is even: K is real
-      }
-    }
-  }
+  for_each_mode(m, padded_ / 2, [&](int nx, int ny, int k, std::size_t c) {
+    kernel_[c] = K[c][0] * norm * deconvolution(nx, ny, k, m, order);  // the kernel is even: K is real
+  });
   ++stats.kernel_setups;
   stats.fft_seconds += wall() - t0;
 }
@@ -244,21 +243,13 @@ void PmLongRange::add_long_range(std::span<const Vec3> position, std::span<const
     phi_k_.assign(mesh_, mesh_ + total);
     const Vec3 dk{2 * M_PI / (m * cell_.x), 2 * M_PI / (m * cell_.y), 2 * M_PI / (m * cell_.z)};
     for (int d = 0; d < 3; ++d) {
-#pragma omp parallel for
-      for (int i = 0; i < m; ++i) {
-        const int nx = i < half ? i : i - m;
-        for (int j = 0; j < m; ++j) {
-          const int ny = j < half ? j : j - m;
-          for (int k = 0; k <= half; ++k) {
-            const int nd = d == 0 ? nx : (d == 1 ? ny : k);
-            const double kd = (nd == half || nd == -half) ? 0.0 : nd * dk[d];
-            const std::size_t c = (static_cast<std::size_t>(i) * m + j) * (padded_ / 2) + k;
-            const double re = phi_k_[2 * c], im = phi_k_[2 * c + 1];
-            C[c][0] = kd * im;   // -i kd (re + i im) = kd im - i kd re
-            C[c][1] = -kd * re;
-          }
-        }
-      }
+      for_each_mode(m, padded_ / 2, [&](int nx, int ny, int k, std::size_t c) {
+        const int nd = d == 0 ? nx : (d == 1 ? ny : k);
+        const double kd = (nd == half || nd == -half) ? 0.0 : nd * dk[d];
+        const double re = phi_k_[2 * c], im = phi_k_[2 * c + 1];
+        C[c][0] = kd * im;  // -i kd (re + i im) = kd im - i kd re
+        C[c][1] = -kd * re;
+      });
       fftw_execute(static_cast<fftw_plan>(backward_));
       force_[d].assign(mesh_, mesh_ + total);
     }
