@@ -6,7 +6,8 @@
 // force, as in a run) it prints the median and 99th percentile of |a_tree - a_exact| /
 // |a_exact|, interactions per particle, seconds per force evaluation (walk + sums; the tree
 // build is listed separately), one machine-readable line per row ("BENCH {...}"), and the
-// particle-force evaluations per second per core on the clumpy set.
+// particle-force evaluations per second per core on the clumpy set. On the clumpy sets two
+// more rows walk per particle (group 1, leaf 1) at ErrTolForceAcc 0.005 and 0.0025.
 //
 // usage: bench_gravity [--quick] [--sweep] [--only plummer|clumpy|clumpy20k] [--group N]
 //                      [--leaf N] [--monopole] [--targets N] [--reps N]
@@ -265,6 +266,17 @@ int main(int argc, char** argv) {
     for (const auto& v : variants)
       for (const auto& crit : criteria) {
         const Row r = run(c.name, c.s, c.h, exact, crit, v.first, v.second.first, v.second.second, set.reps);
+        print_row(r);
+        rows.push_back(r);
+      }
+    // Issue 3, item 1 counts interactions per particle: a group shares one list among up to
+    // `group` targets, so its count is that of the group's most demanding target. Per-particle
+    // walks (group 1, leaf 1: every target walks alone, as in Gadget-2) give the count to
+    // set beside the reference fork's (281 at 0.005, 356 at 0.0025, clumpy20k), and the time.
+    if (c.name != "plummer" && !set.sweep && !set.quick)
+      for (double alpha : {0.005, 0.0025}) {
+        const Row r = run(c.name, c.s, c.h, exact, {OpeningCriterion::Type::Relative, 0.5, alpha}, !set.monopole, 1, 1,
+                          set.reps);
         print_row(r);
         rows.push_back(r);
       }

@@ -2,11 +2,14 @@
 """Issue 3, acceptance 5: a Plummer sphere of 10^5 particles (Henon units) for 10 crossing
 times with fixed steps and Gadget-2's relative opening criterion; prints the largest relative
 change of the total energy (target 0.5%) and the total linear momentum relative to
-sum m |v| (the tree's forces are not pairwise antisymmetric: momentum is conserved to the
-force error, not to round-off; direct summation conserves it to round-off).
+sum m |v| (target: round-off). The tree's forces are not pairwise antisymmetric, so their net
+force is pure tree error; TreeRemoveNetForce 1 (the default, --remove-net-force 1) removes
+it after every evaluation and momentum is conserved to round-off; with 0 (Gadget-2) it
+drifts by the force error.
 
     python3 bench/gravity/plummer_energy.py [--n 100000] [--dt 0.015625] [--crossings 10]
                                             [--ranks 1] [--threads 2] [--setup generic]
+                                            [--remove-net-force 1]
 """
 import argparse
 import math
@@ -47,6 +50,7 @@ def main():
     ap.add_argument("--ranks", type=int, default=1)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--setup", default="generic")
+    ap.add_argument("--remove-net-force", type=int, default=1, choices=(0, 1), help="TreeRemoveNetForce")
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
@@ -60,6 +64,7 @@ def main():
             "TimeBetStatistics": repr(CROSSING_TIME / 4),
             "SofteningHalo": a.softening, "GravitySolver": "tree",
             "TypeOfOpeningCriterion": 1, "ErrTolForceAcc": a.alpha,
+            "TreeRemoveNetForce": a.remove_net_force,
         })
         cmd = [str(binary(a.setup)), str(params)]
         if a.ranks > 1:
@@ -79,7 +84,8 @@ def main():
         steps = round(t_max / a.dt)
         print(f"Plummer N={a.n}, softening {a.softening}, dt={a.dt:g} ({steps} steps, "
               f"{CROSSING_TIME / a.dt:.0f} per crossing time), ErrTolForceAcc {a.alpha}, "
-              f"{a.ranks} rank(s) x {a.threads} thread(s): {wall:.0f} s wall")
+              f"{a.ranks} rank(s) x {a.threads} thread(s), TreeRemoveNetForce {a.remove_net_force}: {wall:.0f} s wall, "
+              f"load average {os.getloadavg()[0]:.1f} at the end")
         print(f"  t = {energy[-1, 0]:.3f} ({energy[-1, 0] / CROSSING_TIME:.2f} crossing times)")
         print(f"  max |E/E0 - 1| = {de.max():.3e} (final {de[-1]:.3e}); 2K/|W| final "
               f"{2 * energy[-1, 3] / abs(energy[-1, 2]):.4f}")

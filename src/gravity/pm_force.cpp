@@ -4,12 +4,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
 #include <fftw3.h>
 
 #include "core/error.hpp"
+#include "domain/collective_error.hpp"
 
 namespace gcturb::gravity {
 namespace {
@@ -46,6 +48,12 @@ inline Window window(double u, bool tsc) {
 }
 
 double wall() { return MPI_Wtime(); }
+
+std::string fmt(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.10g", x);
+  return b;
+}
 
 // Every stored mode of an r2c transform of m^3 points (k_z = 0 ... m/2), over threads: f(nx,
 // ny, k, c) with the signed mode numbers of x and y (i >= m/2 is i - m), k_z >= 0 and the complex
@@ -174,9 +182,10 @@ ForceSplit PmLongRange::prepare(std::span<const Vec3> position, MPI_Comm comm) {
 }
 
 void PmLongRange::add_long_range(std::span<const Vec3> position, std::span<const double> mass, double G,
-                                 std::span<Vec3> acceleration, std::span<double> potential, MPI_Comm comm) {
+                                 std::span<Vec3> acceleration, std::span<double> potential, MPI_Comm comm,
+                                 std::span<const std::uint64_t> id) {
   const std::size_t np = position.size();
-  if (mass.size() != np || acceleration.size() != np || potential.size() != np)
+  if (mass.size() != np || acceleration.size() != np || potential.size() != np || (!id.empty() && id.size() != np))
     throw Error("PM: particle arrays of different sizes");
   if (!options_.periodic() && !have_region_) {
     long long any = static_cast<long long>(np);
@@ -193,25 +202,40 @@ void PmLongRange::add_long_range(std::span<const Vec3> position, std::span<const
   // CIC / TSC assignment (Hockney & Eastwood §5-3) to the grid^3 masses.
   double t0 = wall();
   std::fill(density_.begin(), density_.end(), 0.0);
+  auto off_mesh_message = [&](std::size_t p) {
+    const Vec3& x = position[p];
+    const Vec3 hi = origin_ + Vec3{1, 1, 1} * ((n - 1) * cell_.x);
+    return "PM: particle " + (id.empty() ? "index " + std::to_string(p) : "ID " + std::to_string(id[p])) +
+           " at (" + fmt(x.x) + ", " + fmt(x.y) + ", " + fmt(x.z) + ") lies outside " +
+           (periodic ? "the periodic box [0, " + fmt(options_.period.x) + ") x [0, " + fmt(options_.period.y) +
+                           ") x [0, " + fmt(options_.period.z) + ")"
+                     : "the mesh region (" + fmt(origin_.x) + ", " + fmt(origin_.y) + ", " + fmt(origin_.z) +
+                           ") - (" + fmt(hi.x) + ", " + fmt(hi.y) + ", " + fmt(hi.z) +
+                           ") less 3 cells (prepare() was not called for these positions)");
+  };
+  // A particle off the mesh is reported by every rank (the first one found on the lowest
+  // rank), after the loop: throwing here on one rank would leave the others in the Allreduce.
   std::string problem;
   for (std::size_t p = 0; p < np; ++p) {
     const Window c[3] = {node(position[p], 0), node(position[p], 1), node(position[p], 2)};
     int i[3][3];
+    bool off_mesh = false;
     for (int k = 0; k < 3; ++k) {
       for (int q = 0; q < c[k].count; ++q) i[k][q] = periodic ? wrap(c[k].i0 + q, n) : c[k].i0 + q;
-      if (periodic) {
-        if (i[k][0] < 0 || i[k][0] >= n) problem = "PM: a particle lies outside the periodic box";
-      } else if (c[k].i0 < 2 || c[k].i0 + c[k].count - 1 > n - 3) {
-        problem = "PM: a particle lies outside the mesh region (prepare() not called for these positions)";
-      }
+      off_mesh = off_mesh || (periodic ? !(position[p][k] >= 0 && position[p][k] < options_.period[k])
+                                       : (c[k].i0 < 2 || c[k].i0 + c[k].count - 1 > n - 3));
     }
-    if (!problem.empty()) throw Error(problem + " (particle " + std::to_string(p) + ")");
+    if (off_mesh) {
+      if (problem.empty()) problem = off_mesh_message(p);
+      continue;
+    }
     for (int a = 0; a < c[0].count; ++a)
       for (int b = 0; b < c[1].count; ++b)
         for (int d = 0; d < c[2].count; ++d)
           density_[(static_cast<std::size_t>(i[0][a]) * n + i[1][b]) * n + i[2][d]] +=
               c[0].w[a] * c[1].w[b] * c[2].w[d] * mass[p];
   }
+  domain::throw_if_any_rank(problem, comm);
   double t1 = wall();
   stats.assign_seconds += t1 - t0;
   MPI_Allreduce(MPI_IN_PLACE, density_.data(), static_cast<int>(density_.size()), MPI_DOUBLE, MPI_SUM, comm);

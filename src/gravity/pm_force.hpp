@@ -80,9 +80,13 @@ class PmLongRange {
   // Adds to acceleration and potential of the local particles the long-range field of all
   // ranks' particles (potential: own long-range self term removed; periodic: the zero of
   // the Ewald potential, Hernquist et al. 1991). Positions: periodic ones in [0, side).
-  // Call prepare() first. Collective.
+  // Call prepare() first. A particle outside the mesh (the periodic box, or the isolated
+  // region less its 3-cell margin) makes every rank throw the same gcturb::Error, naming the
+  // first such particle of the lowest rank by `id` (if given: one per particle) and position.
+  // Collective.
   void add_long_range(std::span<const Vec3> position, std::span<const double> mass, double G,
-                      std::span<Vec3> acceleration, std::span<double> potential, MPI_Comm comm);
+                      std::span<Vec3> acceleration, std::span<double> potential, MPI_Comm comm,
+                      std::span<const std::uint64_t> id = {});
 
   ForceSplit split() const { return {scale_, options_.rcut * scale_}; }
   const PmOptions& options() const { return options_; }

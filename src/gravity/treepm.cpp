@@ -24,7 +24,7 @@ std::vector<std::uint32_t> treepm_gravity_mpi(ParticleStore& local, const std::v
   options.period = pmo.period;
   const std::vector<std::uint32_t> cost =
       tree_gravity_mpi(local, spline_support, old_acceleration_magnitude, G, options, comm, stats, exchange);
-  pm.add_long_range(local.position, local.mass, G, local.gravity_acceleration, local.potential, comm);
+  pm.add_long_range(local.position, local.mass, G, local.gravity_acceleration, local.potential, comm, local.id);
   return cost;
 }
 

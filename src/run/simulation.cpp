@@ -13,6 +13,7 @@
 #include "core/error.hpp"
 #include "domain/decomposition.hpp"
 #include "gravity/direct_summation.hpp"
+#include "gravity/net_force.hpp"
 #include "gravity/softening.hpp"
 #include "gravity/tree_gravity_mpi.hpp"
 #include "io/snapshot.hpp"
@@ -70,6 +71,7 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
   if constexpr (config::self_gravity) pm_ = gravity::pm_from_parameters(params_, config::pm_grid);
   domain_update_frequency_ = params_.real("TreeDomainUpdateFrequency");
   tree_gravity_ = params_.string("GravitySolver") == "tree";
+  remove_net_force_ = params_.integer("TreeRemoveNetForce") != 0;
   tree_options_.criterion.type = params_.integer("TypeOfOpeningCriterion") == 0
                                      ? gravity::OpeningCriterion::Type::BarnesHut
                                      : gravity::OpeningCriterion::Type::Relative;
@@ -168,6 +170,8 @@ void Simulation::compute_forces() {
                               : gravity::tree_gravity_mpi(particles_, spline_support_, old, units_.G, tree_options_,
                                                           comm_);
         for (std::size_t i = 0; i < particles_.size(); ++i) particles_.gravity_cost[i] = cost[i];
+        // TreeRemoveNetForce hook: the tree's net self-force is pure error (net_force.hpp)
+        if (remove_net_force_) gravity::remove_net_force(particles_.mass, particles_.gravity_acceleration, comm_);
       } else {
         gravity::direct_summation(particles_, spline_support_, units_.G, comm_);
       }

@@ -10,9 +10,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include "bench/gravity/distributions.hpp"
+#include "core/error.hpp"
 #include "domain/decomposition.hpp"
 #include "gravity/direct_summation.hpp"
 #include "gravity/ewald.hpp"
@@ -120,6 +122,35 @@ TEST(TreePmMpi, IsolatedSameForcesOnEveryRankAndThreadCount) {
   PmOptions pmo;
   pmo.grid = 32;
   check("isolated clumpy 2400", point_masses(p.position, m), d.gravity_acceleration, h, pmo);
+}
+
+// A particle outside the mesh on the last rank only: every rank throws the same error, naming
+// its ID and position (before the fix the other ranks waited in the mesh's Allreduce).
+TEST(TreePmMpi, ParticleOutsideTheMeshThrowsOnEveryRank) {
+  const int rank = comm_rank(), last = comm_size() - 1;
+  for (const bool periodic : {false, true}) {
+    PmOptions pmo;
+    pmo.grid = 16;
+    if (periodic) pmo.period = {1, 1, 1};
+    std::vector<Vec3> x;
+    for (int k = 0; k < 20; ++k) x.push_back({0.3 + 0.02 * k, 0.5, 0.4 + 0.01 * rank});
+    ParticleStore local = point_masses(x, std::vector<double>(x.size(), 0.05));
+    for (std::size_t i = 0; i < local.size(); ++i) local.id[i] = 1000 * static_cast<std::uint64_t>(rank) + i + 1;
+    PmLongRange pm(pmo);
+    pm.prepare(local.position, MPI_COMM_WORLD);
+    if (rank == last) local.position[7] = {periodic ? 1.25 : 40.0, 0.5, 0.5};
+    std::string message;
+    try {
+      pm.add_long_range(local.position, local.mass, 1.0, local.gravity_acceleration, local.potential, MPI_COMM_WORLD,
+                        local.id);
+    } catch (const gcturb::Error& e) {
+      message = e.what();
+    }
+    const std::string id = "ID " + std::to_string(1000 * last + 8);
+    EXPECT_NE(message.find(id), std::string::npos) << "rank " << rank << ": '" << message << "'";
+    EXPECT_NE(message.find(periodic ? "(1.25, 0.5, 0.5)" : "(40, 0.5, 0.5)"), std::string::npos) << message;
+    EXPECT_NE(message.find(periodic ? "periodic box" : "mesh region"), std::string::npos) << message;
+  }
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include "core/error.hpp"
 #include "domain/decomposition.hpp"
 #include "gravity/direct_summation.hpp"
+#include "gravity/net_force.hpp"
 #include "gravity/softening.hpp"
 #include "gravity/tree_gravity_mpi.hpp"
 
@@ -246,6 +247,51 @@ TEST(TreeGravityMpi, DegeneratePlacements) {
       EXPECT_LT(e.p99, 0.01);
       EXPECT_LT(e.momentum, 2e-3);
     }
+  }
+}
+
+// TreeRemoveNetForce: the tree's net force |sum m a| / sum m |a| is its error (> 1e-7 on a
+// clumpy set, where quadrupole errors do not cancel); removing the uniform part leaves only
+// round-off (< 1e-13: long-double sums over 8000 particles, and one rounding of each a_i).
+TEST(TreeGravityMpi, RemovingTheNetForceConservesMomentumToRoundOff) {
+  const Set s = clumpy();
+  for (int k : rank_counts()) {
+    const int world_rank = rank_of(MPI_COMM_WORLD);
+    MPI_Comm comm;
+    MPI_Comm_split(MPI_COMM_WORLD, world_rank < k ? 0 : MPI_UNDEFINED, world_rank, &comm);
+    if (comm == MPI_COMM_NULL) continue;
+    ParticleStore local = s.all;
+    std::vector<std::size_t> mine;
+    for (std::size_t i = 0; i < s.all.size(); ++i)
+      if (rank_of(comm) == 0) mine.push_back(i);
+    local.permute(mine);
+    gcturb::domain::decompose(local, {}, comm);
+    const std::vector<double> h = local.smoothing_length;
+    tree_gravity_mpi(local, h, {}, s.G, TreeGravityOptions{}, comm);  // first step: Barnes-Hut
+    std::vector<double> old;
+    for (const Vec3& a : local.gravity_acceleration) old.push_back(norm(a));
+    tree_gravity_mpi(local, h, old, s.G, TreeGravityOptions{}, comm);  // relative criterion
+    double scale = 0;
+    for (std::size_t i = 0; i < local.size(); ++i) scale += local.mass[i] * norm(local.gravity_acceleration[i]);
+    MPI_Allreduce(MPI_IN_PLACE, &scale, 1, MPI_DOUBLE, MPI_SUM, comm);
+    const double before = norm(net_force(local.mass, local.gravity_acceleration, comm)) / scale;
+    const std::vector<Vec3> kept = local.gravity_acceleration;
+    const Vec3 removed = remove_net_force(local.mass, local.gravity_acceleration, comm);
+    const double after = norm(net_force(local.mass, local.gravity_acceleration, comm)) / scale;
+    // each force changes by far less than its own error (p99 ~ 1e-3 of |a|)
+    double largest_change = 0;
+    for (std::size_t i = 0; i < local.size(); ++i)
+      largest_change = std::max(largest_change, norm(local.gravity_acceleration[i] - kept[i]) / norm(kept[i]));
+    MPI_Allreduce(MPI_IN_PLACE, &largest_change, 1, MPI_DOUBLE, MPI_MAX, comm);
+    if (rank_of(comm) == 0)
+      std::printf("clumpy 10x800, %d ranks: |sum m a|/sum m|a| %.2e without, %.2e with TreeRemoveNetForce; "
+                  "largest relative change of a force %.2e\n",
+                  k, before, after, largest_change);
+    EXPECT_GT(before, 1e-7) << k << " ranks";
+    EXPECT_LT(after, 1e-13) << k << " ranks";
+    EXPECT_GT(norm(removed), 0.0);
+    EXPECT_LT(largest_change, 1e-3) << k << " ranks";
+    MPI_Comm_free(&comm);
   }
 }
 
