@@ -5,11 +5,13 @@
 // exporting targets). The receiver walks its own tree with tree_gravity and the imported
 // pieces with add_imported_gravity.
 //
-// The essential tree for rank r is the walk of the sender's tree against r's domain: the
-// tight bounding box of r's particles, r's smallest and largest softening, and r's smallest
-// |a_old|, all allgathered. A node is sent whole (without children, as a multipole the
-// receiver never opens) when it passes Gadget-2's tests for that box, which makes it pass
-// them for every target group of r:
+// The essential tree for rank r is the walk of the sender's tree against r's domain, given
+// as pieces: the nodes of r's tree with at most max(max_group_size, n_r / 128) particles,
+// each with the tight bounding box of its particles, their smallest and largest softening
+// and smallest |a_old|, all allgathered. Every target group of r lies inside one piece. A
+// node is sent whole (without children, as a multipole the receiver never opens) when it
+// passes Gadget-2's tests for every piece still walking it (a piece drops out below a node
+// it accepted), which makes it pass them for every target group of r that reaches it:
 //   - Barnes-Hut l <= ErrTolTheta r with r the distance from its centre of mass to the box
 //     (required if some particle of r uses the geometric test: first step, |a_old| = 0 or
 //     TypeOfOpeningCriterion 0),
