@@ -9,6 +9,7 @@
 // usage: bench_gravity_mpi [--clouds N] [--per-cloud N] [--targets N] [--reps N] [--alpha A]
 #include <mpi.h>
 #include <omp.h>
+#include <time.h>
 
 #include <algorithm>
 #include <cmath>
@@ -26,6 +27,12 @@
 using namespace gcturb;
 
 namespace {
+
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 double percentile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
@@ -90,15 +97,20 @@ int main(int argc, char** argv) {
   double best = 1e300;
   gravity::EssentialTreeStats best_ex;
   double best_cpu = 1e300;  // CPU seconds of the walks summed over ranks and threads (load-independent)
+  // CPU seconds of the whole call summed over ranks and threads (includes MPI's and OpenMP's
+  // busy waiting, so on an idle machine about cores x wall seconds)
+  double best_total_cpu = 1e300;
   std::vector<std::uint32_t> interactions;
   for (int r = 0; r < reps; ++r) {
     gravity::EssentialTreeStats ex;
     gravity::TreeGravityStats st;
     MPI_Barrier(MPI_COMM_WORLD);
-    const double t0 = MPI_Wtime();
+    const double t0 = MPI_Wtime(), c0 = process_cpu_seconds();
     interactions = gravity::tree_gravity_mpi(local, h, old, s.G, options, MPI_COMM_WORLD, &st, &ex);
-    double dt = MPI_Wtime() - t0;
+    double dt = MPI_Wtime() - t0, dc = process_cpu_seconds() - c0;
     MPI_Allreduce(MPI_IN_PLACE, &dt, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    MPI_Allreduce(MPI_IN_PLACE, &dc, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+    best_total_cpu = std::min(best_total_cpu, dc);
     double cpu = st.walk_seconds + st.evaluation_seconds;
     MPI_Allreduce(MPI_IN_PLACE, &cpu, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
     best_cpu = std::min(best_cpu, cpu);
@@ -142,16 +154,17 @@ int main(int argc, char** argv) {
                 ranks, threads);
     std::printf("  seconds per force evaluation %.3f (max over ranks: build %.3f, essential trees + exchange %.3f, "
                 "walks %.3f)\n", best, phase[0], phase[1], phase[2]);
-    std::printf("  CPU seconds in the walks, summed over ranks and threads: %.3f\n", best_cpu);
+    std::printf("  CPU seconds in the walks, summed over ranks and threads: %.3f (whole call: %.3f)\n", best_cpu,
+                best_total_cpu);
     std::printf("  interactions per particle %.0f, imported %llu nodes and %llu particles in all\n",
                 inter / static_cast<double>(n), imported[0], imported[1]);
     std::printf("  force error on %zu targets: median %.2e, p99 %.2e\n", all_err.size(), med, p99);
     std::printf("  particle-force evaluations per second per core: %.3g\n",
                 static_cast<double>(n) / best / (ranks * threads));
     std::printf("BENCH {\"bench\": \"gravity_mpi\", \"n\": %zu, \"alpha\": %g, \"ranks\": %d, \"threads\": %d, "
-                "\"seconds\": %.4f, \"exchange_seconds\": %.4f, \"walk_cpu_seconds\": %.4f, \"interactions\": %.1f, \"median\": %.3e, "
+                "\"seconds\": %.4f, \"exchange_seconds\": %.4f, \"walk_cpu_seconds\": %.4f, \"cpu_seconds\": %.4f, \"interactions\": %.1f, \"median\": %.3e, "
                 "\"p99\": %.3e}\n",
-                n, alpha, ranks, threads, best, phase[1], best_cpu, inter / static_cast<double>(n), med, p99);
+                n, alpha, ranks, threads, best, phase[1], best_cpu, best_total_cpu, inter / static_cast<double>(n), med, p99);
   }
   MPI_Finalize();
   return 0;
