@@ -222,7 +222,8 @@ TEST(Params, ThesisEraGadgetFileParses) {
   EXPECT_EQ(defaulted, (std::set<std::string>{"MeanMolecularWeight", "OutputAcceleration", "OutputPotential",
                                               "OutputInDoublePrecision", "GravitySolver", "BarAlpha", "BarB20", "BarB22",
                                               "BarRho0", "BarR0", "BarCoreRadius", "BarBlackHoleMass",
-                                              "BarBlackHoleSoftening", "BarTimestepFactor", "ASMTH", "RCUT"}));
+                                              "BarBlackHoleSoftening", "BarTimestepFactor", "ASMTH", "RCUT",
+                                              "TreeRemoveNetForce"}));
 }
 
 TEST(Params, DefaultsFillIn) {
@@ -586,7 +587,7 @@ TEST(Registry, EveryKeyIsDocumentedAndItsDefaultPasses) {
   EXPECT_EQ(find_key("ExternalPressure")->module, "EXTERNALPRESSURE=1");
   EXPECT_EQ(find_key("OmegaBar")->module, "FRAME=rotating");
   EXPECT_EQ(find_key("NoSuchKey"), nullptr);
-  EXPECT_EQ(registry().size(), 113u) << "a key was added or removed: update this count";
+  EXPECT_EQ(registry().size(), 114u) << "a key was added or removed: update this count";
 }
 
 // docs/parameters.md is the generated page, byte for byte (the tests run from the repo root).
