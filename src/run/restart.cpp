@@ -47,7 +47,7 @@ constexpr std::string_view kMayChange[] = {
     "NumFilesWrittenInParallel", "OutputAcceleration", "OutputPotential", "OutputInDoublePrecision",
     "TimeMax", "TimeBetSnapshot", "TimeOfFirstSnapshot", "TimeBetStatistics", "TimeLimitCPU",
     "CpuTimeBetRestartFile", "ResubmitOn", "ResubmitCommand", "ErrTolIntAccuracy", "MaxRMSDisplacementFac",
-    "ErrTolForceAcc", "TypeOfTimestepCriterion", "TypeOfOpeningCriterion", "TreeDomainUpdateFrequency",
+    "ErrTolForceAcc", "TreeRemoveNetForce", "TypeOfTimestepCriterion", "TypeOfOpeningCriterion", "TreeDomainUpdateFrequency",
     "MaxNumNgbDeviation", "ArtBulkViscConst", "CourantFac", "PartAllocFactor", "TreeAllocFactor", "BufferSize"};
 
 std::string fmt(double x) {
