@@ -61,29 +61,4 @@ ActiveCells CubeTiling::active_cells(std::uint64_t injection) const {
   return ActiveCells(std::move(bits));
 }
 
-CubeStencil cube_stencil(const CubeLibraryView& library, int member, double fx, double fy, double fz) {
-  const int n = library.points_per_side;
-  int j[3][2];
-  CubeStencil st;
-  const double f[3] = {fx, fy, fz};
-  for (int a = 0; a < 3; ++a) {
-    const double s = f[a] * n;
-    int j0 = static_cast<int>(std::floor(s));
-    if (j0 < 0) j0 = 0;  // guards against f = 1 or round-off outside [0, 1)
-    if (j0 > n - 1) j0 = n - 1;
-    const double w = s - j0;
-    st.t[a] = w < 0 ? 0 : (w > 1 ? 1 : w);
-    j[a][0] = j0;
-    j[a][1] = j0 + 1 == n ? 0 : j0 + 1;  // the periodic wrap of the library field
-  }
-  const auto nn = static_cast<std::size_t>(n);
-  const float* cube = library.cube(member);
-  for (int a = 0; a < 2; ++a)
-    for (int b = 0; b < 2; ++b)
-      st.row[2 * a + b] = cube + 3 * (static_cast<std::size_t>(j[0][a]) * nn + static_cast<std::size_t>(j[1][b])) * nn;
-  st.z[0] = j[2][0];
-  st.z[1] = j[2][1];
-  return st;
-}
-
 }  // namespace gcturb::turbulence

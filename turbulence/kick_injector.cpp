@@ -2,7 +2,10 @@
 #include "turbulence/kick_injector.hpp"
 
 #include <algorithm>
+#include <array>
+#include <utility>
 #include <cmath>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -29,12 +32,53 @@ KickInjector::KickInjector(CubeLibraryView library, const TilingParams& tiling, 
 
 namespace {
 
+// Direct-mapped caches keyed by cell (MemberCache, remove_cell_means): 1024 slots, indexed by
+// a multiplicative (Fibonacci) hash, since the low bits of neighbouring cells' indices
+// repeat every N_y N_z cells along x.
+constexpr std::size_t kCellCacheSlots = 1024;
+inline std::size_t cell_cache_slot(std::uint32_t cell) { return (cell * 2654435769u) >> 22; }
+
+// The library member of each cell at one injection (CubeTiling::member, a Philox draw:
+// ~1 ms per 1e5 particles if drawn for every particle), in a direct-mapped cache.
+class MemberCache {
+ public:
+  using Slots = std::array<std::uint64_t, kCellCacheSlots>;  // (cell << 32) | member; all ones: empty
+  MemberCache(const CubeTiling& tiling, std::uint64_t injection, Slots& slots)
+      : tiling_(tiling), injection_(injection), slots_(slots) {
+    slots_.fill(~std::uint64_t{0});  // cell 2^32 - 1 does not exist (CubeTiling)
+  }
+  int operator()(std::uint32_t cell) {
+    std::uint64_t& slot = slots_[cell_cache_slot(cell)];
+    if (static_cast<std::uint32_t>(slot >> 32) != cell)
+      slot = (std::uint64_t{cell} << 32) | static_cast<std::uint32_t>(tiling_.member(cell, injection_));
+    return static_cast<int>(static_cast<std::uint32_t>(slot));
+  }
+
+ private:
+  const CubeTiling& tiling_;
+  std::uint64_t injection_;
+  Slots& slots_;
+};
+
 // Subtract from u the mass-weighted mean of u over the particles of each cell, over all
-// ranks. Only the cells some rank occupies take part: their union is gathered, then one
-// reduction of (m, m u) per cell in the union's order.
-void remove_cell_means(const std::vector<std::uint32_t>& cell, const std::vector<double>& mass,
-                       std::vector<Vec3>& u, MPI_Comm comm) {
-  std::vector<std::uint32_t> mine(cell);
+// ranks; u[k] belongs to local particle index[k], in cell cell[k]. Only the cells some rank
+// occupies take part: their union is gathered, then one reduction of (m, m u) per cell in the
+// union's order. Neighbouring particles share cells, so a direct-mapped cache of recent
+// cells drops most repeats before the sort and answers most slot lookups (sorting all 1e5
+// cells and a binary search per particle cost as much as the kick itself).
+void remove_cell_means(const std::vector<std::size_t>& index, const std::vector<std::uint32_t>& cell,
+                       std::span<const double> mass, std::vector<Vec3>& u, MPI_Comm comm) {
+  constexpr std::uint32_t empty = ~std::uint32_t{0};  // no cell has this index (CubeTiling)
+  std::array<std::uint32_t, kCellCacheSlots> seen;
+  seen.fill(empty);
+  std::vector<std::uint32_t> mine;
+  for (const std::uint32_t c : cell) {
+    std::uint32_t& s = seen[cell_cache_slot(c)];
+    if (s != c) {
+      s = c;
+      mine.push_back(c);
+    }
+  }
   std::sort(mine.begin(), mine.end());
   mine.erase(std::unique(mine.begin(), mine.end()), mine.end());
 
@@ -42,7 +86,7 @@ void remove_cell_means(const std::vector<std::uint32_t>& cell, const std::vector
   MPI_Comm_size(comm, &ranks);
   std::vector<std::uint32_t> all;
   if (ranks == 1) {
-    all = mine;
+    all = std::move(mine);
   } else {
     const int count = static_cast<int>(mine.size());
     std::vector<int> counts(ranks), offsets(ranks, 0);
@@ -54,19 +98,26 @@ void remove_cell_means(const std::vector<std::uint32_t>& cell, const std::vector
     all.erase(std::unique(all.begin(), all.end()), all.end());
   }
 
+  // Per particle its cell's place in `all`, through the cache (cell, place).
+  std::array<std::pair<std::uint32_t, std::uint32_t>, kCellCacheSlots> places;
+  places.fill({empty, 0});
+  std::vector<std::uint32_t> slot(cell.size());
   std::vector<double> sums(4 * all.size(), 0.0);  // per cell: m, m u_x, m u_y, m u_z
-  std::vector<std::size_t> slot(cell.size());
   for (std::size_t k = 0; k < cell.size(); ++k) {
-    slot[k] = static_cast<std::size_t>(std::lower_bound(all.begin(), all.end(), cell[k]) - all.begin());
-    double* s = &sums[4 * slot[k]];
-    s[0] += mass[k];
-    s[1] += mass[k] * u[k].x;
-    s[2] += mass[k] * u[k].y;
-    s[3] += mass[k] * u[k].z;
+    auto& p = places[cell_cache_slot(cell[k])];
+    if (p.first != cell[k])
+      p = {cell[k], static_cast<std::uint32_t>(std::lower_bound(all.begin(), all.end(), cell[k]) - all.begin())};
+    slot[k] = p.second;
+    double* s = &sums[4 * std::size_t{p.second}];
+    const double m = mass[index[k]];
+    s[0] += m;
+    s[1] += m * u[k].x;
+    s[2] += m * u[k].y;
+    s[3] += m * u[k].z;
   }
   if (ranks > 1) MPI_Allreduce(MPI_IN_PLACE, sums.data(), static_cast<int>(sums.size()), MPI_DOUBLE, MPI_SUM, comm);
   for (std::size_t k = 0; k < cell.size(); ++k) {
-    const double* s = &sums[4 * slot[k]];
+    const double* s = &sums[4 * std::size_t{slot[k]}];
     if (s[0] > 0) u[k] -= Vec3{s[1], s[2], s[3]} * (1.0 / s[0]);
   }
 }
@@ -107,74 +158,88 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
   rec.sign = InjectionCadence::sign_of(injection);
   rec.energy_target = kick_.energy_per_injection;
 
-  // u_i = sign F(rho_i) I(x_i) for the particles in active cells (the sign flips the field).
+  // u_i = sign F(rho_i) I(x_i) for the particles in active cells (the sign flips the field),
+  // block by block. The lattice lookups are memory-latency bound (a 10 x 128^3 library is
+  // 250 MB and a particle's eight lattice points lie on ~5 cache lines), so a block's
+  // stencils are built first (positions, cells and densities only), then interpolated with
+  // the lattice values of the particle `ahead` prefetched; the block's stencils stay in L1
+  // (one array of them for all particles was 6 MB of traffic at 1e5 particles). Prefetching
+  // at the stencil's construction instead stalls the construction on the full miss queue.
+  // A cell's library member is drawn once per injection and cached (MemberCache).
   const ActiveCells active = tiling_.active_cells(injection);
   auto& index = scratch_.index;
   auto& cell = scratch_.cell;
-  auto& mass = scratch_.mass;
-  auto& factor = scratch_.factor;
-  auto& stencil = scratch_.stencil;
+  auto& u = scratch_.u;
+  auto& block = scratch_.block;
   index.clear();
   cell.clear();
-  mass.clear();
-  factor.clear();
-  stencil.clear();
+  u.clear();
+  // a = 1/2 sum m |u|^2, b = sum m u.v over all ranks (thesis eq. 2.16, unequal masses),
+  // each rank's sum compensated and sent with its carry; summed as u is interpolated unless
+  // the cell means are removed first.
+  CompensatedSum sum_a, sum_b;
+  auto accumulate = [&](std::size_t i, const Vec3& ui) {
+    sum_a.add(0.5 * gas.mass[i] * norm2(ui));
+    sum_b.add(gas.mass[i] * dot(ui, gas.velocity[i]));
+  };
   std::string bad_density;
   double bad_count = 0;
   const double sign = rec.sign;
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto at = tiling_.locate(gas.position[i]);
-    if (!at || !active.contains(at->cell)) continue;
-    const double rho = gas.density[i];
-    const bool usable = std::isfinite(rho) && (kick_.density_factor == DensityFactor::One || rho > 0);
-    if (!usable) {
-      if (bad_count == 0) {
-        std::ostringstream s;
-        s << "turbulence injection " << injection << ": " << particle_name(gas, i) << " has density " << rho
-          << ", which F(rho) of DensityDepenTurb " << static_cast<int>(kick_.density_factor)
-          << " cannot use (are the densities computed?)";
-        bad_density = s.str();
+  MemberCache members(tiling_, injection, scratch_.members);
+  for (std::size_t first = 0; first < n; first += block.size()) {
+    const std::size_t last = std::min(n, first + block.size());
+    std::size_t queued = 0;
+    for (std::size_t i = first; i < last; ++i) {
+      const auto at = tiling_.locate(gas.position[i]);
+      if (!at || !active.contains(at->cell)) continue;
+      const double rho = gas.density[i];
+      const bool usable = std::isfinite(rho) && (kick_.density_factor == DensityFactor::One || rho > 0);
+      if (!usable) {
+        if (bad_count == 0) {
+          std::ostringstream s;
+          s << "turbulence injection " << injection << ": " << particle_name(gas, i) << " has density " << rho
+            << ", which F(rho) of DensityDepenTurb " << static_cast<int>(kick_.density_factor)
+            << " cannot use (are the densities computed?)";
+          bad_density = s.str();
+        }
+        ++bad_count;
+        continue;
       }
-      ++bad_count;
-      continue;
+      Pending& p = block[queued++];
+      p.stencil = cube_stencil(library_, members(at->cell), at->fx, at->fy, at->fz);
+      p.factor = sign * density_factor(kick_.density_factor, rho, kick_.gravity_constant);
+      p.particle = i;
+      p.cell = at->cell;
     }
-    index.push_back(i);
-    cell.push_back(at->cell);
-    mass.push_back(gas.mass[i]);
-    factor.push_back(sign * density_factor(kick_.density_factor, rho, kick_.gravity_constant));
-    stencil.push_back(cube_stencil(library_, tiling_.member(at->cell, injection), at->fx, at->fy, at->fz));
-  }
-  // The lattice lookups, with the values of a few particles ahead prefetched. At 1e5
-  // particles and a 10 x 128^3 library (250 MB) they are memory-latency bound (~6 cache
-  // misses per particle: 76 ms per injection in the program against 28 ms with 10 x 32^3).
-  constexpr std::size_t ahead = 8;
-  auto& u = scratch_.u;
-  u.resize(index.size());
-  for (std::size_t k = 0; k < index.size(); ++k) {
-    if (k + ahead < index.size()) prefetch(stencil[k + ahead]);
-    u[k] = interpolate(stencil[k]) * factor[k];
+    constexpr std::size_t ahead = 8;
+    for (std::size_t k = 0; k < std::min(ahead, queued); ++k) prefetch(block[k].stencil);
+    for (std::size_t k = 0; k < queued; ++k) {
+      if (k + ahead < queued) prefetch(block[k + ahead].stencil);
+      const Pending& p = block[k];
+      const Vec3 ui = interpolate(p.stencil) * p.factor;
+      u.push_back(ui);
+      index.push_back(p.particle);
+      if (kick_.remove_cube_mean)
+        cell.push_back(p.cell);
+      else
+        accumulate(p.particle, ui);
+    }
   }
 
-  // Every rank learns of a bad density before anyone enters another collective.
-  double bad_total = bad_count;
-  MPI_Allreduce(MPI_IN_PLACE, &bad_total, 1, MPI_DOUBLE, MPI_SUM, comm);
-  if (bad_total > 0) {
+  if (kick_.remove_cube_mean) {
+    remove_cell_means(index, cell, gas.mass, u, comm);
+    for (std::size_t k = 0; k < index.size(); ++k) accumulate(index[k], u[k]);
+  }
+
+  // One reduction: the sums, the count kicked and the count of unusable densities (so every
+  // rank learns of a bad density here, and all throw together).
+  double reduced[6] = {sum_a.sum, sum_a.carry, sum_b.sum, sum_b.carry, static_cast<double>(index.size()), bad_count};
+  MPI_Allreduce(MPI_IN_PLACE, reduced, 6, MPI_DOUBLE, MPI_SUM, comm);
+  if (reduced[5] > 0) {
     if (!bad_density.empty()) throw Error(bad_density);
-    throw Error("turbulence injection " + std::to_string(injection) + ": " + std::to_string(long(bad_total)) +
+    throw Error("turbulence injection " + std::to_string(injection) + ": " + std::to_string(long(reduced[5])) +
                 " particle(s) on other ranks have densities F(rho) cannot use");
   }
-
-  if (kick_.remove_cube_mean) remove_cell_means(cell, mass, u, comm);
-
-  // a = 1/2 sum m |u|^2, b = sum m u.v over all ranks (thesis eq. 2.16, unequal masses),
-  // each rank's sum compensated and sent with its carry.
-  CompensatedSum sum_a, sum_b;
-  for (std::size_t k = 0; k < index.size(); ++k) {
-    sum_a.add(0.5 * mass[k] * norm2(u[k]));
-    sum_b.add(mass[k] * dot(u[k], gas.velocity[index[k]]));
-  }
-  double reduced[5] = {sum_a.sum, sum_a.carry, sum_b.sum, sum_b.carry, static_cast<double>(index.size())};
-  MPI_Allreduce(MPI_IN_PLACE, reduced, 5, MPI_DOUBLE, MPI_SUM, comm);
   const double a = reduced[0] + reduced[1], b = reduced[2] + reduced[3];
   const double kicked_total = reduced[4];
 
@@ -194,14 +259,15 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
   double sums[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // energy and its carry, momentum (3), angular momentum (3)
   double max_speed2 = 0;
   for (std::size_t k = 0; k < index.size(); ++k) {
-    Vec3& v = gas.velocity[index[k]];
+    const std::size_t i = index[k];
+    Vec3& v = gas.velocity[i];
     const Vec3 before = v;
     v += u[k] * solution.amplitude;
     const Vec3 dv = v - before;
     // (v1 - v0).(v1 + v0) = |v1|^2 - |v0|^2 without cancelling two large squares.
-    energy.add(0.5 * mass[k] * dot(dv, v + before));
-    const Vec3 p = dv * mass[k];
-    const Vec3 l = cross(gas.position[index[k]], p);
+    energy.add(0.5 * gas.mass[i] * dot(dv, v + before));
+    const Vec3 p = dv * gas.mass[i];
+    const Vec3 l = cross(gas.position[i], p);
     sums[2] += p.x; sums[3] += p.y; sums[4] += p.z;
     sums[5] += l.x; sums[6] += l.y; sums[7] += l.z;
     max_speed2 = std::max(max_speed2, norm2(dv));

@@ -15,6 +15,7 @@
 
 #include <mpi.h>
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -78,15 +79,21 @@ class KickInjector {
   CubeLibraryView library_;
   CubeTiling tiling_;
   KickParams kick_;
-  // Per-particle work arrays, kept between injections: allocating ~10 MB anew at each
-  // injection at 1e5 particles costs page faults comparable to the kick itself
-  // (bench/turbulence/bench_injection: first injections 24 ms CPU, later ones 10 ms).
+  // Work arrays, kept between injections: allocating ~10 MB anew at each injection at 1e5
+  // particles costs page faults comparable to the kick itself (bench/turbulence/
+  // bench_injection: first injections 24 ms CPU, later ones 10 ms).
+  struct Pending {  // a particle whose lattice values are to be interpolated
+    CubeStencil stencil;
+    double factor = 0;  // sign F(rho)
+    std::size_t particle = 0;
+    std::uint32_t cell = 0;
+  };
   struct Scratch {
-    std::vector<std::size_t> index;  // local particles to kick
-    std::vector<std::uint32_t> cell;
-    std::vector<double> mass, factor;  // m_i, sign F(rho_i)
-    std::vector<CubeStencil> stencil;
-    std::vector<Vec3> u;
+    std::vector<std::size_t> index;   // the local particles kicked, in increasing order
+    std::vector<std::uint32_t> cell;  // their cells (for the cube mean removal only)
+    std::vector<Vec3> u;              // their sign F(rho) I(x), then minus the cell mean
+    std::array<Pending, 256> block;   // one block's stencils (20 kB: in L1)
+    std::array<std::uint64_t, 1024> members;  // MemberCache's slots (kick_injector.cpp)
   };
   mutable Scratch scratch_;
 };
