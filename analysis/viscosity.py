@@ -18,7 +18,9 @@ Method 1 (alpha viscosity, thesis eq. 3.1):   nu = alpha c_s H, with H in three 
   with EOS=adiabatic U is the specific energy u and c_s^2 = gamma (gamma - 1) u. The EOS is
   read from the snapshot's /Code/BuildFlags; files without it (format 1/2) are taken as
   isothermal (the thesis's runs) unless --eos says otherwise.
-Every method-1 quantity is averaged over the snapshots in the window.
+Every method-1 quantity is averaged over the snapshots in the window that have gas in the
+annulus (c_s, Omega and H are undefined without; the table's snapshots_without_gas counts
+those skipped, and it is an error if none has gas there); Sigma over all of them.
 
 Writes STEM.png (M(<R_mdot) with the fit, Sigma and the heights against time), STEM.csv (one
 row per radius: the quantities of Table 3.2 and the nu of each method), STEM_series.csv (per
@@ -178,9 +180,24 @@ def main(argv=None):
     if sel.sum() < 2:
         print("note: one snapshot in the window: no Mdot fit, method 2 gives nan", file=sys.stderr)
     table = []
+    has_gas = get("particles_in_annulus") > 0
     for j, R in enumerate(radii):
-        avg = {key: float(np.mean(get(key)[sel, j])) for key in
-               ("sigma_msun_pc2", "c_s_km_s", "omega_km_s_kpc", "H_rms_pc", "H_half_pc")}
+        # c_s, Omega and H are undefined in a snapshot without gas in the annulus: such
+        # snapshots are left out of their averages (Sigma = 0 there is a measurement and stays).
+        gas_sel = sel & has_gas[:, j]
+        skipped = int(sel.sum() - gas_sel.sum())
+        if not gas_sel.any():
+            raise common.AnalysisError(
+                "R = %g pc: none of the %d snapshot(s) in the window has gas in the annulus %g..%g pc: "
+                "c_s, Omega and H are undefined (choose another --radius or a wider --annulus)"
+                % (R, int(sel.sum()), R - 0.5 * widths[j], R + 0.5 * widths[j]))
+        if skipped:
+            print("note: R = %g pc: %d of %d snapshot(s) in the window have no gas in the annulus; c_s, Omega "
+                  "and H are averaged over the other %d" % (R, skipped, int(sel.sum()), int(gas_sel.sum())),
+                  file=sys.stderr)
+        avg = {"sigma_msun_pc2": float(np.mean(get("sigma_msun_pc2")[sel, j]))}
+        avg.update({key: float(np.mean(get(key)[gas_sel, j])) for key in
+                    ("c_s_km_s", "omega_km_s_kpc", "H_rms_pc", "H_half_pc")})
         omega = args.omega if args.omega else abs(avg["omega_km_s_kpc"])
         h_cs = avg["c_s_km_s"] / (omega * KPC_PER_PC) if omega > 0 else float("inf")   # pc
         mdot = fits[j]["mdot_msun_per_yr"]
@@ -193,7 +210,7 @@ def main(argv=None):
             "nu_cs_H_omega_cm2_s": nu_cm2_s(args.alpha, avg["c_s_km_s"], h_cs),
             "nu_cs_H_rms_cm2_s": nu_cm2_s(args.alpha, avg["c_s_km_s"], avg["H_rms_pc"]),
             "nu_cs_H_half_cm2_s": nu_cm2_s(args.alpha, avg["c_s_km_s"], avg["H_half_pc"]),
-            "snapshots_in_window": int(sel.sum())})
+            "snapshots_in_window": int(sel.sum()), "snapshots_without_gas": skipped})
     keys = list(table[0].keys())
     window = "%g..%g Myr" % tuple(args.window) if args.window else "all snapshots"
     common.write_csv(stem + ".csv", [[row[k] for row in table] for k in keys], keys,

@@ -23,12 +23,13 @@ RATE = 250            # particles per code time (pc / (km/s))
 CODE_TIME_YR = common.PARSEC_CM / 1e5 / common.YEAR_S
 
 
-def series(tmp_path, frame_omega=0.0, u=CS ** 2, code=None, parameters=None, times=(3, 0, 2, 1)):
+def series(tmp_path, frame_omega=0.0, u=CS ** 2, code=None, parameters=None, times=(3, 0, 2, 1), annulus_r=R):
+    """annulus_r: where the annulus's particles sit (R + 4 DR: none in the annulus at R)."""
     files = []
     for t in times:       # written out of time order: the command sorts by time
         k = np.arange(NTOT)
         n_in = 1000 + RATE * t
-        r = np.where(k < NA, R + DR * 0.4 * np.sin(k), np.where(k < NA + n_in, 5.0, 60.0))
+        r = np.where(k < NA, annulus_r + DR * 0.4 * np.sin(k), np.where(k < NA + n_in, 5.0, 60.0))
         phi = k * 2.399963229728653
         z = np.where(k < NA, np.where(k % 2 == 0, 1.0, 3.0) * np.where(k % 4 < 2, 1.0, -1.0), 0.0)
         pos = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
@@ -129,3 +130,27 @@ def test_thesis_method_2_values(mdot, sigma, printed, digits):
 ])
 def test_thesis_method_1_values(cs, h, printed, digits):
     assert within_last_digit(viscosity.nu_cm2_s(1.0, cs, h), printed, digits)
+
+
+def test_snapshots_without_gas_at_the_radius_are_skipped(tmp_path, capsys):
+    """A snapshot in the window with no gas in the annulus (its gas moved 12 pc outwards) would
+    give NaN c_s, Omega and H: it is left out of their averages and counted; Sigma = 0 there
+    is a measurement and stays in its average; Mdot (M(<20 pc)) is unchanged."""
+    files = series(tmp_path, times=(0, 2, 3)) + series(tmp_path, times=(1,), annulus_r=R + 4 * DR)
+    out = run(files, str(tmp_path / "s"))
+    row = out["table"][0]
+    assert row["snapshots_in_window"] == 4 and row["snapshots_without_gas"] == 1
+    want = expected()
+    want["sigma_msun_pc2"] *= 3 / 4
+    want["nu_mdot_cm2_s"] /= 3 / 4
+    check(row, want)
+    assert "1 of 4 snapshot(s) in the window have no gas in the annulus" in capsys.readouterr().err
+    # The same snapshot outside the window changes nothing.
+    row = run(files, str(tmp_path / "w"), "--window", "1.5", "3.5")["table"][0]
+    assert row["snapshots_without_gas"] == 0 and np.isfinite(row["c_s_km_s"])
+
+
+def test_no_snapshot_with_gas_at_the_radius_is_an_error(tmp_path):
+    files = series(tmp_path, times=(0, 1), annulus_r=R + 4 * DR)
+    with pytest.raises(common.AnalysisError, match=r"R = 30 pc: none of the 2 snapshot\(s\) in the window has gas"):
+        run(files, str(tmp_path / "n"))
