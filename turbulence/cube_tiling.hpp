@@ -113,9 +113,9 @@ struct CubeStencil {
   double t[3] = {0, 0, 0};                                      // weights of the upper points
 };
 
-// Inline: built once per kicked particle, and returned through memory from an out-of-line
-// call it was read back before the stores had retired (a store-forwarding stall: 13% of an
-// injection's CPU time with a library in cache).
+// Inline: built once per kicked particle; returned through memory from an out-of-line call,
+// the stencil was read back before its stores had retired (a store-forwarding stall, the
+// injection's most sampled instruction with a library in cache).
 inline CubeStencil cube_stencil(const CubeLibraryView& library, int member, double fx, double fy, double fz) {
   const int n = library.points_per_side;
   int j[3][2];

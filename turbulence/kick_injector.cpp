@@ -3,11 +3,11 @@
 
 #include <algorithm>
 #include <array>
-#include <utility>
 #include <cmath>
 #include <span>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/error.hpp"
@@ -162,10 +162,11 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
   // block by block. The lattice lookups are memory-latency bound (a 10 x 128^3 library is
   // 250 MB and a particle's eight lattice points lie on ~5 cache lines), so a block's
   // stencils are built first (positions, cells and densities only), then interpolated with
-  // the lattice values of the particle `ahead` prefetched; the block's stencils stay in L1
-  // (one array of them for all particles was 6 MB of traffic at 1e5 particles). Prefetching
-  // at the stencil's construction instead stalls the construction on the full miss queue.
-  // A cell's library member is drawn once per injection and cached (MemberCache).
+  // the lattice values of the particle `ahead` prefetched, in a tight loop whose iterations
+  // the core overlaps; the block's stencils stay in L1 (those of all particles were 6.4 MB at
+  // 1e5). Prefetching as each stencil is built was slower (14 against 9 ms at 1e5 particles):
+  // the construction then stalls on the full miss queue. A cell's library member is drawn
+  // once per injection (MemberCache).
   const ActiveCells active = tiling_.active_cells(injection);
   auto& index = scratch_.index;
   auto& cell = scratch_.cell;

@@ -93,7 +93,7 @@ class KickInjector {
     std::vector<std::uint32_t> cell;  // their cells (for the cube mean removal only)
     std::vector<Vec3> u;              // their sign F(rho) I(x), then minus the cell mean
     std::array<Pending, 256> block;   // one block's stencils (20 kB: in L1)
-    std::array<std::uint64_t, 1024> members;  // MemberCache's slots (kick_injector.cpp)
+    std::array<std::uint64_t, 1024> members;  // MemberCache's slots (kick_injector.cpp; its type checks the size)
   };
   mutable Scratch scratch_;
 };
