@@ -14,7 +14,7 @@
 #include "core/error.hpp"
 #include "domain/collective_error.hpp"
 #include "run/simulation.hpp"
-#include "sph/cell_grid.hpp"
+#include "sph/neighbour_tree.hpp"
 #include "sph/density.hpp"
 #include "sph/forces.hpp"
 
@@ -118,7 +118,7 @@ void Simulation::compute_hydro() {
   for (std::size_t i = 0; i < n_gas; ++i)
     margin = std::max(margin, gas.smoothing_length[i] > 0 ? gas.smoothing_length[i] : dcfg.initial_smoothing_length);
   margin *= 1.3;
-  std::optional<sph::CellGrid> grid;
+  std::optional<sph::NeighbourTree> grid;
   sph::DensityReport density;
   for (int attempt = 0;; ++attempt) {
     hydro_.ghosts.import(gas, margin);

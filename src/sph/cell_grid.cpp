@@ -28,16 +28,15 @@ std::string describe(std::size_t i, const Vec3& x) {
 
 }  // namespace
 
-CellGrid::CellGrid(const std::vector<Vec3>& positions, const Box& box, double cell_size)
-    : box_(box), shifts_(box) {
+SearchLimits search_limits(const std::vector<Vec3>& positions, const Box& box) {
   const std::size_t n = positions.size();
   if (n > kMaxIndex)
-    throw Error("SPH neighbour grid: " + std::to_string(n) + " gas particles on one rank, more than the " +
+    throw Error("SPH neighbour search: " + std::to_string(n) + " gas particles on one rank, more than the " +
                 std::to_string(kMaxIndex) + " a neighbour list can index");
   if (box.periodic)
     for (int k = 0; k < 3; ++k)
       if (!(box.length[k] > 0))
-        throw Error("SPH neighbour grid: a periodic box needs BoxSize > 0 in x, y and z");
+        throw Error("SPH neighbour search: a periodic box needs BoxSize > 0 in x, y and z");
 
   double lo[3], hi[3];
   for (int k = 0; k < 3; ++k) {
@@ -46,24 +45,45 @@ CellGrid::CellGrid(const std::vector<Vec3>& positions, const Box& box, double ce
   }
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& x = positions[i];
-    if (!is_finite(x)) throw Error("SPH neighbour grid: " + describe(i, x) + ": the position is not finite");
+    if (!is_finite(x)) throw Error("SPH neighbour search: " + describe(i, x) + ": the position is not finite");
     for (int k = 0; k < 3; ++k) {
       if (box.periodic && !(x[k] >= 0 && x[k] < box.length[k]))
-        throw Error("SPH neighbour grid: " + describe(i, x) + " lies outside the periodic box [0, BoxSize)");
+        throw Error("SPH neighbour search: " + describe(i, x) + " lies outside the periodic box [0, BoxSize)");
       lo[k] = std::min(lo[k], x[k]);
       hi[k] = std::max(hi[k], x[k]);
     }
   }
-  double extent[3];
+  SearchLimits s;
   for (int k = 0; k < 3; ++k) {
     if (box.periodic) {
-      origin_[k] = 0;
-      extent[k] = box.length[k];
+      s.origin[k] = 0;
+      s.extent[k] = box.length[k];
     } else {
-      origin_[k] = n > 0 ? lo[k] : 0;
-      extent[k] = n > 0 ? hi[k] - lo[k] : 0;
+      s.origin[k] = n > 0 ? lo[k] : 0;
+      s.extent[k] = n > 0 ? hi[k] - lo[k] : 0;
     }
   }
+  if (box.periodic) {
+    // Images s in {-1, 0, 1} cover every particle within a radius below the box length.
+    s.max_radius = box.min_length() * (1.0 - 1e-12);
+    s.useful_radius = s.max_radius;
+  } else {
+    s.max_radius = std::numeric_limits<double>::infinity();
+    // Twice the bounding-box diagonal: every particle is then within h/2 of every other.
+    s.useful_radius =
+        2.0 * std::sqrt(s.extent[0] * s.extent[0] + s.extent[1] * s.extent[1] + s.extent[2] * s.extent[2]);
+  }
+  return s;
+}
+
+CellGrid::CellGrid(const std::vector<Vec3>& positions, const Box& box, double cell_size)
+    : box_(box), shifts_(box) {
+  const std::size_t n = positions.size();
+  const SearchLimits limits = search_limits(positions, box);
+  const double* extent = limits.extent;
+  for (int k = 0; k < 3; ++k) origin_[k] = limits.origin[k];
+  max_radius_ = limits.max_radius;
+  useful_radius_ = limits.useful_radius;
 
   // About two particles per cell: a search of radius ~h with 64 neighbours then visits
   // ~6^3 cells of which most hold candidates, and the candidates outside the ball stay few.
@@ -89,16 +109,6 @@ CellGrid::CellGrid(const std::vector<Vec3>& positions, const Box& box, double ce
     }
     if (total <= max_cells) break;
     cell_size *= 1.25;
-  }
-
-  if (box.periodic) {
-    // Images s in {-1, 0, 1} cover every particle within a radius below the box length.
-    max_radius_ = box.min_length() * (1.0 - 1e-12);
-    useful_radius_ = max_radius_;
-  } else {
-    max_radius_ = std::numeric_limits<double>::infinity();
-    // Twice the bounding-box diagonal: every particle is then within h/2 of every other.
-    useful_radius_ = 2.0 * std::sqrt(extent[0] * extent[0] + extent[1] * extent[1] + extent[2] * extent[2]);
   }
 
   // Counting sort into cells (x fastest).

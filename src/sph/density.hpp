@@ -65,6 +65,7 @@ struct DensityReport {
   std::size_t evaluations = 0;  // kernel sums over a candidate set (h iterations)
   std::size_t searches = 0;     // neighbour searches around one particle (first ones, or h outgrew them)
   std::size_t group_searches = 0;  // searches shared by a group of particles
+  std::size_t candidates = 0;   // candidates the group searches returned, in all
   int max_evaluations = 0;      // most any one particle needed
   std::size_t at_max_h = 0;     // too few neighbours even at the cap (isolated)
   std::size_t at_min_h = 0;     // too many neighbours even at the floor
@@ -130,30 +131,27 @@ namespace detail {
 // The candidate set of a search with the data the density pass needs, padded to whole lanes.
 struct CandidateData {
   GroupCandidates set;
-  std::vector<double> m, vx, vy, vz;
+  std::vector<double> m;
   double radius = 0;  // every image within this radius of the searched box is in the set
 
   void fill(const GasSet& gas) {
     const std::size_t n = set.n;
     set.pad(kLanes);
     const std::size_t pad = (n + kLanes - 1) / kLanes * kLanes;
-    if (m.size() < pad)
-      for (auto* v : {&m, &vx, &vy, &vz}) v->resize(pad + pad / 2);
-    for (std::size_t k = 0; k < n; ++k) {
-      const std::uint32_t j = neighbour_index(set.packed[k]);
-      m[k] = gas.mass[j];
-      const Vec3& v = gas.velocity[j];
-      vx[k] = v.x; vy[k] = v.y; vz[k] = v.z;
-    }
-    for (std::size_t k = n; k < pad; ++k) m[k] = vx[k] = vy[k] = vz[k] = 0;
+    if (m.size() < pad) m.resize(pad + pad / 2);
+    for (std::size_t k = 0; k < n; ++k) m[k] = gas.mass[neighbour_index(set.packed[k])];
+    for (std::size_t k = n; k < pad; ++k) m[k] = 0;
   }
   std::size_t padded() const { return (set.n + kLanes - 1) / kLanes * kLanes; }
 };
 
 // The h solve of one particle at a time, on a candidate set shared with its group (or its
-// own, when h outgrows the group's search radius). The kernel vanishes beyond h, so the
-// sums run over the whole set without compaction; the particle itself is in the set at
-// r = 0 and gives the self term.
+// own, when h outgrows the group's search radius). Of the set, the candidates within
+// search_margin x h of the particle are selected once (again only if h outgrows them) into
+// contiguous buffers, on which the h iterations, the velocity sums and the list are done:
+// the group's set holds several times the particles within h. The kernel vanishes beyond
+// h, so the sums need no further cut; the particle itself is in the set at r = 0 and gives
+// the self term.
 template <class Kernel, class Finder>
 class DensitySolver {
  public:
@@ -229,10 +227,10 @@ class DensitySolver {
                   " has no other gas particle in reach and no smoothing length to start from (give HSML in "
                   "the ICs, or a cap on h)");
     const CandidateData* c = &shared;
-    separations(*c, xi);
+    select(*c, xi, std::min(c->radius, search_radius(h)));
 
     // Coincident particles: N(h -> 0) = ngb_per_w shape(0) x (mass at r = 0, self included).
-    const double n_at_zero = ngb_per_w_ * Kernel::shape(0.0) * zero_distance_mass(*c);
+    const double n_at_zero = ngb_per_w_ * Kernel::shape(0.0) * zero_distance_mass();
     bool at_floor = false, at_cap = false;
     if (n_at_zero > n_high_) {
       if (h_min_ > 0) {
@@ -240,7 +238,7 @@ class DensitySolver {
         at_floor = true;
       } else {
         std::size_t count = 0;
-        for (std::size_t k = 0; k < c->set.n; ++k) count += r2_[k] == 0;
+        for (std::size_t k = 0; k < n_sel_; ++k) count += r2_[k] == 0;
         throw Error("SPH density: " + describe_particle(gas_, i) + " shares its position with " +
                     std::to_string(count - 1) + " other gas particles: they alone hold more than DesNumNgb + "
                     "MaxNumNgbDeviation neighbours at any h, so the density is undefined (set "
@@ -256,9 +254,11 @@ class DensitySolver {
         search(xi, xi, search_radius(h), own_);
         ++report_.searches;
         c = &own_;
-        separations(*c, xi);
+        select(*c, xi, c->radius);
+      } else if (h > sel_radius_ && sel_radius_ < c->radius) {  // h outgrew the selection
+        select(*c, xi, std::min(c->radius, search_radius(h)));
       }
-      s = kernel_sums<Kernel>(r2_.data(), c->m.data(), c->padded(), h);
+      s = kernel_sums<Kernel>(r2_.data(), m_.data(), padded(n_sel_), h);
       ++evaluations;
       if (at_floor) break;
       const double n_ngb = ngb_per_w_ * s.w;
@@ -306,14 +306,14 @@ class DensitySolver {
     // div v, curl v (Gadget-2 density.c) over r < h, and the list (self excluded).
     double divv = 0;
     Vec3 rot{};
-    velocity_sums<Kernel>(r2_.data(), dx_.data(), dy_.data(), dz_.data(), c->m.data(), c->vx.data(), c->vy.data(),
-                          c->vz.data(), c->padded(), gas_.velocity[i], h, divv, rot);
+    gather_selected(*c, xi);
+    velocity_sums<Kernel>(r2_.data(), dx_.data(), dy_.data(), dz_.data(), m_.data(), vx_.data(), vy_.data(),
+                          vz_.data(), padded(n_sel_), gas_.velocity[i], h, divv, rot);
     const double h2 = h * h;
     const std::uint32_t self = pack_neighbour(static_cast<std::uint32_t>(i), kNoImage);
     const std::size_t start = pool_.size();
-    pool_.resize(start + c->set.n + 16);
-    const std::size_t kept =
-        simd::compact_within(c->set.packed.data(), r2_.data(), c->set.n, h2, self, pool_.data() + start);
+    pool_.resize(start + n_sel_ + 16);
+    const std::size_t kept = simd::compact_within(packed_.data(), r2_.data(), n_sel_, h2, self, pool_.data() + start);
     pool_.resize(start + kept);
     lists_.begin[i] = start;
     lists_.count[i] = static_cast<std::uint32_t>(kept);
@@ -336,23 +336,69 @@ class DensitySolver {
   // All gas at one point and no cap: h stays where it is (it cannot matter).
   double h_max(double h) const { return h_cap_ > 0 ? h_cap_ : (h > 0 ? h : 1.0); }
 
-  // d = x_i - (x_j + s L) and r^2 for every candidate (as find() computes them).
-  void separations(const CandidateData& c, const Vec3& x) {
-    using simd::Vd;
-    const std::size_t pad = c.padded();
-    if (r2_.size() < pad)
-      for (auto* v : {&dx_, &dy_, &dz_, &r2_}) v->resize(pad + pad / 2);
+  static std::size_t padded(std::size_t n) { return (n + kLanes - 1) / kLanes * kLanes; }
+
+  // Selects the candidates with r < radius of x, in order, into sel_, r2_ and m_ (padded
+  // with zeros), r^2 = |x - (x_j + s L)|^2 computed as find() computes it. With AVX-512 a
+  // register compress of 8 candidates at a time (the memory form is slow on AMD Zen 4).
+  void select(const CandidateData& c, const Vec3& x, double radius) {
     const GroupCandidates& g = c.set;
-    for (std::size_t k = 0; k < pad; k += simd::kWidth) {
-      const Vd dx = x.x - simd::load(&g.x[k]), dy = x.y - simd::load(&g.y[k]), dz = x.z - simd::load(&g.z[k]);
-      simd::store(dx, &dx_[k]); simd::store(dy, &dy_[k]); simd::store(dz, &dz_[k]);
-      simd::store(dx * dx + dy * dy + dz * dz, &r2_[k]);
+    const std::size_t n = g.n;
+    if (sel_.size() < n + kLanes) {
+      const std::size_t cap = n + n / 2 + kLanes;
+      sel_.resize(cap);
+      for (auto* v : {&r2_, &m_, &dx_, &dy_, &dz_, &vx_, &vy_, &vz_}) v->resize(cap);
+      packed_.resize(cap);
     }
+    const double r2max = radius * radius;
+    std::size_t m = 0, k = 0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+    const __m512d cx = _mm512_set1_pd(x.x), cy = _mm512_set1_pd(x.y), cz = _mm512_set1_pd(x.z);
+    const __m512d limit = _mm512_set1_pd(r2max);
+    const __m256i lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    for (; k + 8 <= n; k += 8) {
+      const __m512d dx = _mm512_sub_pd(cx, _mm512_loadu_pd(&g.x[k]));
+      const __m512d dy = _mm512_sub_pd(cy, _mm512_loadu_pd(&g.y[k]));
+      const __m512d dz = _mm512_sub_pd(cz, _mm512_loadu_pd(&g.z[k]));
+      const __m512d r2 =
+          _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+      const __mmask8 in = _mm512_cmp_pd_mask(r2, limit, _CMP_LT_OQ);
+      if (!in) continue;
+      _mm512_storeu_pd(&r2_[m], _mm512_maskz_compress_pd(in, r2));
+      _mm512_storeu_pd(&m_[m], _mm512_maskz_compress_pd(in, _mm512_loadu_pd(&c.m[k])));
+      const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(k)), lanes);
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(&sel_[m]), _mm256_maskz_compress_epi32(in, idx));
+      m += static_cast<std::size_t>(__builtin_popcount(in));
+    }
+#endif
+    for (; k < n; ++k) {  // branch-free compaction
+      const double dx = x.x - g.x[k], dy = x.y - g.y[k], dz = x.z - g.z[k];
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      sel_[m] = static_cast<std::uint32_t>(k);
+      r2_[m] = r2;
+      m_[m] = c.m[k];
+      m += r2 < r2max;
+    }
+    for (std::size_t q = m; q < padded(m); ++q) r2_[q] = m_[q] = 0;
+    n_sel_ = m;
+    sel_radius_ = radius;
   }
-  double zero_distance_mass(const CandidateData& c) const {
+  // The separations, velocities and entries of the selection (padding: zero).
+  void gather_selected(const CandidateData& c, const Vec3& x) {
+    const GroupCandidates& g = c.set;
+    for (std::size_t q = 0; q < n_sel_; ++q) {
+      const std::uint32_t k = sel_[q];
+      dx_[q] = x.x - g.x[k]; dy_[q] = x.y - g.y[k]; dz_[q] = x.z - g.z[k];  // as select()
+      packed_[q] = g.packed[k];
+      const Vec3& v = gas_.velocity[neighbour_index(g.packed[k])];
+      vx_[q] = v.x; vy_[q] = v.y; vz_[q] = v.z;
+    }
+    for (std::size_t q = n_sel_; q < padded(n_sel_); ++q) dx_[q] = dy_[q] = dz_[q] = vx_[q] = vy_[q] = vz_[q] = 0;
+  }
+  double zero_distance_mass() const {
     simd::Vd mass = 0.0;  // padding has m = 0
-    for (std::size_t k = 0; k < c.padded(); k += simd::kWidth)
-      mass += simd::select(simd::load(&r2_[k]) == 0.0, simd::load(&c.m[k]), simd::Vd(0.0));
+    for (std::size_t k = 0; k < padded(n_sel_); k += simd::kWidth)
+      mass += simd::select(simd::load(&r2_[k]) == 0.0, simd::load(&m_[k]), simd::Vd(0.0));
     return simd::sum(mass);
   }
 
@@ -365,7 +411,11 @@ class DensitySolver {
   double ngb_per_w_ = 0, n_des_ = 0, n_low_ = 0, n_high_ = 0, h_min_ = 0, r_max_ = 0, h_cap_ = 0, margin_ = 1;
   double h_guess_factor_ = 1;
   CandidateData own_;
-  std::vector<double> dx_, dy_, dz_, r2_;
+  std::vector<std::uint32_t> sel_;    // the selection: candidate numbers with r < sel_radius_
+  std::size_t n_sel_ = 0;
+  double sel_radius_ = 0;
+  std::vector<double> r2_, m_, dx_, dy_, dz_, vx_, vy_, vz_;  // per selected candidate
+  std::vector<std::uint32_t> packed_;
 };
 
 }  // namespace detail
@@ -422,6 +472,7 @@ DensityReport compute_density(GasSet& gas, const Finder& finder, const DensityCo
       }
       solver.search(lo, hi, radius, st.shared);
       ++st.report.group_searches;
+      st.report.candidates += st.shared.set.n;
       for (std::size_t k = 0; k < st.members.size(); ++k) {
         solver.solve(st.members[k], st.first_h[k], st.shared);
         st.solved.push_back(st.members[k]);
@@ -442,6 +493,7 @@ DensityReport compute_density(GasSet& gas, const Finder& finder, const DensityCo
     report.evaluations += r.evaluations;
     report.searches += r.searches;
     report.group_searches += r.group_searches;
+    report.candidates += r.candidates;
     report.max_evaluations = std::max(report.max_evaluations, r.max_evaluations);
     report.at_max_h += r.at_max_h;
     report.at_min_h += r.at_min_h;

@@ -57,6 +57,21 @@ struct ImageShifts {
   explicit ImageShifts(const Box& box);
 };
 
+// What every finder derives from the positions first: the region it spans (the periodic box,
+// or the bounding box of the gas) and the radii of NeighbourFinder.
+struct SearchLimits {
+  double origin[3] = {0, 0, 0}, extent[3] = {0, 0, 0};
+  // Periodic: just below the smallest periodic length (images s in {-1, 0, 1}); open: none.
+  double max_radius = 0;
+  // Open box: twice the diagonal of the bounding box (every particle is then within h/2 of
+  // any center), the cap of an isolated particle's h; periodic: max_radius.
+  double useful_radius = 0;
+};
+// Throws gcturb::Error naming the particle when a periodic position lies outside
+// [0, BoxSize) or a position is not finite, or when there are more particles than a list
+// entry can index.
+SearchLimits search_limits(const std::vector<Vec3>& positions, const Box& box);
+
 // What a search returns: for every particle image within the radius, its packed entry and
 // the separation d = center - (x_j + s L) (Gadget-2's dx = x_i - x_j) with r^2 = |d|^2.
 // Every SPH pass computes separations in exactly this form, so a pair is within h the same

@@ -1,7 +1,9 @@
-// The SPH neighbour grid (src/sph/cell_grid.*) against brute force: every particle image
-// within the radius is returned exactly once with the right separation, in open boxes,
-// periodic cubes, and a thin periodic box where the radius exceeds half the box width (the
-// 2 x 0.125 x 0.125 Sod box of issue 4), so one neighbour appears in several images.
+// The SPH neighbour finders, the grid (src/sph/cell_grid.*) and the tree
+// (src/sph/neighbour_tree.*), against brute force: every particle image within the radius
+// is returned exactly once with the right separation, in open boxes, periodic cubes, and a
+// thin periodic box where the radius exceeds half the box width (the 2 x 0.125 x 0.125 Sod
+// box of issue 4), so one neighbour appears in several images; the tree's group searches
+// return a superset of every member's neighbours, on clustered gas too.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -39,9 +41,9 @@ std::vector<Found> brute(const std::vector<Vec3>& x, const Box& box, const Vec3&
   return out;
 }
 
-void check_against_brute(const std::vector<Vec3>& x, const Box& box, const std::vector<double>& radii,
-                         double cell_size) {
-  CellGrid grid(x, box, cell_size);
+template <class Finder>
+void check_finder_against_brute(const Finder& grid, const std::vector<Vec3>& x, const Box& box,
+                                const std::vector<double>& radii) {
   Candidates cand;
   const ImageShifts shifts(box);
   for (std::size_t i = 0; i < x.size(); i += 7)
@@ -65,6 +67,44 @@ void check_against_brute(const std::vector<Vec3>& x, const Box& box, const std::
         ASSERT_EQ(got[k].image, want[k].image);
       }
     }
+}
+
+void check_against_brute(const std::vector<Vec3>& x, const Box& box, const std::vector<double>& radii,
+                         double cell_size) {
+  check_finder_against_brute(CellGrid(x, box, cell_size), x, box, radii);
+}
+
+// The tree: find() as the grid's, and every group's find_box() holds each member's neighbours
+// (with image positions x_j + s L), and the groups partition the particles.
+void check_tree_against_brute(const std::vector<Vec3>& x, const Box& box, const std::vector<double>& radii,
+                              int leaf_size) {
+  const NeighbourTree tree(x, box, leaf_size);
+  check_finder_against_brute(tree, x, box, radii);
+  const ImageShifts shifts(box);
+  std::vector<int> seen(x.size(), 0);
+  GroupCandidates cand;
+  for (std::size_t g = 0; g < tree.groups(); ++g) {
+    const auto members = tree.group(g);
+    ASSERT_LE(members.size(), static_cast<std::size_t>(leaf_size));
+    Vec3 lo = x[members[0]], hi = lo;
+    for (std::uint32_t i : members) {
+      ++seen[i];
+      for (int d = 0; d < 3; ++d) { lo[d] = std::min(lo[d], x[i][d]); hi[d] = std::max(hi[d], x[i][d]); }
+    }
+    const double radius = radii[g % radii.size()];
+    cand.clear();
+    tree.find_box(lo, hi, radius, cand);
+    std::set<std::pair<std::uint32_t, int>> found;
+    for (std::size_t k = 0; k < cand.n; ++k) {
+      const std::uint32_t j = neighbour_index(cand.packed[k]);
+      const int image = neighbour_image(cand.packed[k]);
+      ASSERT_TRUE(found.insert({j, image}).second) << "candidate " << j << " twice";
+      ASSERT_EQ(norm(Vec3{cand.x[k], cand.y[k], cand.z[k]} - (x[j] + shifts.shift[image])), 0.0);
+    }
+    for (std::uint32_t i : members)
+      for (const Found& f : brute(x, box, x[i], radius)) ASSERT_TRUE(found.count({f.j, f.image})) << "member " << i;
+  }
+  for (std::size_t i = 0; i < x.size(); ++i) ASSERT_EQ(seen[i], 1) << "particle " << i;
 }
 
 std::vector<Vec3> random_points(int n, const std::array<double, 3>& l, unsigned seed) {
@@ -127,4 +167,47 @@ TEST(SphNeighbourGrid, WrapIntoBox) {
   EXPECT_DOUBLE_EQ(x[1].x, 0.0);
   EXPECT_GE(x[1].y, 0.0);
   EXPECT_LT(x[1].y, 1.0);
+}
+
+TEST(SphNeighbourTree, OpenBoxMatchesBruteForce) {
+  const auto x = random_points(600, {1.0, 0.5, 2.0}, 1);
+  check_tree_against_brute(x, Box{}, {0.05, 0.2, 0.7, 3.0}, 32);
+  check_tree_against_brute(x, Box{}, {0.1, 0.4}, 1);    // a particle per leaf
+  check_tree_against_brute(x, Box{}, {0.1, 0.4}, 1000);  // one leaf
+}
+
+TEST(SphNeighbourTree, PeriodicBoxesMatchBruteForce) {
+  const Box cube{{1.0, 1.0, 1.0}, true};
+  check_tree_against_brute(random_points(600, cube.length, 2), cube, {0.05, 0.2, 0.45, 0.7, 0.99}, 16);
+  // The thin Sod box: radii above half its width see some neighbours in two images.
+  const Box thin{{2.0, 0.125, 0.125}, true};
+  check_tree_against_brute(random_points(800, thin.length, 3), thin, {0.04, 0.08, 0.1, 0.124}, 8);
+}
+
+TEST(SphNeighbourTree, ClusteredAndCoincidentGas) {
+  // Two dense clumps far apart and a sparse background, plus 40 particles at one point (a
+  // leaf cannot split them: it holds more than leaf_size).
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::vector<Vec3> x = random_points(200, {10.0, 10.0, 10.0}, 5);
+  for (const Vec3 c : {Vec3{2, 2, 2}, Vec3{7, 8, 3}})
+    for (int k = 0; k < 400; ++k) x.push_back(c + 0.05 * Vec3{gauss(rng), gauss(rng), gauss(rng)});
+  for (int k = 0; k < 40; ++k) x.push_back({5, 5, 5});
+  const NeighbourTree tree(x, Box{}, 12);
+  check_finder_against_brute(tree, x, Box{}, {0.01, 0.05, 0.3, 2.0});
+  std::size_t largest = 0;
+  for (std::size_t g = 0; g < tree.groups(); ++g) largest = std::max(largest, tree.group(g).size());
+  EXPECT_EQ(largest, 40u);
+}
+
+TEST(SphNeighbourTree, RejectsPositionsOutsideAPeriodicBoxAndTooLargeRadii) {
+  const Box box{{1.0, 1.0, 1.0}, true};
+  std::vector<Vec3> x{{0.5, 0.5, 0.5}, {1.0, 0.2, 0.2}};
+  EXPECT_THROW(NeighbourTree(x, box), Error);
+  x[1] = {0.99, 0.2, 0.2};
+  NeighbourTree tree(x, box);
+  Candidates cand;
+  EXPECT_THROW(tree.find(x[0], 1.0, cand), Error);
+  std::vector<Vec3> bad{{0.5, 0.5, std::nan("")}};
+  EXPECT_THROW(NeighbourTree(bad, Box{}), Error);
 }

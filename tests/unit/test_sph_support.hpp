@@ -1,7 +1,7 @@
 // Helpers shared by the SPH unit tests: particle sets (lattices, random sets) and an
 // independent O(N^2) brute-force evaluation of the SPH sums, written straight from the
 // equations (Springel 2005 eqs. 5-15, thesis eq. 2.5) with the kernels' W and dW/dr and an
-// explicit loop over the 27 periodic images, to compare the grid-and-list code against.
+// explicit loop over the 27 periodic images, to compare the tree-and-list code against.
 #pragma once
 
 #include <cmath>
@@ -11,6 +11,7 @@
 
 #include "core/vec3.hpp"
 #include "sph/cell_grid.hpp"
+#include "sph/neighbour_tree.hpp"
 #include "sph/density.hpp"
 #include "sph/external_pressure.hpp"
 #include "sph/forces.hpp"
@@ -152,18 +153,18 @@ BruteForces brute_forces(const GasSet& g, const Box& box, double alpha, double p
   return out;
 }
 
-// Density then forces with the cell grid: the production path.
+// Density then forces with the neighbour tree: the production path (the time loop's finder).
 template <class K>
 gcturb::sph::DensityReport solve(GasSet& g, const Box& box, gcturb::sph::NeighbourLists& lists,
                                  gcturb::sph::DensityConfig cfg = {}) {
-  gcturb::sph::CellGrid grid(g.position, box);
+  gcturb::sph::NeighbourTree grid(g.position, box);
   return gcturb::sph::compute_density<K>(g, grid, cfg, lists);
 }
 
 template <class K, class Eos, class Ext = gcturb::sph::NoExternalPressure>
 gcturb::sph::ForceReport forces(GasSet& g, const Box& box, gcturb::sph::NeighbourLists& lists,
                                 gcturb::sph::ForceConfig cfg = {}, Ext ext = {}) {
-  gcturb::sph::CellGrid grid(g.position, box);
+  gcturb::sph::NeighbourTree grid(g.position, box);
   return gcturb::sph::compute_forces<K, Eos>(g, lists, grid, cfg, ext);
 }
 

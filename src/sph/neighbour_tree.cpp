@@ -1,0 +1,202 @@
+#include "sph/neighbour_tree.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
+
+#include "core/error.hpp"
+
+namespace gcturb::sph {
+
+namespace {
+
+constexpr int kBitsPerAxis = 21;
+
+std::uint64_t spread_bits(std::uint64_t v) {  // 21 bits -> every third bit of 63
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+
+// Squared distance between the boxes [alo, ahi] and [blo, bhi] (0 if they overlap).
+inline double box_distance2(const double* alo, const double* ahi, const double* blo, const double* bhi) {
+  double d2 = 0;
+  for (int k = 0; k < 3; ++k) {
+    const double d = std::max({0.0, blo[k] - ahi[k], alo[k] - bhi[k]});
+    d2 += d * d;
+  }
+  return d2;
+}
+
+}  // namespace
+
+NeighbourTree::NeighbourTree(const std::vector<Vec3>& positions, const Box& box, int leaf_size)
+    : box_(box), shifts_(box), limits_(search_limits(positions, box)) {
+  const std::size_t n = positions.size();
+  if (n == 0) return;
+  // Morton keys on the cube of the largest extent (ties broken by index: deterministic).
+  const double side = std::max({limits_.extent[0], limits_.extent[1], limits_.extent[2]});
+  const double scale = side > 0 ? static_cast<double>(1u << kBitsPerAxis) / side : 0.0;
+  const double top = static_cast<double>((1u << kBitsPerAxis) - 1);
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> order(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint64_t key = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double q = std::clamp((positions[i][k] - limits_.origin[k]) * scale, 0.0, top);
+      key |= spread_bits(static_cast<std::uint64_t>(q)) << k;
+    }
+    order[i] = {key, static_cast<std::uint32_t>(i)};
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<std::uint64_t> key(n);
+  x_.resize(n); y_.resize(n); z_.resize(n); index_.resize(n);
+  for (std::size_t s = 0; s < n; ++s) {
+    key[s] = order[s].first;
+    const std::uint32_t i = order[s].second;
+    index_[s] = i;
+    x_[s] = positions[i].x; y_[s] = positions[i].y; z_[s] = positions[i].z;
+  }
+  nodes_.reserve(2 * n / static_cast<std::size_t>(std::max(1, leaf_size)) + 16);
+  build(0, static_cast<std::uint32_t>(n), 3 * kBitsPerAxis - 1, key, std::max(1, leaf_size));
+}
+
+// Splits the sorted slots [begin, end) at the highest key bit (<= bit) that divides them;
+// returns the node's index. Bounding boxes are tight (from the children).
+std::int32_t NeighbourTree::build(std::uint32_t begin, std::uint32_t end, int bit,
+                                  const std::vector<std::uint64_t>& key, int leaf_size) {
+  const auto self = static_cast<std::int32_t>(nodes_.size());
+  nodes_.push_back(Node{{0, 0, 0}, {0, 0, 0}, begin, end});
+  std::uint32_t split = begin;
+  if (end - begin > static_cast<std::uint32_t>(leaf_size)) {
+    // The keys share every bit above `bit`: the first key with the bit set starts the upper half.
+    for (; bit >= 0; --bit) {
+      const std::uint64_t mask = std::uint64_t{1} << bit;
+      split = static_cast<std::uint32_t>(
+          std::partition_point(key.begin() + begin, key.begin() + end, [&](std::uint64_t k) { return !(k & mask); }) -
+          key.begin());
+      if (split != begin && split != end) break;
+    }
+  }
+  if (bit < 0 || end - begin <= static_cast<std::uint32_t>(leaf_size)) {  // a leaf
+    Node& leaf = nodes_[static_cast<std::size_t>(self)];
+    for (int k = 0; k < 3; ++k) {
+      leaf.lo[k] = std::numeric_limits<double>::max();
+      leaf.hi[k] = std::numeric_limits<double>::lowest();
+    }
+    for (std::uint32_t s = begin; s < end; ++s) {
+      const double p[3] = {x_[s], y_[s], z_[s]};
+      for (int k = 0; k < 3; ++k) {
+        leaf.lo[k] = std::min(leaf.lo[k], p[k]);
+        leaf.hi[k] = std::max(leaf.hi[k], p[k]);
+      }
+    }
+    leaves_.push_back(static_cast<std::uint32_t>(self));
+    return self;
+  }
+  const std::int32_t left = build(begin, split, bit - 1, key, leaf_size);
+  const std::int32_t right = build(split, end, bit - 1, key, leaf_size);
+  Node& node = nodes_[static_cast<std::size_t>(self)];  // after the pushes of the children
+  const Node& a = nodes_[static_cast<std::size_t>(left)];
+  const Node& b = nodes_[static_cast<std::size_t>(right)];
+  node.left = left;
+  node.right = right;
+  for (int k = 0; k < 3; ++k) {
+    node.lo[k] = std::min(a.lo[k], b.lo[k]);
+    node.hi[k] = std::max(a.hi[k], b.hi[k]);
+  }
+  return self;
+}
+
+double NeighbourTree::spacing_at(const Vec3& x) const {
+  if (nodes_.empty()) return 1.0;
+  const Node* node = &nodes_[0];
+  while (node->left >= 0) {
+    const Node* next = nullptr;
+    for (const std::int32_t c : {node->left, node->right}) {
+      const Node& child = nodes_[static_cast<std::size_t>(c)];
+      bool inside = child.end - child.begin >= 64;
+      for (int k = 0; k < 3; ++k) inside = inside && x[k] >= child.lo[k] && x[k] <= child.hi[k];
+      if (inside) next = &child;
+    }
+    if (!next) break;
+    node = next;
+  }
+  double volume = 1, largest = 0;
+  for (int k = 0; k < 3; ++k) largest = std::max(largest, node->hi[k] - node->lo[k]);
+  for (int k = 0; k < 3; ++k) volume *= std::max(node->hi[k] - node->lo[k], 1e-3 * largest);
+  const double count = static_cast<double>(node->end - node->begin);
+  return largest > 0 ? std::cbrt(volume / count) : 1.0;
+}
+
+// Visits every leaf whose bounding box lies within `radius` of the box [lo, hi] (a point for
+// find()), once per image: visit(first, last, image code, shift).
+template <class Visit>
+void NeighbourTree::walk(const Vec3& lo, const Vec3& hi, double radius, Visit&& visit) const {
+  if (nodes_.empty() || !(radius > 0)) return;
+  if (radius > limits_.max_radius)
+    throw Error("SPH neighbour search: search radius " + std::to_string(radius) +
+                " reaches beyond the periodic box (the smoothing length must stay below the box length)");
+  // A node is skipped only when clearly beyond the radius: its box distance and a particle's
+  // r are rounded differently.
+  const double r2max = radius * radius * (1 + 1e-12);
+  std::int32_t stack[192];
+  for (int code = 0; code < 27; ++code) {
+    if (!box_.periodic && code != kNoImage) continue;
+    const Vec3& s = shifts_.shift[code];
+    // |c - (x_j + s L)| = |(c - s L) - x_j|: the shifted query against the primary box.
+    const double qlo[3] = {lo.x - s.x, lo.y - s.y, lo.z - s.z}, qhi[3] = {hi.x - s.x, hi.y - s.y, hi.z - s.z};
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& node = nodes_[static_cast<std::size_t>(stack[--top])];
+      if (box_distance2(qlo, qhi, node.lo, node.hi) > r2max) continue;
+      if (node.left < 0) {
+        visit(node.begin, node.end, code, s);
+      } else {
+        stack[top++] = node.right;  // left first: candidates come in tree order
+        stack[top++] = node.left;
+      }
+    }
+  }
+}
+
+void NeighbourTree::find(const Vec3& center, double radius, Candidates& out) const {
+  const double r2max = radius * radius;
+  walk(center, center, radius, [&](std::uint32_t first, std::uint32_t last, int code, const Vec3& s) {
+    const std::uint32_t image = static_cast<std::uint32_t>(code) << kImageShiftBits;
+    out.reserve_more(last - first);
+    std::size_t m = out.n;
+    for (std::uint32_t p = first; p < last; ++p) {
+      // d = x_i - (x_j + s L), the one form every SPH pass uses.
+      const double dx = center.x - (x_[p] + s.x), dy = center.y - (y_[p] + s.y), dz = center.z - (z_[p] + s.z);
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      out.packed[m] = index_[p] | image;  // branch-free append: write always, advance when inside
+      out.dx[m] = dx; out.dy[m] = dy; out.dz[m] = dz; out.r2[m] = r2;
+      m += r2 < r2max;
+    }
+    out.n = m;
+  });
+}
+
+void NeighbourTree::find_box(const Vec3& lo, const Vec3& hi, double radius, GroupCandidates& out) const {
+  walk(lo, hi, radius, [&](std::uint32_t first, std::uint32_t last, int code, const Vec3& s) {
+    const std::uint32_t image = static_cast<std::uint32_t>(code) << kImageShiftBits;
+    out.reserve_more(last - first);
+    const std::size_t m = out.n, len = last - first;
+    for (std::size_t p = 0; p < len; ++p) {
+      out.packed[m + p] = index_[first + p] | image;
+      out.x[m + p] = x_[first + p] + s.x;  // image positions
+      out.y[m + p] = y_[first + p] + s.y;
+      out.z[m + p] = z_[first + p] + s.z;
+    }
+    out.n = m + len;
+  });
+}
+
+}  // namespace gcturb::sph

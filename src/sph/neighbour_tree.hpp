@@ -1,0 +1,66 @@
+// A neighbour finder for clustered gas (issue 4, acceptance 7: the clumpy CMZ-like set):
+// a binary tree over the particles in Morton order, with tight bounding boxes and leaves of
+// at most `leaf_size` particles. A uniform grid sized by the mean density puts a whole
+// cloud of the clumpy set into a few cells, so every search there returns ~1000 candidates
+// for 64 neighbours; the tree's leaves follow the local density instead, so a search returns
+// about the particles within the radius, wherever the gas is.
+//
+// The leaves are the groups of the density pass (nearby particles sharing one search). The
+// positions are copied in tree order, so a leaf is one contiguous run of memory.
+// Periodic boxes: every image s in {-1, 0, 1}^3 within the radius is returned, as CellGrid
+// does (the query is shifted by -s L and run against the tree of the primary box).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/vec3.hpp"
+#include "sph/gas_set.hpp"
+#include "sph/neighbours.hpp"
+
+namespace gcturb::sph {
+
+class NeighbourTree {
+ public:
+  // Throws gcturb::Error naming the particle when a periodic position lies outside
+  // [0, BoxSize) or a position is not finite.
+  NeighbourTree(const std::vector<Vec3>& positions, const Box& box, int leaf_size = 32);
+
+  void find(const Vec3& center, double radius, Candidates& out) const;
+  void find_box(const Vec3& lo, const Vec3& hi, double radius, GroupCandidates& out) const;
+  std::size_t groups() const { return leaves_.size(); }
+  std::span<const std::uint32_t> group(std::size_t g) const {
+    const Node& leaf = nodes_[leaves_[g]];
+    return {index_.data() + leaf.begin, leaf.end - leaf.begin};
+  }
+  double max_search_radius() const { return limits_.max_radius; }
+  double max_useful_radius() const { return limits_.useful_radius; }
+  const ImageShifts& shifts() const { return shifts_; }
+  // Mean interparticle spacing around x: (box volume / particles)^(1/3) of the smallest
+  // node holding x with at least 64 particles, for a first guess of h.
+  double spacing_at(const Vec3& x) const;
+
+ private:
+  struct Node {
+    double lo[3], hi[3];        // tight bounding box of its particles
+    std::uint32_t begin, end;   // slots in tree order
+    std::int32_t left = -1, right = -1;  // children (-1: a leaf)
+  };
+  std::int32_t build(std::uint32_t begin, std::uint32_t end, int bit, const std::vector<std::uint64_t>& key,
+                     int leaf_size);
+  template <class Visit>
+  void walk(const Vec3& lo, const Vec3& hi, double radius, Visit&& visit) const;
+
+  Box box_;
+  ImageShifts shifts_;
+  SearchLimits limits_;
+  std::vector<Node> nodes_;              // nodes_[0] is the root (when there is gas)
+  std::vector<std::uint32_t> leaves_;    // node index of each leaf, in tree order
+  std::vector<double> x_, y_, z_;        // positions in tree order
+  std::vector<std::uint32_t> index_;     // GasSet index of each slot
+};
+
+static_assert(GroupNeighbourFinder<NeighbourTree>);
+
+}  // namespace gcturb::sph
