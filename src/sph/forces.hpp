@@ -74,8 +74,8 @@ struct PairBuffers {
 
 // r^2 of the pair (i, j) with j seen from i in image `code`, computed exactly as the finder
 // computes it for a search centred on x_i, so a pair is in i's list iff this is < h_i^2.
-inline double pair_r2(const ForceSource& si, const ForceSource& sj, const Vec3& shift) {
-  const double dx = si.x - (sj.x + shift.x), dy = si.y - (sj.y + shift.y), dz = si.z - (sj.z + shift.z);
+inline double pair_r2(const Vec3& xi, const Vec3& xj, const Vec3& shift) {
+  const double dx = xi.x - (xj.x + shift.x), dy = xi.y - (xj.y + shift.y), dz = xi.z - (xj.z + shift.z);
   return dx * dx + dy * dy + dz * dz;
 }
 
@@ -130,23 +130,32 @@ inline PairSums pair_sums(const PairBuffers& b, std::size_t padded, const ForceS
 // Finds i's force partners (h_i <= r_ij < h_j) into lists.partner_*; needs the density lists
 // and h of every particle (imported ones from their owners).
 template <NeighbourFinder Finder>
-std::size_t find_force_partners(const GasSet& gas, const std::span<const detail::ForceSource> src,
-                                NeighbourLists& lists, const Finder& finder, std::span<const std::uint8_t> active,
-                                int threads = 1) {
+std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const Finder& finder,
+                                std::span<const std::uint8_t> active, int threads = 1) {
   const std::size_t n_local = gas.n_local, n_all = gas.size();
   const ImageShifts& shifts = finder.shifts();
+  const std::vector<Vec3>& x = gas.position;
   auto wanted = [&](std::uint32_t i) { return i < n_local && (active.empty() || active[i]); };
+  // Storage kept from step to step in `lists`.
+  NeighbourLists::PartnerScratch& scratch = lists.partner_scratch;
   // h^2 as the density pass computes it (a pair is in i's list iff r^2 < h_i * h_i).
-  std::vector<double> h2(n_all);
+  std::vector<double>& h2 = scratch.h2;
+  h2.resize(n_all);
   for (std::size_t p = 0; p < n_all; ++p) h2[p] = gas.smoothing_length[p] * gas.smoothing_length[p];
   // Pairs (i, j seen from i) per chunk of j, merged in chunk order: the same for any thread count.
   const std::size_t per_chunk = 4096, chunks = (n_all + per_chunk - 1) / per_chunk;
-  std::vector<std::vector<std::uint32_t>> chunk_i(chunks), chunk_entry(chunks);
+  std::vector<std::vector<std::uint32_t>>&chunk_i = scratch.chunk_i, &chunk_entry = scratch.chunk_entry;
+  if (chunk_i.size() < chunks) {
+    chunk_i.resize(chunks);
+    chunk_entry.resize(chunks);
+  }
   std::vector<Candidates> cands(static_cast<std::size_t>(std::max(threads, 1)));
   std::vector<std::vector<std::uint32_t>> maybes(static_cast<std::size_t>(std::max(threads, 1)));
   parallel_chunks(threads, chunks, [&](int t, std::size_t chunk) {
     std::vector<std::uint32_t>& pair_i = chunk_i[chunk];
     std::vector<std::uint32_t>& pair_entry = chunk_entry[chunk];
+    pair_i.clear();
+    pair_entry.clear();
     Candidates& cand = cands[static_cast<std::size_t>(t)];
     std::vector<std::uint32_t>& maybe = maybes[static_cast<std::size_t>(t)];
     for (std::size_t j = chunk * per_chunk; j < std::min(n_all, (chunk + 1) * per_chunk); ++j) {
@@ -172,7 +181,7 @@ std::size_t find_force_partners(const GasSet& gas, const std::span<const detail:
           const std::uint32_t i = neighbour_index(out[k]);
           if (!active.empty() && !active[i]) continue;
           const int code_from_i = opposite_image(neighbour_image(out[k]));
-          if (detail::pair_r2(src[i], src[j], shifts.shift[code_from_i]) >= h2[i]) {
+          if (detail::pair_r2(x[i], x[j], shifts.shift[code_from_i]) >= h2[i]) {
             pair_i.push_back(i);
             pair_entry.push_back(pack_neighbour(ju, code_from_i));
           }
@@ -185,7 +194,7 @@ std::size_t find_force_partners(const GasSet& gas, const std::span<const detail:
           const int code_from_j = neighbour_image(cand.packed[k]);
           if (!wanted(i) || (i == ju && code_from_j == kNoImage)) continue;
           const int code_from_i = opposite_image(code_from_j);
-          if (detail::pair_r2(src[i], src[j], shifts.shift[code_from_i]) >= h2[i]) {
+          if (detail::pair_r2(x[i], x[j], shifts.shift[code_from_i]) >= h2[i]) {
             pair_i.push_back(i);
             pair_entry.push_back(pack_neighbour(ju, code_from_i));
           }
@@ -196,9 +205,9 @@ std::size_t find_force_partners(const GasSet& gas, const std::span<const detail:
   // Counting sort by i (stable: each i's partners stay in ascending j).
   lists.partner_begin.assign(n_local + 1, 0);
   std::size_t total = 0;
-  for (const auto& v : chunk_i) {
-    total += v.size();
-    for (auto i : v) ++lists.partner_begin[i + 1];
+  for (std::size_t c = 0; c < chunks; ++c) {
+    total += chunk_i[c].size();
+    for (auto i : chunk_i[c]) ++lists.partner_begin[i + 1];
   }
   for (std::size_t i = 0; i < n_local; ++i) lists.partner_begin[i + 1] += lists.partner_begin[i];
   lists.partner_entries.resize(total);
@@ -254,8 +263,7 @@ ForceReport compute_forces(GasSet& gas, NeighbourLists& lists, const Finder& fin
     }
   });
 
-  report.partners = find_force_partners(gas, std::span<const detail::ForceSource>(src), lists, finder, cfg.active,
-                                        threads);
+  report.partners = find_force_partners(gas, lists, finder, cfg.active, threads);
   const ImageShifts& shifts = finder.shifts();
   const double alpha = cfg.art_bulk_visc_const;
   std::vector<detail::PairBuffers> buffers(static_cast<std::size_t>(threads));
@@ -272,18 +280,21 @@ ForceReport compute_forces(GasSet& gas, NeighbourLists& lists, const Finder& fin
       const std::size_t n = n_list + n_partner, padded = (n + kLanes - 1) / kLanes * kLanes;
       b.ensure(padded);
 
-      // Gather.
-      const std::uint32_t* list = lists.entries.data() + lists.begin[i];
-      const std::uint32_t* partners = lists.partner_entries.data() + lists.partner_begin[i];
-      for (std::size_t k = 0; k < n; ++k) {
-        const std::uint32_t e = k < n_list ? list[k] : partners[k - n_list];
-        const detail::ForceSource& sj = src[neighbour_index(e)];
-        const Vec3& s = shifts.shift[neighbour_image(e)];
-        b.dx[k] = si.x - (sj.x + s.x); b.dy[k] = si.y - (sj.y + s.y); b.dz[k] = si.z - (sj.z + s.z);
-        b.dvx[k] = si.vx - sj.vx; b.dvy[k] = si.vy - sj.vy; b.dvz[k] = si.vz - sj.vz;
-        b.m[k] = sj.mass; b.hinv[k] = sj.hinv; b.pf[k] = sj.pf; b.c[k] = sj.c;
-        b.rho[k] = sj.rho; b.bal[k] = sj.balsara; b.dt[k] = sj.dt;
-      }
+      // Gather: the list, then the partners.
+      const auto gather = [&](const std::uint32_t* __restrict entries, std::size_t count, std::size_t offset) {
+        for (std::size_t q = 0; q < count; ++q) {
+          const std::uint32_t e = entries[q];
+          const detail::ForceSource& sj = src[neighbour_index(e)];
+          const Vec3& s = shifts.shift[neighbour_image(e)];
+          const std::size_t k = offset + q;
+          b.dx[k] = si.x - (sj.x + s.x); b.dy[k] = si.y - (sj.y + s.y); b.dz[k] = si.z - (sj.z + s.z);
+          b.dvx[k] = si.vx - sj.vx; b.dvy[k] = si.vy - sj.vy; b.dvz[k] = si.vz - sj.vz;
+          b.m[k] = sj.mass; b.hinv[k] = sj.hinv; b.pf[k] = sj.pf; b.c[k] = sj.c;
+          b.rho[k] = sj.rho; b.bal[k] = sj.balsara; b.dt[k] = sj.dt;
+        }
+      };
+      gather(lists.entries.data() + lists.begin[i], n_list, 0);
+      gather(lists.partner_entries.data() + lists.partner_begin[i], n_partner, n_list);
       for (std::size_t k = n; k < padded; ++k) {  // padding: zero mass at zero distance adds nothing
         b.dx[k] = b.dy[k] = b.dz[k] = b.dvx[k] = b.dvy[k] = b.dvz[k] = 0;
         b.m[k] = 0; b.hinv[k] = si.hinv; b.pf[k] = 0; b.c[k] = 0; b.rho[k] = si.rho; b.bal[k] = 0; b.dt[k] = 0;

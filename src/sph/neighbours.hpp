@@ -181,6 +181,10 @@ struct NeighbourLists {
   // to `entries`, and the force pass's per-particle records.
   std::vector<EntryVector> thread_entries;
   std::vector<detail::ForceSource, UninitialisedAllocator<detail::ForceSource>> force_records;
+  struct PartnerScratch {  // of find_force_partners
+    std::vector<double> h2;
+    std::vector<std::vector<std::uint32_t>> chunk_i, chunk_entry;  // per chunk of j
+  } partner_scratch;
 
   void reset(std::size_t n_total) {
     entries.clear();  // keeps its capacity
