@@ -180,8 +180,7 @@ int main(int argc, char** argv) {
     Box box;
     const GasSet g = cmz_gas(box);
     run<CubicSpline>(g, box, "clumpy CMZ set", "tree", steps, 64, threads,
-                     [](const std::vector<Vec3>& x, const Box& b) {
-                       return NeighbourTree(x, b, std::getenv("LEAF") ? std::atoi(std::getenv("LEAF")) : 32); });
+                     [threads](const std::vector<Vec3>& x, const Box& b) { return NeighbourTree(x, b, threads); });
     if (argc > 4)
       run<CubicSpline>(g, box, "clumpy CMZ set", "grid", steps, 64, threads,
                        [](const std::vector<Vec3>& x, const Box& b) { return CellGrid(x, b); });
@@ -197,7 +196,7 @@ int main(int argc, char** argv) {
   const GasSet g = lattice_gas(n_side, box);
   const double cell = std::cbrt(per_cell / static_cast<double>(g.n_local));
   const auto grid = [cell](const std::vector<Vec3>& x, const Box& b) { return CellGrid(x, b, cell); };
-  const auto tree = [](const std::vector<Vec3>& x, const Box& b) { return NeighbourTree(x, b); };
+  const auto tree = [threads](const std::vector<Vec3>& x, const Box& b) { return NeighbourTree(x, b, threads); };
   run<CubicSpline>(g, box, "lattice", "tree", steps, 64, threads, tree);
   run<CubicSpline>(g, box, "lattice", "grid", steps, 64, threads, grid);
   if (argc > 5) {

@@ -123,7 +123,7 @@ void Simulation::compute_hydro() {
   for (int attempt = 0;; ++attempt) {
     hydro_.ghosts.import(gas, margin);
     collectively(comm_, [&] {
-      grid.emplace(gas.position, hydro_.box);
+      grid.emplace(gas.position, hydro_.box, hydro_.threads);
       density = sph::compute_density<Kernel>(gas, *grid, dcfg, hydro_.lists);
     });
     if (hydro_.ghosts.margin_sufficient(gas)) break;

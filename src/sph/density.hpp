@@ -351,33 +351,51 @@ class DensitySolver {
       packed_.resize(cap);
     }
     const double r2max = radius * radius;
-    std::size_t m = 0, k = 0;
+    std::size_t m = 0;
+    const auto select_run = [&](std::size_t begin, std::size_t end) {
+      std::size_t k = begin;
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-    const __m512d cx = _mm512_set1_pd(x.x), cy = _mm512_set1_pd(x.y), cz = _mm512_set1_pd(x.z);
-    const __m512d limit = _mm512_set1_pd(r2max);
-    const __m256i lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    for (; k + 8 <= n; k += 8) {
-      const __m512d dx = _mm512_sub_pd(cx, _mm512_loadu_pd(&g.x[k]));
-      const __m512d dy = _mm512_sub_pd(cy, _mm512_loadu_pd(&g.y[k]));
-      const __m512d dz = _mm512_sub_pd(cz, _mm512_loadu_pd(&g.z[k]));
-      const __m512d r2 =
-          _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-      const __mmask8 in = _mm512_cmp_pd_mask(r2, limit, _CMP_LT_OQ);
-      if (!in) continue;
-      _mm512_storeu_pd(&r2_[m], _mm512_maskz_compress_pd(in, r2));
-      _mm512_storeu_pd(&m_[m], _mm512_maskz_compress_pd(in, _mm512_loadu_pd(&c.m[k])));
-      const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(k)), lanes);
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(&sel_[m]), _mm256_maskz_compress_epi32(in, idx));
-      m += static_cast<std::size_t>(__builtin_popcount(in));
-    }
+      const __m512d cx = _mm512_set1_pd(x.x), cy = _mm512_set1_pd(x.y), cz = _mm512_set1_pd(x.z);
+      const __m512d limit = _mm512_set1_pd(r2max);
+      const __m256i lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+      for (; k < end; k += 8) {
+        const __mmask8 valid = static_cast<__mmask8>(end - k >= 8 ? 0xff : (1u << (end - k)) - 1);
+        const __m512d dx = _mm512_sub_pd(cx, _mm512_maskz_loadu_pd(valid, &g.x[k]));
+        const __m512d dy = _mm512_sub_pd(cy, _mm512_maskz_loadu_pd(valid, &g.y[k]));
+        const __m512d dz = _mm512_sub_pd(cz, _mm512_maskz_loadu_pd(valid, &g.z[k]));
+        const __m512d r2 =
+            _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+        const __mmask8 in = _mm512_mask_cmp_pd_mask(valid, r2, limit, _CMP_LT_OQ);
+        if (!in) continue;
+        _mm512_storeu_pd(&r2_[m], _mm512_maskz_compress_pd(in, r2));
+        _mm512_storeu_pd(&m_[m], _mm512_maskz_compress_pd(in, _mm512_maskz_loadu_pd(valid, &c.m[k])));
+        const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(k)), lanes);
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(&sel_[m]), _mm256_maskz_compress_epi32(in, idx));
+        m += static_cast<std::size_t>(__builtin_popcount(in));
+      }
 #endif
-    for (; k < n; ++k) {  // branch-free compaction
-      const double dx = x.x - g.x[k], dy = x.y - g.y[k], dz = x.z - g.z[k];
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      sel_[m] = static_cast<std::uint32_t>(k);
-      r2_[m] = r2;
-      m_[m] = c.m[k];
-      m += r2 < r2max;
+      for (; k < end; ++k) {  // branch-free compaction
+        const double dx = x.x - g.x[k], dy = x.y - g.y[k], dz = x.z - g.z[k];
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        sel_[m] = static_cast<std::uint32_t>(k);
+        r2_[m] = r2;
+        m_[m] = c.m[k];
+        m += r2 < r2max;
+      }
+    };
+    if (g.runs.empty()) {
+      select_run(0, n);
+    } else {
+      // Runs beyond the radius are skipped: every entry of a run is at least as far as its box
+      // (the rounded distances are monotonic in the coordinates), so none would be selected.
+      for (const GroupCandidates::Run& run : g.runs) {
+        double d2 = 0;
+        for (int k = 0; k < 3; ++k) {
+          const double d = std::max({0.0, run.lo[k] - x[k], x[k] - run.hi[k]});
+          d2 += d * d;
+        }
+        if (d2 < r2max) select_run(run.begin, run.end);
+      }
     }
     for (std::size_t q = m; q < padded(m); ++q) r2_[q] = m_[q] = 0;
     n_sel_ = m;
@@ -447,7 +465,9 @@ DensityReport compute_density(GasSet& gas, const Finder& finder, const DensityCo
   for (int t = 0; t < threads; ++t) {
     EntryVector& pool = t == 0 ? lists.entries : lists.thread_entries[static_cast<std::size_t>(t - 1)];
     pool.clear();
-    pool.reserve(static_cast<std::size_t>(static_cast<double>(n_local) / threads * cfg.des_num_ngb * 1.2));
+    // Thread 0's pool becomes the whole array: room for all (the merge then moves nothing).
+    pool.reserve(static_cast<std::size_t>(static_cast<double>(n_local) / (t == 0 ? 1 : threads) *
+                                          cfg.des_num_ngb * 1.2));
     solvers.push_back(std::make_unique<detail::DensitySolver<Kernel, Finder>>(
         gas, finder, cfg, lists, pool, state[static_cast<std::size_t>(t)].report));
   }
@@ -480,12 +500,19 @@ DensityReport compute_density(GasSet& gas, const Finder& finder, const DensityCo
     }
   });
 
-  // One entries array: the other threads' pools appended in thread order.
-  for (int t = 1; t < threads; ++t) {
-    const EntryVector& pool = lists.thread_entries[static_cast<std::size_t>(t - 1)];
-    const std::size_t offset = lists.entries.size();
-    lists.entries.insert(lists.entries.end(), pool.begin(), pool.end());
-    for (std::uint32_t i : state[static_cast<std::size_t>(t)].solved) lists.begin[i] += offset;
+  // One entries array: the other threads' pools appended in thread order, copied in parallel.
+  std::vector<std::size_t> offset(static_cast<std::size_t>(threads), lists.entries.size());
+  for (int t = 1; t < threads; ++t)
+    offset[static_cast<std::size_t>(t)] =
+        offset[static_cast<std::size_t>(t - 1)] + (t == 1 ? 0 : lists.thread_entries[static_cast<std::size_t>(t - 2)].size());
+  if (threads > 1) {
+    lists.entries.resize(offset.back() + lists.thread_entries.back().size());
+    parallel_chunks(threads, static_cast<std::size_t>(threads - 1), [&](int, std::size_t c) {
+      const std::size_t t = c + 1;
+      const EntryVector& pool = lists.thread_entries[t - 1];
+      std::copy(pool.begin(), pool.end(), lists.entries.begin() + static_cast<std::ptrdiff_t>(offset[t]));
+      for (std::uint32_t i : state[t].solved) lists.begin[i] += offset[t];
+    });
   }
   for (const auto& st : state) {
     const DensityReport& r = st.report;

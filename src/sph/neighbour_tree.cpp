@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "core/error.hpp"
+#include "sph/threads.hpp"
 
 namespace gcturb::sph {
 
@@ -36,8 +37,13 @@ inline double box_distance2(const double* alo, const double* ahi, const double* 
 
 }  // namespace
 
-NeighbourTree::NeighbourTree(const std::vector<Vec3>& positions, const Box& box, int leaf_size)
-    : box_(box), shifts_(box), limits_(search_limits(positions, box)) {
+NeighbourTree::NeighbourTree(const std::vector<Vec3>& positions, const Box& box, int threads, int leaf_size,
+                             int group_size)
+    : box_(box),
+      shifts_(box),
+      limits_(search_limits(positions, box)),
+      leaf_size_(static_cast<std::uint32_t>(std::max(1, leaf_size))),
+      group_size_(static_cast<std::uint32_t>(std::max(1, group_size))) {
   const std::size_t n = positions.size();
   if (n == 0) return;
   // Morton keys on the cube of the largest extent (ties broken by index: deterministic).
@@ -45,15 +51,25 @@ NeighbourTree::NeighbourTree(const std::vector<Vec3>& positions, const Box& box,
   const double scale = side > 0 ? static_cast<double>(1u << kBitsPerAxis) / side : 0.0;
   const double top = static_cast<double>((1u << kBitsPerAxis) - 1);
   std::vector<std::pair<std::uint64_t, std::uint32_t>> order(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint64_t key = 0;
-    for (int k = 0; k < 3; ++k) {
-      const double q = std::clamp((positions[i][k] - limits_.origin[k]) * scale, 0.0, top);
-      key |= spread_bits(static_cast<std::uint64_t>(q)) << k;
+  // Keys and sort in `parts` pieces over the threads, then merged (one order: the keys are
+  // distinct with their index).
+  const std::size_t parts = std::clamp<std::size_t>(static_cast<std::size_t>(threads), 1, n / 4096 + 1);
+  std::vector<std::size_t> cut(parts + 1);
+  for (std::size_t p = 0; p <= parts; ++p) cut[p] = n * p / parts;
+  parallel_chunks(threads, parts, [&](int, std::size_t p) {
+    for (std::size_t i = cut[p]; i < cut[p + 1]; ++i) {
+      std::uint64_t key = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double q = std::clamp((positions[i][k] - limits_.origin[k]) * scale, 0.0, top);
+        key |= spread_bits(static_cast<std::uint64_t>(q)) << k;
+      }
+      order[i] = {key, static_cast<std::uint32_t>(i)};
     }
-    order[i] = {key, static_cast<std::uint32_t>(i)};
-  }
-  std::sort(order.begin(), order.end());
+    std::sort(order.begin() + static_cast<std::ptrdiff_t>(cut[p]), order.begin() + static_cast<std::ptrdiff_t>(cut[p + 1]));
+  });
+  for (std::size_t p = 1; p < parts; ++p)
+    std::inplace_merge(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(cut[p]),
+                       order.begin() + static_cast<std::ptrdiff_t>(cut[p + 1]));
   std::vector<std::uint64_t> key(n);
   x_.resize(n); y_.resize(n); z_.resize(n); index_.resize(n);
   for (std::size_t s = 0; s < n; ++s) {
@@ -62,18 +78,19 @@ NeighbourTree::NeighbourTree(const std::vector<Vec3>& positions, const Box& box,
     index_[s] = i;
     x_[s] = positions[i].x; y_[s] = positions[i].y; z_[s] = positions[i].z;
   }
-  nodes_.reserve(2 * n / static_cast<std::size_t>(std::max(1, leaf_size)) + 16);
-  build(0, static_cast<std::uint32_t>(n), 3 * kBitsPerAxis - 1, key, std::max(1, leaf_size));
+  nodes_.reserve(2 * n / leaf_size_ + 16);
+  build(0, static_cast<std::uint32_t>(n), 3 * kBitsPerAxis - 1, key, false);
 }
 
 // Splits the sorted slots [begin, end) at the highest key bit (<= bit) that divides them;
-// returns the node's index. Bounding boxes are tight (from the children).
+// returns the node's index. Bounding boxes are tight (from the children). The first node
+// down a branch (not in_group) with at most group_size particles, or a leaf, is a group.
 std::int32_t NeighbourTree::build(std::uint32_t begin, std::uint32_t end, int bit,
-                                  const std::vector<std::uint64_t>& key, int leaf_size) {
+                                  const std::vector<std::uint64_t>& key, bool in_group) {
   const auto self = static_cast<std::int32_t>(nodes_.size());
   nodes_.push_back(Node{{0, 0, 0}, {0, 0, 0}, begin, end});
   std::uint32_t split = begin;
-  if (end - begin > static_cast<std::uint32_t>(leaf_size)) {
+  if (end - begin > leaf_size_) {
     // The keys share every bit above `bit`: the first key with the bit set starts the upper half.
     for (; bit >= 0; --bit) {
       const std::uint64_t mask = std::uint64_t{1} << bit;
@@ -83,7 +100,12 @@ std::int32_t NeighbourTree::build(std::uint32_t begin, std::uint32_t end, int bi
       if (split != begin && split != end) break;
     }
   }
-  if (bit < 0 || end - begin <= static_cast<std::uint32_t>(leaf_size)) {  // a leaf
+  const bool is_leaf = bit < 0 || end - begin <= leaf_size_;
+  if (!in_group && (is_leaf || end - begin <= group_size_)) {
+    groups_.push_back(static_cast<std::uint32_t>(self));
+    in_group = true;
+  }
+  if (is_leaf) {
     Node& leaf = nodes_[static_cast<std::size_t>(self)];
     for (int k = 0; k < 3; ++k) {
       leaf.lo[k] = std::numeric_limits<double>::max();
@@ -96,11 +118,10 @@ std::int32_t NeighbourTree::build(std::uint32_t begin, std::uint32_t end, int bi
         leaf.hi[k] = std::max(leaf.hi[k], p[k]);
       }
     }
-    leaves_.push_back(static_cast<std::uint32_t>(self));
     return self;
   }
-  const std::int32_t left = build(begin, split, bit - 1, key, leaf_size);
-  const std::int32_t right = build(split, end, bit - 1, key, leaf_size);
+  const std::int32_t left = build(begin, split, bit - 1, key, in_group);
+  const std::int32_t right = build(split, end, bit - 1, key, in_group);
   Node& node = nodes_[static_cast<std::size_t>(self)];  // after the pushes of the children
   const Node& a = nodes_[static_cast<std::size_t>(left)];
   const Node& b = nodes_[static_cast<std::size_t>(right)];
@@ -135,7 +156,7 @@ double NeighbourTree::spacing_at(const Vec3& x) const {
 }
 
 // Visits every leaf whose bounding box lies within `radius` of the box [lo, hi] (a point for
-// find()), once per image: visit(first, last, image code, shift).
+// find()), once per image: visit(leaf, image code, shift).
 template <class Visit>
 void NeighbourTree::walk(const Vec3& lo, const Vec3& hi, double radius, Visit&& visit) const {
   if (nodes_.empty() || !(radius > 0)) return;
@@ -157,7 +178,7 @@ void NeighbourTree::walk(const Vec3& lo, const Vec3& hi, double radius, Visit&& 
       const Node& node = nodes_[static_cast<std::size_t>(stack[--top])];
       if (box_distance2(qlo, qhi, node.lo, node.hi) > r2max) continue;
       if (node.left < 0) {
-        visit(node.begin, node.end, code, s);
+        visit(node, code, s);
       } else {
         stack[top++] = node.right;  // left first: candidates come in tree order
         stack[top++] = node.left;
@@ -168,7 +189,8 @@ void NeighbourTree::walk(const Vec3& lo, const Vec3& hi, double radius, Visit&& 
 
 void NeighbourTree::find(const Vec3& center, double radius, Candidates& out) const {
   const double r2max = radius * radius;
-  walk(center, center, radius, [&](std::uint32_t first, std::uint32_t last, int code, const Vec3& s) {
+  walk(center, center, radius, [&](const Node& leaf, int code, const Vec3& s) {
+    const std::uint32_t first = leaf.begin, last = leaf.end;
     const std::uint32_t image = static_cast<std::uint32_t>(code) << kImageShiftBits;
     out.reserve_more(last - first);
     std::size_t m = out.n;
@@ -185,10 +207,18 @@ void NeighbourTree::find(const Vec3& center, double radius, Candidates& out) con
 }
 
 void NeighbourTree::find_box(const Vec3& lo, const Vec3& hi, double radius, GroupCandidates& out) const {
-  walk(lo, hi, radius, [&](std::uint32_t first, std::uint32_t last, int code, const Vec3& s) {
+  walk(lo, hi, radius, [&](const Node& leaf, int code, const Vec3& s) {
+    const std::uint32_t first = leaf.begin, last = leaf.end;
     const std::uint32_t image = static_cast<std::uint32_t>(code) << kImageShiftBits;
     out.reserve_more(last - first);
     const std::size_t m = out.n, len = last - first;
+    // The box of the image positions (x_j + s L rounds monotonically in x_j, so it holds them).
+    GroupCandidates::Run run{static_cast<std::uint32_t>(m), static_cast<std::uint32_t>(m + len), {}, {}};
+    for (int k = 0; k < 3; ++k) {
+      run.lo[k] = leaf.lo[k] + s[k];
+      run.hi[k] = leaf.hi[k] + s[k];
+    }
+    out.runs.push_back(run);
     for (std::size_t p = 0; p < len; ++p) {
       out.packed[m + p] = index_[first + p] | image;
       out.x[m + p] = x_[first + p] + s.x;  // image positions

@@ -5,8 +5,11 @@
 // for 64 neighbours; the tree's leaves follow the local density instead, so a search returns
 // about the particles within the radius, wherever the gas is.
 //
-// The leaves are the groups of the density pass (nearby particles sharing one search). The
-// positions are copied in tree order, so a leaf is one contiguous run of memory.
+// The groups of the density pass (nearby particles sharing one search) are the largest nodes
+// of at most `group_size` particles; a group search returns whole leaves, each as a run with
+// its bounding box, so that each member of the group selects its candidates from the leaves
+// within its own radius only. The positions are copied in tree order, so a node is one
+// contiguous run of memory.
 // Periodic boxes: every image s in {-1, 0, 1}^3 within the radius is returned, as CellGrid
 // does (the query is shifted by -s L and run against the tree of the primary box).
 #pragma once
@@ -25,14 +28,16 @@ class NeighbourTree {
  public:
   // Throws gcturb::Error naming the particle when a periodic position lies outside
   // [0, BoxSize) or a position is not finite.
-  NeighbourTree(const std::vector<Vec3>& positions, const Box& box, int leaf_size = 32);
+  // `threads` sort the particles (the tree does not depend on their number).
+  NeighbourTree(const std::vector<Vec3>& positions, const Box& box, int threads = 1, int leaf_size = 16,
+                int group_size = 32);
 
   void find(const Vec3& center, double radius, Candidates& out) const;
   void find_box(const Vec3& lo, const Vec3& hi, double radius, GroupCandidates& out) const;
-  std::size_t groups() const { return leaves_.size(); }
+  std::size_t groups() const { return groups_.size(); }
   std::span<const std::uint32_t> group(std::size_t g) const {
-    const Node& leaf = nodes_[leaves_[g]];
-    return {index_.data() + leaf.begin, leaf.end - leaf.begin};
+    const Node& node = nodes_[groups_[g]];
+    return {index_.data() + node.begin, node.end - node.begin};
   }
   double max_search_radius() const { return limits_.max_radius; }
   double max_useful_radius() const { return limits_.useful_radius; }
@@ -48,7 +53,7 @@ class NeighbourTree {
     std::int32_t left = -1, right = -1;  // children (-1: a leaf)
   };
   std::int32_t build(std::uint32_t begin, std::uint32_t end, int bit, const std::vector<std::uint64_t>& key,
-                     int leaf_size);
+                     bool in_group);
   template <class Visit>
   void walk(const Vec3& lo, const Vec3& hi, double radius, Visit&& visit) const;
 
@@ -56,7 +61,8 @@ class NeighbourTree {
   ImageShifts shifts_;
   SearchLimits limits_;
   std::vector<Node> nodes_;              // nodes_[0] is the root (when there is gas)
-  std::vector<std::uint32_t> leaves_;    // node index of each leaf, in tree order
+  std::uint32_t leaf_size_ = 8, group_size_ = 32;
+  std::vector<std::uint32_t> groups_;    // node index of each group, in tree order
   std::vector<double> x_, y_, z_;        // positions in tree order
   std::vector<std::uint32_t> index_;     // GasSet index of each slot
 };

@@ -94,12 +94,19 @@ struct Candidates {
 
 // What a group search returns: every particle image within the radius of a box, with the
 // image position x_j + s L, from which each member of the group computes its separations
-// x_i - (x_j + s L) exactly as find() does.
+// x_i - (x_j + s L) exactly as find() does. A finder may also describe the entries as runs
+// with the bounding box of their image positions, so that a member skips the runs beyond
+// its own radius (none: one run of all entries, no box).
 struct GroupCandidates {
+  struct Run {
+    std::uint32_t begin, end;  // entries [begin, end)
+    double lo[3], hi[3];
+  };
   std::vector<std::uint32_t> packed;
   std::vector<double> x, y, z;
+  std::vector<Run> runs;
   std::size_t n = 0;
-  void clear() { n = 0; }
+  void clear() { n = 0; runs.clear(); }
   void reserve_more(std::size_t extra) {
     const std::size_t need = n + extra;
     if (packed.size() < need) {

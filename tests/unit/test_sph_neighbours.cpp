@@ -75,17 +75,18 @@ void check_against_brute(const std::vector<Vec3>& x, const Box& box, const std::
 }
 
 // The tree: find() as the grid's, and every group's find_box() holds each member's neighbours
-// (with image positions x_j + s L), and the groups partition the particles.
+// (with image positions x_j + s L) in runs whose boxes hold their entries, and the groups
+// partition the particles.
 void check_tree_against_brute(const std::vector<Vec3>& x, const Box& box, const std::vector<double>& radii,
-                              int leaf_size) {
-  const NeighbourTree tree(x, box, leaf_size);
+                              int leaf_size, int group_size) {
+  const NeighbourTree tree(x, box, 1, leaf_size, group_size);
   check_finder_against_brute(tree, x, box, radii);
   const ImageShifts shifts(box);
   std::vector<int> seen(x.size(), 0);
   GroupCandidates cand;
   for (std::size_t g = 0; g < tree.groups(); ++g) {
     const auto members = tree.group(g);
-    ASSERT_LE(members.size(), static_cast<std::size_t>(leaf_size));
+    ASSERT_LE(members.size(), static_cast<std::size_t>(group_size));
     Vec3 lo = x[members[0]], hi = lo;
     for (std::uint32_t i : members) {
       ++seen[i];
@@ -101,6 +102,17 @@ void check_tree_against_brute(const std::vector<Vec3>& x, const Box& box, const 
       ASSERT_TRUE(found.insert({j, image}).second) << "candidate " << j << " twice";
       ASSERT_EQ(norm(Vec3{cand.x[k], cand.y[k], cand.z[k]} - (x[j] + shifts.shift[image])), 0.0);
     }
+    std::size_t covered = 0;
+    for (const GroupCandidates::Run& run : cand.runs) {
+      ASSERT_EQ(run.begin, covered);
+      ASSERT_LE(run.end - run.begin, static_cast<std::uint32_t>(leaf_size));
+      covered = run.end;
+      for (std::uint32_t k = run.begin; k < run.end; ++k) {
+        const double p[3] = {cand.x[k], cand.y[k], cand.z[k]};
+        for (int d = 0; d < 3; ++d) ASSERT_TRUE(p[d] >= run.lo[d] && p[d] <= run.hi[d]);
+      }
+    }
+    ASSERT_EQ(covered, cand.n);
     for (std::uint32_t i : members)
       for (const Found& f : brute(x, box, x[i], radius)) ASSERT_TRUE(found.count({f.j, f.image})) << "member " << i;
   }
@@ -171,29 +183,29 @@ TEST(SphNeighbourGrid, WrapIntoBox) {
 
 TEST(SphNeighbourTree, OpenBoxMatchesBruteForce) {
   const auto x = random_points(600, {1.0, 0.5, 2.0}, 1);
-  check_tree_against_brute(x, Box{}, {0.05, 0.2, 0.7, 3.0}, 32);
-  check_tree_against_brute(x, Box{}, {0.1, 0.4}, 1);    // a particle per leaf
-  check_tree_against_brute(x, Box{}, {0.1, 0.4}, 1000);  // one leaf
+  check_tree_against_brute(x, Box{}, {0.05, 0.2, 0.7, 3.0}, 8, 32);
+  check_tree_against_brute(x, Box{}, {0.1, 0.4}, 1, 1);       // a particle per leaf and group
+  check_tree_against_brute(x, Box{}, {0.1, 0.4}, 1000, 1000);  // one leaf
 }
 
 TEST(SphNeighbourTree, PeriodicBoxesMatchBruteForce) {
   const Box cube{{1.0, 1.0, 1.0}, true};
-  check_tree_against_brute(random_points(600, cube.length, 2), cube, {0.05, 0.2, 0.45, 0.7, 0.99}, 16);
+  check_tree_against_brute(random_points(600, cube.length, 2), cube, {0.05, 0.2, 0.45, 0.7, 0.99}, 4, 16);
   // The thin Sod box: radii above half its width see some neighbours in two images.
   const Box thin{{2.0, 0.125, 0.125}, true};
-  check_tree_against_brute(random_points(800, thin.length, 3), thin, {0.04, 0.08, 0.1, 0.124}, 8);
+  check_tree_against_brute(random_points(800, thin.length, 3), thin, {0.04, 0.08, 0.1, 0.124}, 8, 8);
 }
 
 TEST(SphNeighbourTree, ClusteredAndCoincidentGas) {
   // Two dense clumps far apart and a sparse background, plus 40 particles at one point (a
-  // leaf cannot split them: it holds more than leaf_size).
+  // leaf cannot split them: it holds more than leaf_size, and is a group of its own).
   std::mt19937_64 rng(4);
   std::normal_distribution<double> gauss(0.0, 1.0);
   std::vector<Vec3> x = random_points(200, {10.0, 10.0, 10.0}, 5);
   for (const Vec3 c : {Vec3{2, 2, 2}, Vec3{7, 8, 3}})
     for (int k = 0; k < 400; ++k) x.push_back(c + 0.05 * Vec3{gauss(rng), gauss(rng), gauss(rng)});
   for (int k = 0; k < 40; ++k) x.push_back({5, 5, 5});
-  const NeighbourTree tree(x, Box{}, 12);
+  const NeighbourTree tree(x, Box{}, 2, 4, 12);
   check_finder_against_brute(tree, x, Box{}, {0.01, 0.05, 0.3, 2.0});
   std::size_t largest = 0;
   for (std::size_t g = 0; g < tree.groups(); ++g) largest = std::max(largest, tree.group(g).size());
