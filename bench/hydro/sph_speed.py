@@ -5,18 +5,22 @@ the gravity benchmarks: 100 clouds of 1000 particles, radius 4 pc, annulus 30-20
 height 30 pc), through the program: the hydro column of cpu.txt over STEPS fixed steps after
 the first (whose h solve starts from nothing), on 2 ranks x 1 thread, 1 rank x 2 threads and
 1 rank x 1 thread. cpu.txt holds wall seconds: on a loaded machine they overstate the cost
-(the load average is printed with the table).
+(the load average is printed with the table). --cpu adds the CPU seconds (user + system of
+all ranks and threads) per step of the whole program, from a second run of 3 steps
+subtracted from the first: on a shared machine a steadier measure of the work (it counts
+MPI's busy waiting too, and SMT siblings slow each other).
 
 Compared with the issue's numbers on this machine: the reference Gadget-2 fork 0.57 s per
 step on 2 cores, the target 5x less (0.114 s), SWIFT's Gadget-2 scheme 0.066 s.
 
-    /usr/bin/python3 bench/hydro/sph_speed.py [--setup hydro] [--steps 10] [--keep DIR]
+    /usr/bin/python3 bench/hydro/sph_speed.py [--setup hydro] [--steps 10] [--keep DIR] [--cpu]
 
 Needs build/<setup>/gcturb and build/<setup>/bench/hydro/cmz_set (make SETUP=<setup> all bench-bins).
 """
 import argparse
 import os
 import re
+import resource
 import shutil
 import subprocess
 import sys
@@ -61,10 +65,15 @@ def write_ics(workdir, setup):
     return n
 
 
-def run(workdir, setup, ranks, threads, steps):
+def child_cpu_seconds():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def run(workdir, setup, ranks, threads, steps, tag=""):
     from support import MPIRUN, write_parameters
 
-    d = workdir / f"np{ranks}_t{threads}"
+    d = workdir / f"np{ranks}_t{threads}{tag}"
     d.mkdir()
     dt = 1e-5  # code time (0.98 Myr): the gas hardly moves; h changes a little each step
     params = write_parameters(d / "speed.param", {
@@ -78,10 +87,12 @@ def run(workdir, setup, ranks, threads, steps):
     cmd = [str(ROOT / "build" / setup / "gcturb"), str(params)]
     if ranks > 1:
         cmd = MPIRUN + ["-np", str(ranks), "-x", "OMP_NUM_THREADS"] + cmd
+    cpu0 = child_cpu_seconds()
     proc = subprocess.run(cmd, cwd=d, env=env, capture_output=True, text=True)
+    cpu = child_cpu_seconds() - cpu0
     if proc.returncode:
         raise SystemExit(f"{' '.join(cmd)} failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
-    return hydro_seconds_per_step(d / "out/cpu.txt")
+    return hydro_seconds_per_step(d / "out/cpu.txt"), cpu
 
 
 def main(argv=None):
@@ -89,6 +100,7 @@ def main(argv=None):
     ap.add_argument("--setup", default="hydro", help="build to time (default hydro: SPH without gravity)")
     ap.add_argument("--steps", type=int, default=10, help="fixed steps per run (default 10)")
     ap.add_argument("--keep", help="run in this directory and keep it (default: a temporary one)")
+    ap.add_argument("--cpu", action="store_true", help="also CPU seconds per step (a second, 3-step run per layout)")
     a = ap.parse_args(argv)
     workdir = Path(a.keep or tempfile.mkdtemp(prefix="sph_speed_"))
     workdir.mkdir(parents=True, exist_ok=True)
@@ -96,11 +108,17 @@ def main(argv=None):
         n = write_ics(workdir, a.setup)
         print(f"SPH step on the clumpy CMZ set, N = {n}, build {a.setup}, {a.steps} fixed steps (the first not timed); "
               f"wall seconds from cpu.txt, load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-        print(f"{'layout':>18} {'s/step':>8} {'s/particle-step':>16} {'vs ref 0.57':>12} {'vs SWIFT':>9}")
+        print(f"{'layout':>18} {'s/step':>8} {'s/particle-step':>16} {'vs ref 0.57':>12} {'vs SWIFT':>9}"
+              + (f" {'CPU s/step':>11} {'CPU s/particle-step':>20}" if a.cpu else ""))
         for ranks, threads in ((2, 1), (1, 2), (1, 1)):
-            steps, per_step = run(workdir, a.setup, ranks, threads, a.steps)
+            (steps, per_step), cpu = run(workdir, a.setup, ranks, threads, a.steps)
+            cpu_columns = ""
+            if a.cpu:
+                _, cpu_short = run(workdir, a.setup, ranks, threads, 3, tag="_short")
+                cpu_per_step = (cpu - cpu_short) / (a.steps - 3)
+                cpu_columns = f" {cpu_per_step:11.4f} {cpu_per_step / n:20.3e}"
             print(f"{f'{ranks} rank x {threads} thr':>18} {per_step:8.4f} {per_step / n:16.3e} "
-                  f"{REFERENCE / per_step:11.2f}x {SWIFT / per_step:8.2f}x")
+                  f"{REFERENCE / per_step:11.2f}x {SWIFT / per_step:8.2f}x" + cpu_columns)
             print(f"BENCH sph_speed N={n} ranks={ranks} threads={threads} s_per_step={per_step:.4f} "
                   f"target={TARGET:.3f} swift={SWIFT}")
     finally:

@@ -1,5 +1,6 @@
 // A uniform cell grid over the gas (local + imported): the simple, correct neighbour finder
-// that the octree will replace for clustered gas. Particles are binned once (counting sort),
+// for gas of about uniform density (the time loop uses sph/neighbour_tree.hpp, which follows
+// clustered gas). Particles are binned once (counting sort),
 // with a copy of their positions in cell order, so a search scans contiguous memory: each
 // row of cells along x within the search cube is one or a few contiguous runs.
 //

@@ -8,10 +8,11 @@
 // Newton-Raphson in ln h, d ln N / d ln h = 3 / f_i, is exact for uniform gas; it is kept
 // inside a bracket [lo, hi] of h values known to give too few / too many neighbours, with
 // bisection in h^3 when a step leaves it (Gadget-2's fallback). The particles of one finder
-// group (a grid cell) share one search, of radius search_margin x their largest first h
-// around their bounding box; each then iterates alone on that candidate set (vector sums
-// over all of it: the kernel vanishes beyond h), so converged particles never iterate again
-// and h iterations need no new search unless h outgrows the candidates. Groups are spread
+// group (a tree node or grid cell) share one search, of radius search_margin x their largest
+// first h around their bounding box; each then selects from that set the candidates within
+// search_margin x its own h and iterates alone on them (vector sums over all of them: the
+// kernel vanishes beyond h), so converged particles never iterate again and h iterations
+// need no new search unless h outgrows the candidates. Groups are spread
 // over threads; a particle's result does not depend on which thread solved it.
 //
 // Then rho_i = sum_j m_j W(r_ij, h_i) (self included), the grad-h factor

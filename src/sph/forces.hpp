@@ -144,7 +144,8 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
   for (std::size_t p = 0; p < n_all; ++p) h2[p] = gas.smoothing_length[p] * gas.smoothing_length[p];
   // Pairs (i, j seen from i) per chunk of j, merged in chunk order: the same for any thread count.
   const std::size_t per_chunk = 4096, chunks = (n_all + per_chunk - 1) / per_chunk;
-  std::vector<std::vector<std::uint32_t>>&chunk_i = scratch.chunk_i, &chunk_entry = scratch.chunk_entry;
+  auto& chunk_i = scratch.chunk_i;
+  auto& chunk_entry = scratch.chunk_entry;
   if (chunk_i.size() < chunks) {
     chunk_i.resize(chunks);
     chunk_entry.resize(chunks);

@@ -123,7 +123,8 @@ struct GroupCandidates {
   }
 };
 
-// A neighbour finder: the uniform cell grid below now, the octree later. find() appends every
+// A neighbour finder: the uniform cell grid (sph/cell_grid.hpp) or the tree
+// (sph/neighbour_tree.hpp). find() appends every
 // image of every particle (the center's own zero-shift self included) with r < radius.
 template <class F>
 concept NeighbourFinder = requires(const F& f, const Vec3& x, double radius, Candidates& out) {
