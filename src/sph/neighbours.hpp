@@ -57,6 +57,21 @@ struct ImageShifts {
   explicit ImageShifts(const Box& box);
 };
 
+// What every finder derives from the positions first: the region it spans (the periodic box,
+// or the bounding box of the gas) and the radii of NeighbourFinder.
+struct SearchLimits {
+  double origin[3] = {0, 0, 0}, extent[3] = {0, 0, 0};
+  // Periodic: just below the smallest periodic length (images s in {-1, 0, 1}); open: none.
+  double max_radius = 0;
+  // Open box: twice the diagonal of the bounding box (every particle is then within h/2 of
+  // any center), the cap of an isolated particle's h; periodic: max_radius.
+  double useful_radius = 0;
+};
+// Throws gcturb::Error naming the particle when a periodic position lies outside
+// [0, BoxSize) or a position is not finite, or when there are more particles than a list
+// entry can index.
+SearchLimits search_limits(const std::vector<Vec3>& positions, const Box& box);
+
 // What a search returns: for every particle image within the radius, its packed entry and
 // the separation d = center - (x_j + s L) (Gadget-2's dx = x_i - x_j) with r^2 = |d|^2.
 // Every SPH pass computes separations in exactly this form, so a pair is within h the same
@@ -79,12 +94,19 @@ struct Candidates {
 
 // What a group search returns: every particle image within the radius of a box, with the
 // image position x_j + s L, from which each member of the group computes its separations
-// x_i - (x_j + s L) exactly as find() does.
+// x_i - (x_j + s L) exactly as find() does. A finder may also describe the entries as runs
+// with the bounding box of their image positions, so that a member skips the runs beyond
+// its own radius (none: one run of all entries, no box).
 struct GroupCandidates {
+  struct Run {
+    std::uint32_t begin, end;  // entries [begin, end)
+    double lo[3], hi[3];
+  };
   std::vector<std::uint32_t> packed;
   std::vector<double> x, y, z;
+  std::vector<Run> runs;
   std::size_t n = 0;
-  void clear() { n = 0; }
+  void clear() { n = 0; runs.clear(); }
   void reserve_more(std::size_t extra) {
     const std::size_t need = n + extra;
     if (packed.size() < need) {
@@ -101,7 +123,8 @@ struct GroupCandidates {
   }
 };
 
-// A neighbour finder: the uniform cell grid below now, the octree later. find() appends every
+// A neighbour finder: the uniform cell grid (sph/cell_grid.hpp) or the tree
+// (sph/neighbour_tree.hpp). find() appends every
 // image of every particle (the center's own zero-shift self included) with r < radius.
 template <class F>
 concept NeighbourFinder = requires(const F& f, const Vec3& x, double radius, Candidates& out) {
@@ -166,6 +189,10 @@ struct NeighbourLists {
   // to `entries`, and the force pass's per-particle records.
   std::vector<EntryVector> thread_entries;
   std::vector<detail::ForceSource, UninitialisedAllocator<detail::ForceSource>> force_records;
+  struct PartnerScratch {  // of find_force_partners
+    std::vector<double> h2;
+    std::vector<std::vector<std::uint32_t>> chunk_i, chunk_entry;  // per chunk of j
+  } partner_scratch;
 
   void reset(std::size_t n_total) {
     entries.clear();  // keeps its capacity
