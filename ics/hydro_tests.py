@@ -2,9 +2,9 @@
 """Initial conditions, exact solutions and measures of the SPH validation problems of
 issue 4 (acceptance 2-4), in code units with G = 1 where gravity matters:
 
-  sedov   Sedov-Taylor blast: rho = 1 on a cubic lattice in a periodic unit box, cold
-          (u = --u-background), energy E in the particles around the centre by kernel
-          weighting. R(t) = xi (E t^2 / rho)^(1/5), xi from the self-similar solution
+  sedov   Sedov-Taylor blast: rho = 1 on a cubic lattice (or a glass, --glass: ics/glass.py)
+          in a periodic unit box, cold (u = --u-background), energy E in the particles
+          around the centre by kernel weighting. R(t) = xi (E t^2 / rho)^(1/5), xi from the self-similar solution
           (sedov_xi: 1.1517 for gamma = 5/3).
   evrard  Evrard (1988) collapse: M = R = 1, rho = 1 / (2 pi r) for r < 1, u = 0.05, at rest
           (a lattice sphere stretched radially, r -> r^(3/2), so that M(<r) = r^2).
@@ -122,12 +122,19 @@ def sedov_radius(t, energy=1.0, rho=1.0, gamma=GAMMA):
 
 
 def sedov_ics(n_side, energy=1.0, rho=1.0, u_background=1e-6, des_num_ngb=DES_NUM_NGB, seed=None,
-              jitter_fraction=0.0):
-    """A periodic unit box of n_side^3 equal-mass particles (a cubic lattice) at rest; the blast
+              jitter_fraction=0.0, glass=False):
+    """A periodic unit box of n_side^3 equal-mass particles at rest, on a cubic lattice or
+    (glass=True) a glass (ics/glass.py: copies of its 32^3 tile, made with `seed`); the blast
     energy goes to the particles within the kernel support h_b around the centre (0.5, 0.5, 0.5),
     in proportion to W(r, h_b) (Gadget-2's cubic spline), h_b the radius that holds des_num_ngb
     particles at the lattice density. Returns dict(pos, vel, mass, u, box, h_blast)."""
-    pos = jitter(cubic_lattice(n_side), jitter_fraction / n_side, seed) % 1.0
+    if glass:
+        from ics import glass as glasses
+
+        pos = glasses.glass(n_side, seed=1 if seed is None else seed)
+    else:
+        pos = cubic_lattice(n_side)
+    pos = jitter(pos, jitter_fraction / n_side, seed) % 1.0
     n = len(pos)
     mass = np.full(n, rho / n)
     h_b = (3.0 * des_num_ngb / (4.0 * math.pi * n)) ** (1.0 / 3.0)
@@ -155,22 +162,36 @@ def radial_bins(pos, values, weights, centre, box, width, r_max):
     return centres[full], vsum[full] / wsum[full]
 
 
-def shock_radius(pos, density, mass, centre=(0.5, 0.5, 0.5), box=1.0, width=None, r_max=0.5):
-    """The shock radius of a blast snapshot: where the mass-weighted mean SPH density in
-    spherical shells peaks, refined by the parabola through the peak shell and its two
-    neighbours. `width` defaults to half the mean interparticle spacing. Returns
-    (radius, peak shell density)."""
-    if width is None:
-        width = 0.5 * box / len(pos) ** (1.0 / 3.0)
-    r, rho = radial_bins(pos, density, mass, np.asarray(centre), box, width, r_max)
+def profile_shock(r, rho, rho0=1.0):
+    """The two shock-radius estimators of a spherically averaged density profile rho(r)
+    (r increasing): the density peak, refined by the parabola through the peak and its two
+    neighbours, and the outer half-jump radius, where rho falls to (peak + rho0)/2 outside
+    the peak (linear between the two samples around it; the Sod test's definition of its
+    shock position, tests/physics/sod_setup.py). Returns dict(peak_radius, peak, half_radius)."""
     k = int(np.argmax(rho))
     radius = r[k]
     if 0 < k < len(r) - 1:
         y0, y1, y2 = rho[k - 1], rho[k], rho[k + 1]
         curvature = y0 - 2 * y1 + y2
-        if curvature < 0:
+        if curvature < 0:  # the vertex, for samples a uniform `width` apart
+            width = 0.5 * (r[k + 1] - r[k - 1])
             radius = r[k] + 0.5 * width * (y0 - y2) / curvature
-    return radius, rho[k]
+    level = 0.5 * (rho[k] + rho0)
+    below = np.nonzero(rho[k:] < level)[0]
+    half = np.nan
+    if len(below):
+        j = k + below[0]
+        half = float(np.interp(level, [rho[j], rho[j - 1]], [r[j], r[j - 1]]))
+    return dict(peak_radius=float(radius), peak=float(rho[k]), half_radius=half)
+
+
+def shock_radius(pos, density, mass, centre=(0.5, 0.5, 0.5), box=1.0, width=None, r_max=0.5, rho0=1.0):
+    """profile_shock of a blast snapshot's mass-weighted mean SPH density in spherical shells
+    of `width` (default half the mean interparticle spacing) around the centre."""
+    if width is None:
+        width = 0.5 * box / len(pos) ** (1.0 / 3.0)
+    r, rho = radial_bins(pos, density, mass, np.asarray(centre), box, width, r_max)
+    return profile_shock(r, rho, rho0)
 
 
 def sedov_density(r, t, energy=1.0, rho=1.0, gamma=GAMMA):
@@ -191,20 +212,20 @@ def smoothed_density(s, r, rho, h):
     return 2.0 * math.pi / s * np.trapz(r * rho * (Q(r + s) - Q(np.abs(r - s))), r)
 
 
-def smoothed_sedov_peak(t, h, energy=1.0, rho=1.0, gamma=GAMMA):
-    """Where the exact density, smoothed with the kernel of support h as an SPH density
-    estimate smooths it, peaks. Most of the swept-up mass sits in a shell a few percent of R
-    thick behind the shock, so the smoothed profile peaks inside R, by a part of h: the bias
-    that a density-peak shock radius has for a kernel estimate at resolution h/R, whatever the
-    solver. Returns (radius, peak density)."""
+def smoothed_sedov_shock(t, h, energy=1.0, rho=1.0, gamma=GAMMA, samples=141):
+    """profile_shock of the exact density smoothed with the kernel of support h, as an SPH
+    density estimate smooths it: what each estimator returns for a perfect solver at
+    resolution h/R. Most of the swept-up mass sits in a shell a few percent of R thick behind
+    the shock, so the smoothed profile peaks inside R by a part of h (-3.7% of R at R/h = 6,
+    -1.8% at R/h = 24) and its outer half-jump lies outside R (+2.5%, +0.3%), both biases
+    falling with h/R."""
     R = sedov_radius(t, energy, rho, gamma)
-    best = (0.0, 0.0)
-    for s in np.linspace(max(R - 1.2 * h, 0.5 * h), R + 0.2 * h, 141):
-        r = np.linspace(max(s - h, 0.0), s + h, 4001)
-        value = smoothed_density(s, r, sedov_density(r, t, energy, rho, gamma), h)
-        if value > best[1]:
-            best = (float(s), float(value))
-    return best
+    s = np.linspace(max(R - 1.5 * h, 0.5 * h), R + 1.2 * h, samples)
+    profile = np.empty_like(s)
+    for k, sk in enumerate(s):
+        r = np.linspace(max(sk - h, 0.0), sk + h, 4001)
+        profile[k] = smoothed_density(sk, r, sedov_density(r, t, energy, rho, gamma), h)
+    return profile_shock(s, profile, rho)
 
 
 # --- Evrard ---------------------------------------------------------------------------------
@@ -265,7 +286,8 @@ def main(argv=None):
     s.add_argument("--energy", type=float, default=1.0, help="blast energy E (default 1)")
     s.add_argument("--u-background", type=float, default=1e-6, help="u of the cold gas (default 1e-6)")
     s.add_argument("--jitter", type=float, default=0.0, help="random offsets up to this x spacing (default 0)")
-    s.add_argument("--seed", type=int, default=1, help="seed of the jitter (default 1)")
+    s.add_argument("--seed", type=int, default=1, help="seed of the jitter and the glass (default 1)")
+    s.add_argument("--glass", action="store_true", help="a glass (ics/glass.py) instead of the lattice")
     e = sub.add_parser("evrard", help="Evrard (1988) collapse, M = R = G = 1")
     e.add_argument("-n", type=int, default=10000, help="about this many particles (default 10000)")
     e.add_argument("--u", type=float, default=0.05, help="specific thermal energy (default 0.05)")
@@ -281,7 +303,8 @@ def main(argv=None):
         q.add_argument("-o", "--output", required=True, help="IC file to write (HDF5: the name without .hdf5)")
     a = ap.parse_args(argv)
     if a.problem == "sedov":
-        ics = sedov_ics(a.n, a.energy, u_background=a.u_background, seed=a.seed, jitter_fraction=a.jitter)
+        ics = sedov_ics(a.n, a.energy, u_background=a.u_background, seed=a.seed, jitter_fraction=a.jitter,
+                        glass=a.glass)
         name = write_gas(a.output, ics, box=1.0, fmt=a.format)
         print(f"{name}: {len(ics['mass'])} particles, blast kernel h = {ics['h_blast']:.5g}, "
               f"xi(5/3) = {sedov_xi():.5f}")

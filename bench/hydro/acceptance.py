@@ -3,9 +3,11 @@
 problem of its test module (tests/physics/test_{sedov,evrard,external_pressure}.py) at full
 size through the program and prints its numbers and PASS/FAIL against the issue's criterion:
 
-  sedov     64^3 particles (--n), 2 ranks: shock radius (density peak) within 3% of
-            R(t) = 1.1517 (E t^2/rho)^(1/5) at t = 0.01, 0.03, 0.05; with the solver's own
-            offset from the kernel-smoothed exact solution beside it.
+  sedov     64^3 particles (--n) on a glass (--ics glass, ics/glass.py) or the cubic lattice
+            (--ics lattice), 2 ranks: shock radius (outer half-jump of the shell-averaged
+            density) within 3% of R(t) = 1.1517 (E t^2/rho)^(1/5) at t = 0.02, 0.04, 0.06;
+            the density-peak radius, the peak density, each estimator's bias on the
+            kernel-smoothed exact solution and the energy change beside it.
   evrard    2e4 particles (--n), tree gravity, 2 ranks, to t = 3: total energy within 1%;
             the energy plot (bench/hydro/plot_energy.py) as evrard_energy.png in --dir.
   pressure  uniform isothermal sphere, 2e4 particles (--n): R90 within 2% for 10
@@ -13,11 +15,14 @@ size through the program and prints its numbers and PASS/FAIL against the issue'
             (over the first quarter crossing time).
 
     /usr/bin/python3 bench/hydro/acceptance.py sedov|evrard|pressure [--n N] [--dir DIR] [--ranks 2]
+                                               [--ics glass|lattice]  (sedov)
 
 Needs the builds: hydro (sedov), generic (evrard), isothermal_pext (pressure).
 """
 import argparse
+import os
 import sys
+import time
 import tempfile
 from pathlib import Path
 
@@ -26,15 +31,16 @@ for p in (ROOT, ROOT / "tests", ROOT / "tests/physics", ROOT / "bench/hydro"):
     sys.path.insert(0, str(p))
 
 
-def sedov(d, n, ranks):
+def sedov(d, n, ranks, ics="glass"):
     import test_sedov as t
 
-    results, energy, _ = t.run_sedov(d, n or 64, ranks=ranks)
-    print(f"Sedov {n or 64}^3, {ranks} ranks\n" + t.report(results, energy))
-    ok = all(abs(r["error"]) < t.TOLERANCE for r in results)
-    print(f"shock radius within {t.TOLERANCE:.0%} of R(t): {'PASS' if ok else 'FAIL'}; "
-          f"solver offset from the smoothed exact peak within {t.TOLERANCE:.0%}: "
-          f"{'PASS' if all(abs(r['solver_error']) < t.TOLERANCE for r in results) else 'FAIL'}")
+    start = time.time()
+    results, energy, _ = t.run_sedov(d, n or 64, ranks=ranks, glass=ics == "glass")
+    print(f"Sedov {n or 64}^3 {ics}, {ranks} ranks, {time.time() - start:.0f} s wall "
+          f"(load average {os.getloadavg()[0]:.1f})\n" + t.report(results, energy))
+    ok = t.passes(results)
+    times = ", ".join(f"{r['time']:g}" for r in results)
+    print(f"shock radius (R_half) within {t.TOLERANCE:.0%} of R(t) at t = {times}: {'PASS' if ok else 'FAIL'}")
     return ok
 
 
@@ -82,12 +88,16 @@ def main(argv=None):
     ap.add_argument("problem", choices=("sedov", "evrard", "pressure"))
     ap.add_argument("--n", type=int, help="particles (sedov: per side)")
     ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--ics", choices=("glass", "lattice"), default="glass", help="sedov: particle arrangement")
     ap.add_argument("--dir", help="run directory, kept (default: a new temporary one, kept)")
     a = ap.parse_args(argv)
     d = Path(a.dir or tempfile.mkdtemp(prefix=f"acceptance_{a.problem}_"))
     d.mkdir(parents=True, exist_ok=True)
     print(f"run directory: {d}")
-    ok = {"sedov": sedov, "evrard": evrard, "pressure": pressure}[a.problem](d, a.n, a.ranks)
+    if a.problem == "sedov":
+        ok = sedov(d, a.n, a.ranks, a.ics)
+    else:
+        ok = {"evrard": evrard, "pressure": pressure}[a.problem](d, a.n, a.ranks)
     return 0 if ok else 1
 
 

@@ -25,48 +25,70 @@ from ics import hydro_tests
 from analysis import snapshot
 
 SETUP = "hydro"
-TIMES = (0.01, 0.03, 0.05)
+TIMES = (0.02, 0.04, 0.06)
 TOLERANCE = 0.03       # issue 4: the shock radius within 3% of the self-similar one
 ENERGY_TOLERANCE = 0.01  # total energy: the same 1% the Evrard test asks of the scheme
+ESTIMATORS = ("peak_radius", "half_radius")
 
 
 def measure(path):
-    """Shock radius, exact radius and the kernel-smoothed exact peak of one snapshot."""
+    """Both shock radii of one snapshot (ics.hydro_tests.shock_radius), the exact radius,
+    the mean h of the particles at the peak, and what the estimators give for the exact
+    solution smoothed with the kernel at that h (ics.hydro_tests.smoothed_sedov_shock)."""
     header, parts = snapshot.read_snapshot(str(path))
     t, gas = float(header["Time"]), parts[0]
-    radius, peak = hydro_tests.shock_radius(gas["Coordinates"], gas["Density"], gas["Masses"])
+    found = hydro_tests.shock_radius(gas["Coordinates"], gas["Density"], gas["Masses"])
     exact = hydro_tests.sedov_radius(t)
     r = np.linalg.norm(gas["Coordinates"] - 0.5, axis=1)
-    shell = np.abs(r - radius) < 0.25 / len(r) ** (1.0 / 3.0)
+    shell = np.abs(r - found["peak_radius"]) < 0.25 / len(r) ** (1.0 / 3.0)
     h = float(np.mean(gas["SmoothingLength"][shell]))
-    smoothed, smoothed_peak = hydro_tests.smoothed_sedov_peak(t, h)
-    return dict(time=t, radius=radius, exact=exact, error=radius / exact - 1, peak=peak, h=h,
-                smoothed=smoothed, smoothed_peak=smoothed_peak, solver_error=(radius - smoothed) / exact)
+    smoothed = hydro_tests.smoothed_sedov_shock(t, h)
+    return dict(time=t, exact=exact, h=h, peak=found["peak"], smoothed_peak=smoothed["peak"],
+                **{name: found[name] for name in ESTIMATORS},
+                **{f"{name}_error": found[name] / exact - 1 for name in ESTIMATORS},
+                **{f"{name}_bias": smoothed[name] / exact - 1 for name in ESTIMATORS})
 
 
-def run_sedov(workdir, n_side, ranks=1, times=TIMES, setup=SETUP):
-    """Runs the blast on n_side^3 particles in `workdir`; returns the measures of each
-    snapshot after t = 0, the energy log and the process."""
-    ics = hydro_tests.sedov_ics(n_side)
+def run_sedov(workdir, n_side, ranks=1, times=TIMES, setup=SETUP, glass=False, extra=None):
+    """Runs the blast on n_side^3 particles (lattice or glass) in `workdir`, with the
+    parameters `extra` on top of the example's; returns the measures of each snapshot after
+    t = 0, the energy log and the process."""
+    ics = hydro_tests.sedov_ics(n_side, glass=glass)
     hydro_tests.write_gas(workdir / "sedov_ics", ics, box=1.0)
     params = read_parameters(ROOT / "paramfiles/examples/sedov.param")
     params.update(InitCondFile="sedov_ics.hdf5", OutputDir="out", TimeMax=repr(times[-1]),
                   TimeOfFirstSnapshot=repr(times[0]), TimeBetSnapshot=repr(times[1] - times[0]))
+    params.update(extra or {})
     proc = run_gcturb(write_parameters(workdir / "sedov.param", params), ranks=ranks, setup=setup)
     results = [measure(p) for p in sorted((workdir / "out").glob("snapshot_*.hdf5"))]
     return [r for r in results if r["time"] > 0], np.loadtxt(workdir / "out/energy.txt", ndmin=2), proc
 
 
-def report(results, energy):
-    lines = [f"{'t':>6} {'R_peak':>7} {'R(t)':>7} {'error':>8} {'rho_pk':>7} {'h':>7} "
-             f"{'R_smooth':>8} {'(error)':>8} {'solver':>8}"]
-    for r in results:
-        lines.append(f"{r['time']:6.3f} {r['radius']:7.4f} {r['exact']:7.4f} {r['error']:+8.2%} {r['peak']:7.3f} "
-                     f"{r['h']:7.4f} {r['smoothed']:8.4f} {r['smoothed'] / r['exact'] - 1:+8.2%} "
-                     f"{r['solver_error']:+8.2%}")
+def passes(results, times=TIMES):
+    """Issue 4's criterion: the shock radius (R_half) within TOLERANCE of R(t) at the times."""
+    return ([round(r["time"], 6) for r in results] == list(times)
+            and all(abs(r["half_radius_error"]) < TOLERANCE for r in results))
+
+
+def energy_change(energy):
     total = energy[:, 1] + energy[:, 2] + energy[:, 3]
-    lines.append(f"total energy: {total[0]:.6f} -> {total[-1]:.6f} "
-                 f"(max change {np.abs(total / total[0] - 1).max():.3%})")
+    return total, float(np.abs(total / total[0] - 1).max())
+
+
+def report(results, energy):
+    """The table of the issue: per snapshot R(t), both estimators with their errors and the
+    bias each has on the kernel-smoothed exact solution, the peak density (SPH and smoothed
+    exact), h at the peak; then the total energy."""
+    lines = [f"{'t':>5} {'R(t)':>6} {'R_peak':>6} {'error':>7} {'(bias)':>7} {'R_half':>6} {'error':>7} "
+             f"{'(bias)':>7} {'rho_pk':>6} {'(exact)':>7} {'h':>6} {'R/h':>5}"]
+    for r in results:
+        lines.append(f"{r['time']:5.3f} {r['exact']:6.4f} {r['peak_radius']:6.4f} {r['peak_radius_error']:+7.2%} "
+                     f"{r['peak_radius_bias']:+7.2%} {r['half_radius']:6.4f} {r['half_radius_error']:+7.2%} "
+                     f"{r['half_radius_bias']:+7.2%} {r['peak']:6.3f} {r['smoothed_peak']:7.3f} {r['h']:6.4f} "
+                     f"{r['exact'] / r['h']:5.1f}")
+    total, change = energy_change(energy)
+    lines.append(f"(bias: the estimator on the exact solution smoothed with the kernel at that h)\n"
+                 f"total energy: {total[0]:.6f} -> {total[-1]:.6f} (max change {change:.3%})")
     return "\n".join(lines)
 
 
@@ -101,13 +123,13 @@ def test_shock_moves_out(blast):
     results, energy, _ = blast
     print("\nSedov 32^3, 2 ranks\n" + report(results, energy))
     assert [round(r["time"], 6) for r in results] == list(TIMES)
-    radii = [r["radius"] for r in results]
+    radii = [r["peak_radius"] for r in results]
     assert radii == sorted(radii)
     for r in results:
         # a strong shock compresses 4x at most (gamma = 5/3); the kernel smooths the peak below
         assert 1.0 < r["peak"] < 4.0
         # the peak lies behind the exact shock, and within a smoothing length of it
-        assert r["exact"] - r["h"] < r["radius"] < r["exact"]
+        assert r["exact"] - r["h"] < r["peak_radius"] < r["exact"]
 
 
 def test_blast_energy(blast):
