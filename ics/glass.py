@@ -16,8 +16,11 @@ iterations), the pairing instability Wendland kernels do not have (Dehnen & Aly 
 tile's quality is measured with the cubic spline, the kernel of the runs. Tiles are periodic, so `replicate` stacks k^3 of them into a k n_side lattice
 of tiles for larger runs.
 
-The tile is cached (it takes about a minute for 32^3): build/ics-cache/glass_<n>_seed<s>.npy,
-regenerated bit for bit from (n, seed, iterations) when missing.
+Tiles are cached in build/ics-cache/glass_<n>_seed<s>_it<iterations>.npy, regenerated bit
+for bit from (n, seed, iterations) when missing. The 32^3 tile of seed 1 takes 2 minutes of
+CPU (111 s; 4.5 min wall on the shared machine), more than make test may spend, so it is
+also committed, in single precision (393 KB): ics/glass_32_seed1.npy, what tile(32) returns.
+`python3 ics/glass.py -n 32 --check` regenerates it and compares.
 
     /usr/bin/python3 ics/glass.py -n 32 --seed 1          # makes (or reads) the tile, prints its quality
 """
@@ -32,6 +35,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 CACHE = ROOT / "build/ics-cache"
+COMMITTED = {(32, 1, 400): Path(__file__).resolve().parent / "glass_32_seed1.npy"}
 DES_NUM_NGB = 64
 ITERATIONS = 400
 # tau c^2 = TAU h^2: the overdamped step is stable while tau omega^2 < 2 for the shortest
@@ -111,7 +115,11 @@ def make_tile(n_side, seed=1, iterations=ITERATIONS, log=None):
 
 
 def tile(n_side, seed=1, iterations=ITERATIONS, cache=CACHE, log=None):
-    """The relaxed n_side^3 glass tile of the periodic unit box, from the cache or made."""
+    """The relaxed n_side^3 glass tile of the periodic unit box: the committed one, or from
+    the cache, or made."""
+    committed = COMMITTED.get((n_side, seed, iterations))
+    if committed is not None and committed.exists():
+        return np.load(committed).astype(np.float64)
     path = Path(cache) / f"glass_{n_side}_seed{seed}_it{iterations}.npy"
     if path.exists():
         return np.load(path)
@@ -151,7 +159,15 @@ def main(argv=None):
     ap.add_argument("-n", type=int, default=32, help="particles per side of the tile (default 32)")
     ap.add_argument("--seed", type=int, default=1, help="seed of the random start (default 1)")
     ap.add_argument("--iterations", type=int, default=ITERATIONS)
+    ap.add_argument("--check", action="store_true", help="regenerate the committed tile and compare")
     a = ap.parse_args(argv)
+    if a.check:
+        committed = COMMITTED[(a.n, a.seed, a.iterations)]
+        made = make_tile(a.n, a.seed, a.iterations, log=print)
+        d = np.load(committed) - made
+        d -= np.round(d)
+        print(f"{committed}: largest difference from the regenerated tile {np.abs(d).max():.3g} (box units)")
+        return
     pos = tile(a.n, a.seed, a.iterations, log=print)
     rms, closest = quality(pos)
     print(f"glass {a.n}^3 (seed {a.seed}): density rms {rms:.4%}, closest pair {closest:.3f} spacings")
