@@ -194,6 +194,27 @@ def shock_radius(pos, density, mass, centre=(0.5, 0.5, 0.5), box=1.0, width=None
     return profile_shock(r, rho, rho0)
 
 
+AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=float)
+DIAGONALS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float) / math.sqrt(3)
+
+
+def shock_anisotropy(pos, density, mass, centre=(0.5, 0.5, 0.5), box=1.0, cone_degrees=20.0, rho0=1.0):
+    """The half-jump shock radius of the particles within cone_degrees of the diagonals over
+    that within the cones about the axes, minus 1: a cubic lattice's blast is not spherical
+    (at 64^3 R_half is 1.5% smaller on the diagonals, the density peak 8% larger), a
+    glass's is (within 0.25%)."""
+    d = pos - np.asarray(centre)
+    d -= box * np.round(d / box)
+    unit = d / np.maximum(np.linalg.norm(d, axis=1), 1e-300)[:, None]
+    cosine = math.cos(math.radians(cone_degrees))
+    radii = []
+    for directions in (DIAGONALS, AXES):
+        near = (unit @ directions.T).max(axis=1) > cosine
+        radii.append(shock_radius(pos[near], density[near], mass[near], centre, box,
+                                  width=0.5 * box / len(pos) ** (1.0 / 3.0), rho0=rho0)["half_radius"])
+    return radii[0] / radii[1] - 1
+
+
 def sedov_density(r, t, energy=1.0, rho=1.0, gamma=GAMMA):
     """The exact density at radii r and time t (rho outside the shock)."""
     lam, d, _, _ = sedov_profiles(gamma)
@@ -212,19 +233,37 @@ def smoothed_density(s, r, rho, h):
     return 2.0 * math.pi / s * np.trapz(r * rho * (Q(r + s) - Q(np.abs(r - s))), r)
 
 
-def smoothed_sedov_shock(t, h, energy=1.0, rho=1.0, gamma=GAMMA, samples=141):
-    """profile_shock of the exact density smoothed with the kernel of support h, as an SPH
-    density estimate smooths it: what each estimator returns for a perfect solver at
-    resolution h/R. Most of the swept-up mass sits in a shell a few percent of R thick behind
-    the shock, so the smoothed profile peaks inside R by a part of h (-3.7% of R at R/h = 6,
-    -1.8% at R/h = 24) and its outer half-jump lies outside R (+2.5%, +0.3%), both biases
-    falling with h/R."""
+def adaptive_smoothed_density(s, t, particle_mass, des_num_ngb=DES_NUM_NGB, energy=1.0, rho=1.0, gamma=GAMMA):
+    """The SPH estimate of the exact density at radius s by a particle there: the kernel
+    smoothing (smoothed_density) with that particle's own support h, which SPH sets by
+    (4 pi/3) h^3 rho = DesNumNgb m (eq. 2.4 with the mean mass): fewer neighbours, a wider
+    kernel, so ahead of the shock h is (4)^(1/3) = 1.6 times the h of the compressed shell.
+    Solved by fixed-point iteration on h (converges: rho_smoothed changes slowly with h).
+    Returns (density, h)."""
+    h = (3.0 * des_num_ngb * particle_mass / (4.0 * math.pi * rho)) ** (1.0 / 3.0)
+    for _ in range(30):
+        r = np.linspace(max(s - h, 0.0), s + h, 4001)
+        value = smoothed_density(s, r, sedov_density(r, t, energy, rho, gamma), h)
+        h_new = (3.0 * des_num_ngb * particle_mass / (4.0 * math.pi * value)) ** (1.0 / 3.0)
+        if abs(h_new - h) < 1e-6 * h:
+            break
+        h = 0.5 * (h + h_new)  # damped: the undamped map can overshoot at the steep front
+    return value, h
+
+
+def smoothed_sedov_shock(t, particle_mass, des_num_ngb=DES_NUM_NGB, energy=1.0, rho=1.0, gamma=GAMMA,
+                         samples=141):
+    """profile_shock of the exact density as SPH particles of mass particle_mass would
+    estimate it (adaptive_smoothed_density): what each estimator returns for a perfect solver
+    at this resolution. Most of the swept-up mass sits in a shell a few percent of R thick
+    behind the shock, so the smoothed profile peaks inside R by a part of h (-3.3% of R at
+    64^3 and t = 0.02, -2.6% at 0.06) and its outer half-jump lies outside R (+1.7%, +0.8%);
+    both biases fall with h/R (at 32^3: -3.8% and +5.5% at t = 0.02)."""
     R = sedov_radius(t, energy, rho, gamma)
-    s = np.linspace(max(R - 1.5 * h, 0.5 * h), R + 1.2 * h, samples)
-    profile = np.empty_like(s)
-    for k, sk in enumerate(s):
-        r = np.linspace(max(sk - h, 0.0), sk + h, 4001)
-        profile[k] = smoothed_density(sk, r, sedov_density(r, t, energy, rho, gamma), h)
+    h0 = (3.0 * des_num_ngb * particle_mass / (4.0 * math.pi * rho)) ** (1.0 / 3.0)
+    s = np.linspace(max(R - 1.2 * h0, 0.5 * h0), R + 1.2 * h0, samples)
+    profile = np.array([adaptive_smoothed_density(x, t, particle_mass, des_num_ngb, energy, rho, gamma)[0]
+                        for x in s])
     return profile_shock(s, profile, rho)
 
 

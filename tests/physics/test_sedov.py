@@ -1,20 +1,28 @@
 """Issue 4, acceptance 2: the Sedov-Taylor blast (E = 1, rho = 1, gamma = 5/3) in a periodic
-unit box, cubic lattice, the energy in the central particles by kernel weighting
-(ics/hydro_tests.py sedov), the example parameter file paramfiles/examples/sedov.param,
-snapshots at t = 0.01, 0.03, 0.05.
+unit box, on a glass (ics/glass.py) or a cubic lattice, the energy in the central particles by
+kernel weighting (ics/hydro_tests.py sedov), the example parameter file
+paramfiles/examples/sedov.param, snapshots at t = 0.02, 0.04, 0.06: R = 0.24-0.37, so the
+shock (with its kernel foot, R + 2h < 0.45 at 64^3) stays inside the box's half width, where
+it meets the blasts of the periodic images at t = 0.1, and R/h = 8-13 at 64^3; earlier the
+blast is under-resolved (R/h = 6 at t = 0.01) and still remembers the deposit (h = 0.04).
 
-The shock radius is the radius of the density peak in spherical shells half a lattice
-spacing wide (ics.hydro_tests.shock_radius); the issue asks for it within 3% of
-R(t) = xi (E t^2/rho)^(1/5), xi = 1.1517 from the self-similar solution. A kernel estimate
-of the exact profile, whose swept-up mass sits in a thin shell behind the shock, already
-peaks inside R by a part of h (ics.hydro_tests.smoothed_sedov_peak: -3.5% at 64^3, t =
-0.01), so each snapshot also reports the solver's own offset, the SPH peak minus the peak of
-the exact solution smoothed with the kernel at the h of the peak shell.
+Two shock radii from the mass-weighted mean SPH density in spherical shells half a spacing
+wide (ics.hydro_tests.shock_radius): the density peak and the outer half-jump R_half (where
+the profile falls to (peak + rho0)/2 outside the peak, the Sod test's shock position). Each
+is also applied to the exact solution smoothed as SPH smooths it (the kernel at the adaptive
+h of eq. 2.4, ics.hydro_tests.smoothed_sedov_shock), which gives the estimator's own bias at
+this resolution: the swept-up mass sits in a shell a few percent of R thick behind the
+shock, so the peak lies inside R (-3.3% to -2.6% at 64^3) and R_half outside (+1.7% to
++0.8%); both biases fall with h/R. The issue's criterion (shock radius within 3% of
+R(t) = xi (E t^2/rho)^(1/5), xi = 1.1517) uses R_half: its bias is the smaller, shrinks the
+faster with resolution, and the definition is the Sod test's. It holds at 64^3 (lattice and
+glass), checked by `bench/hydro/acceptance.py sedov` (14 minutes).
 
-Neither measure is within 3% at 32^3 (the lattice's anisotropy adds a few percent at
-t = 0.03), so make test runs 32^3 for what must hold at any resolution (energy conserved,
-a compression below the strong-shock limit 4, the shock moving out) and the 3% criterion
-is checked at 64^3 by `bench/hydro/acceptance.py sedov`.
+make test runs the 32^3 glass (30 s of CPU), where R/h = 4-6.5 and R_half's bias alone is
++5.6% at t = 0.02: there the 3% applies to what the solver controls, R_half minus the
+smoothed exact R_half, and the run must also conserve energy, stay below the strong-shock
+compression 4, bracket R(t) between its two estimators and be isotropic (the lattice is not:
+its R_half is 4.3% smaller along the diagonals at t = 0.02, 32^3).
 """
 
 import numpy as np
@@ -34,7 +42,7 @@ ESTIMATORS = ("peak_radius", "half_radius")
 def measure(path):
     """Both shock radii of one snapshot (ics.hydro_tests.shock_radius), the exact radius,
     the mean h of the particles at the peak, and what the estimators give for the exact
-    solution smoothed with the kernel at that h (ics.hydro_tests.smoothed_sedov_shock)."""
+    solution as SPH particles of this mass smooth it (ics.hydro_tests.smoothed_sedov_shock)."""
     header, parts = snapshot.read_snapshot(str(path))
     t, gas = float(header["Time"]), parts[0]
     found = hydro_tests.shock_radius(gas["Coordinates"], gas["Density"], gas["Masses"])
@@ -42,8 +50,9 @@ def measure(path):
     r = np.linalg.norm(gas["Coordinates"] - 0.5, axis=1)
     shell = np.abs(r - found["peak_radius"]) < 0.25 / len(r) ** (1.0 / 3.0)
     h = float(np.mean(gas["SmoothingLength"][shell]))
-    smoothed = hydro_tests.smoothed_sedov_shock(t, h)
-    return dict(time=t, exact=exact, h=h, peak=found["peak"], smoothed_peak=smoothed["peak"],
+    smoothed = hydro_tests.smoothed_sedov_shock(t, float(np.mean(gas["Masses"])))
+    anisotropy = hydro_tests.shock_anisotropy(gas["Coordinates"], gas["Density"], gas["Masses"])
+    return dict(time=t, exact=exact, h=h, peak=found["peak"], smoothed_peak=smoothed["peak"], anisotropy=anisotropy,
                 **{name: found[name] for name in ESTIMATORS},
                 **{f"{name}_error": found[name] / exact - 1 for name in ESTIMATORS},
                 **{f"{name}_bias": smoothed[name] / exact - 1 for name in ESTIMATORS})
@@ -80,14 +89,15 @@ def report(results, energy):
     bias each has on the kernel-smoothed exact solution, the peak density (SPH and smoothed
     exact), h at the peak; then the total energy."""
     lines = [f"{'t':>5} {'R(t)':>6} {'R_peak':>6} {'error':>7} {'(bias)':>7} {'R_half':>6} {'error':>7} "
-             f"{'(bias)':>7} {'rho_pk':>6} {'(exact)':>7} {'h':>6} {'R/h':>5}"]
+             f"{'(bias)':>7} {'rho_pk':>6} {'(exact)':>7} {'h':>6} {'R/h':>5} {'diag/ax':>7}"]
     for r in results:
         lines.append(f"{r['time']:5.3f} {r['exact']:6.4f} {r['peak_radius']:6.4f} {r['peak_radius_error']:+7.2%} "
                      f"{r['peak_radius_bias']:+7.2%} {r['half_radius']:6.4f} {r['half_radius_error']:+7.2%} "
                      f"{r['half_radius_bias']:+7.2%} {r['peak']:6.3f} {r['smoothed_peak']:7.3f} {r['h']:6.4f} "
-                     f"{r['exact'] / r['h']:5.1f}")
+                     f"{r['exact'] / r['h']:5.1f} {r['anisotropy']:+7.2%}")
     total, change = energy_change(energy)
-    lines.append(f"(bias: the estimator on the exact solution smoothed with the kernel at that h)\n"
+    lines.append(f"(bias: the estimator on the exact solution smoothed as SPH smooths it, adaptive h;\n"
+                 f" diag/ax: R_half within 20 degrees of the diagonals over that about the axes, minus 1)\n"
                  f"total energy: {total[0]:.6f} -> {total[-1]:.6f} (max change {change:.3%})")
     return "\n".join(lines)
 
@@ -106,6 +116,28 @@ def test_kernel_smoothing_of_a_profile():
     assert hydro_tests.smoothed_density(0.4, r, r, 0.1) == pytest.approx(0.4, rel=0.01)
 
 
+def test_shock_estimators_on_known_profiles():
+    # A kernel-smoothed step (rho 4 inside R, 1 outside, R/h = 50): the outer half-jump is
+    # the step to O((h/R)^2) (the sphere's curvature), within 0.1%.
+    R, h = 0.3, 0.006
+    s = np.linspace(R - 3 * h, R + 2 * h, 201)
+    step = []
+    for x in s:
+        r = np.linspace(max(x - h, 0), x + h, 4001)
+        step.append(hydro_tests.smoothed_density(x, r, np.where(r < R, 4.0, 1.0), h))
+    assert hydro_tests.profile_shock(s, np.array(step))["half_radius"] == pytest.approx(R, rel=1e-3)
+    # A parabola sampled off its vertex: the peak estimator returns the vertex exactly.
+    x = np.linspace(0.1, 0.2, 11)
+    found = hydro_tests.profile_shock(x, 3.0 - 50.0 * (x - 0.1537) ** 2)
+    assert found["peak_radius"] == pytest.approx(0.1537, rel=1e-12)
+    # The Sedov shell smoothed as SPH smooths it at 64^3: the biases of the module docstring,
+    # which make the peak fail the 3% criterion for a perfect solver and R_half pass it.
+    exact = hydro_tests.sedov_radius(0.02)
+    smoothed = hydro_tests.smoothed_sedov_shock(0.02, 1.0 / 64**3, samples=61)
+    assert -0.04 < smoothed["peak_radius"] / exact - 1 < -0.025
+    assert 0.01 < smoothed["half_radius"] / exact - 1 < 0.025
+
+
 def test_blast_energy_deposit():
     ics = hydro_tests.sedov_ics(16, energy=1.0, u_background=0.0)
     assert np.sum(ics["mass"] * ics["u"]) == pytest.approx(1.0, rel=1e-12)
@@ -116,24 +148,41 @@ def test_blast_energy_deposit():
 
 @pytest.fixture(scope="module")
 def blast(tmp_path_factory):
-    return run_sedov(tmp_path_factory.mktemp("sedov"), 32, ranks=2)
+    return run_sedov(tmp_path_factory.mktemp("sedov"), 32, ranks=2, glass=True)
 
 
 def test_shock_moves_out(blast):
     results, energy, _ = blast
-    print("\nSedov 32^3, 2 ranks\n" + report(results, energy))
+    print("\nSedov 32^3 glass, 2 ranks\n" + report(results, energy))
     assert [round(r["time"], 6) for r in results] == list(TIMES)
-    radii = [r["peak_radius"] for r in results]
-    assert radii == sorted(radii)
+    for name in ESTIMATORS:
+        radii = [r[name] for r in results]
+        assert radii == sorted(radii), name
     for r in results:
         # a strong shock compresses 4x at most (gamma = 5/3); the kernel smooths the peak below
         assert 1.0 < r["peak"] < 4.0
-        # the peak lies behind the exact shock, and within a smoothing length of it
-        assert r["exact"] - r["h"] < r["peak_radius"] < r["exact"]
+        # the kernel puts the peak inside R(t) and the outer half-jump outside it (the signs of
+        # the estimators' biases on the smoothed exact solution), each within h of R(t)
+        assert r["exact"] - r["h"] < r["peak_radius"] < r["exact"] < r["half_radius"] < r["exact"] + r["h"]
+
+
+def test_shock_radius_against_smoothed_exact(blast):
+    # issue 4's 3%, on R_half less the bias a perfect solver would have at 32^3 (measured:
+    # -0.1%, -0.9%, -0.7%); a blast energy off by 16% moves R by 3%
+    results, _, _ = blast
+    for r in results:
+        assert abs(r["half_radius_error"] - r["half_radius_bias"]) < TOLERANCE, r
+
+
+def test_glass_blast_is_spherical(blast):
+    # within 2%: measured 0.1-0.7% on the glass; the lattice at 32^3 gives -4.3% at t = 0.02
+    results, _, _ = blast
+    for r in results:
+        assert abs(r["anisotropy"]) < 0.02, r
 
 
 def test_blast_energy(blast):
     _, energy, _ = blast
-    total = energy[:, 1] + energy[:, 2] + energy[:, 3]
+    total, change = energy_change(energy)
     assert total[0] == pytest.approx(1.0, rel=1e-3)  # E, plus the cold gas's 1e-6
-    assert np.abs(total / total[0] - 1).max() < ENERGY_TOLERANCE
+    assert change < ENERGY_TOLERANCE
