@@ -4,17 +4,18 @@ density and no preferred direction (the cubic lattice has both the density and t
 anisotropy: a blast runs ahead along its diagonals).
 
 A tile of n_side^3 particles starts from uniform random positions (seeded) and relaxes as
-isothermal SPH gas (P = c^2 rho, the Wendland C2 kernel with the support of DesNumNgb
-neighbours of the cubic spline at the uniform density) in the overdamped limit: each iteration moves every particle by
-tau * a_i, a_i = -c^2 sum_j m (1/rho_i + 1/rho_j) grad_i W(r_ij, h) (the SPH pressure
-force with P_i/rho_i^2 = c^2/rho_i), which is velocity damping at its strongest. Its
+isothermal SPH gas (P = c^2 rho; the Wendland C2 kernel, with the support that holds
+DesNumNgb neighbours at the uniform density) in the overdamped limit: each iteration moves
+every particle by tau a_i, a_i = -c^2 sum_j m (1/rho_i + 1/rho_j) grad_i W(r_ij, h) (the SPH
+pressure force with P_i/rho_i^2 = c^2/rho_i), velocity damping at its strongest. Its
 equilibrium is uniform rho_i; the density noise of the random start decays like a
 diffusion with D = tau c^2 per iteration (a wavelength lambda in (lambda/2 pi)^2 / D
 iterations). The cubic spline would pair particles at 64 neighbours (found: a 16^3 tile
-relaxed with it had pairs 0.1 spacings apart and its density noise grew again after 150
+relaxed with it had pairs 0.1 spacings apart, and its density noise grew again after 150
 iterations), the pairing instability Wendland kernels do not have (Dehnen & Aly 2012); the
-tile's quality is measured with the cubic spline, the kernel of the runs. Tiles are periodic, so `replicate` stacks k^3 of them into a k n_side lattice
-of tiles for larger runs.
+tile's quality is measured with the cubic spline, the kernel of the runs: a random start
+has a density rms of 23%, the 32^3 tile after 400 iterations 0.25%, with no pair closer
+than 0.85 spacings. Tiles are periodic, so `replicate` stacks k^3 of them for larger runs.
 
 Tiles are cached in build/ics-cache/glass_<n>_seed<s>_it<iterations>.npy, regenerated bit
 for bit from (n, seed, iterations) when missing. The 32^3 tile of seed 1 takes 2 minutes of
@@ -22,7 +23,7 @@ CPU (111 s; 4.5 min wall on the shared machine), more than make test may spend, 
 also committed, in single precision (393 KB): ics/glass_32_seed1.npy, what tile(32) returns.
 `python3 ics/glass.py -n 32 --check` regenerates it and compares.
 
-    /usr/bin/python3 ics/glass.py -n 32 --seed 1          # makes (or reads) the tile, prints its quality
+    /usr/bin/python3 ics/glass.py -n 32 --seed 1    # makes (or reads) the tile, prints its quality
 """
 import argparse
 import math
@@ -38,17 +39,18 @@ CACHE = ROOT / "build/ics-cache"
 COMMITTED = {(32, 1, 400): Path(__file__).resolve().parent / "glass_32_seed1.npy"}
 DES_NUM_NGB = 64
 ITERATIONS = 400
-# tau c^2 = TAU h^2: the overdamped step is stable while tau omega^2 < 2 for the shortest
-# modes the kernel resolves (k ~ 2.5/h for the cubic spline): TAU = 0.03 keeps a margin of 5.
+# tau c^2 = TAU h^2 (h the support): the overdamped step is stable while tau omega^2 < 2 for
+# the shortest modes the kernel resolves; with 0.03 the density rms of 16^3 and 32^3 tiles
+# falls monotonically.
 TAU = 0.03
 
 
 def cubic_spline(q):
-    """Gadget-2's cubic spline w(q) for support 1 (thesis eq. 2.3) and its derivative dw/dq."""
-    w = np.where(q < 0.5, 1 - 6 * q**2 + 6 * q**3, 2 * np.clip(1 - q, 0, None) ** 3)
+    """Gadget-2's cubic spline w(q) for support 1 (thesis eq. 2.3, analysis.kernel) and dw/dq."""
+    from analysis.kernel import cubic_spline as w
+
     dw = np.where(q < 0.5, -12 * q + 18 * q**2, -6 * np.clip(1 - q, 0, None) ** 2)
-    inside = q < 1
-    return 8 / math.pi * np.where(inside, w, 0.0), 8 / math.pi * np.where(inside, dw, 0.0)
+    return w(q), 8 / math.pi * np.where(q < 1, dw, 0.0)
 
 
 def wendland_c2(q):

@@ -4,8 +4,8 @@ issue 4 (acceptance 2-4), in code units with G = 1 where gravity matters:
 
   sedov   Sedov-Taylor blast: rho = 1 on a cubic lattice (or a glass, --glass: ics/glass.py)
           in a periodic unit box, cold (u = --u-background), energy E in the particles
-          around the centre by kernel weighting. R(t) = xi (E t^2 / rho)^(1/5), xi from the self-similar solution
-          (sedov_xi: 1.1517 for gamma = 5/3).
+          around the centre by kernel weighting. R(t) = xi (E t^2 / rho)^(1/5), xi from the
+          self-similar solution (sedov_xi: 1.1517 for gamma = 5/3).
   evrard  Evrard (1988) collapse: M = R = 1, rho = 1 / (2 pi r) for r < 1, u = 0.05, at rest
           (a lattice sphere stretched radially, r -> r^(3/2), so that M(<r) = r^2).
   sphere  uniform sphere of radius R and density rho at rest on a cubic lattice, with U =
@@ -13,6 +13,7 @@ issue 4 (acceptance 2-4), in code units with G = 1 where gravity matters:
           external-pressure test: P = rho c_s^2.
 
     /usr/bin/python3 ics/hydro_tests.py sedov -n 32 -o sedov          # writes sedov.hdf5
+    /usr/bin/python3 ics/hydro_tests.py sedov -n 64 --glass -o sedov  # 2^3 copies of the glass tile
     /usr/bin/python3 ics/hydro_tests.py evrard -n 4000 -o evrard
     /usr/bin/python3 ics/hydro_tests.py sphere -n 8000 --cs 1 -o sphere
 

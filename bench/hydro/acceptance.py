@@ -22,8 +22,8 @@ Needs the builds: hydro (sedov), generic (evrard), isothermal_pext (pressure).
 import argparse
 import os
 import sys
-import time
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent.parent
