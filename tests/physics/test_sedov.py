@@ -15,8 +15,9 @@ this resolution: the swept-up mass sits in a shell a few percent of R thick behi
 shock, so the peak lies inside R (-3.3% to -2.6% at 64^3) and R_half outside (+1.7% to
 +0.8%); both biases fall with h/R. The issue's criterion (shock radius within 3% of
 R(t) = xi (E t^2/rho)^(1/5), xi = 1.1517) uses R_half: its bias is the smaller, shrinks the
-faster with resolution, and the definition is the Sod test's. It holds at 64^3 (lattice and
-glass), checked by `bench/hydro/acceptance.py sedov` (14 minutes).
+faster with resolution, and the definition is the Sod test's. At 64^3 it holds on the glass
+(+2.0%, +1.8%, +2.5%) and fails on the lattice at t = 0.06 (+1.6%, +1.6%, +3.1%), checked by
+`bench/hydro/acceptance.py sedov [--ics lattice]` (13-14 minutes each on the shared machine).
 
 make test runs the 32^3 glass (30 s of CPU), where R/h = 4-6.5 and R_half's bias alone is
 +5.6% at t = 0.02: there the 3% applies to what the solver controls, R_half minus the
