@@ -40,6 +40,11 @@ def cubic_spline(q):
     return w(q)
 
 
+def kernel_support(particle_mass, rho, des_num_ngb=DES_NUM_NGB):
+    """h of eq. 2.4: (4 pi/3) h^3 rho = DesNumNgb m."""
+    return (3.0 * des_num_ngb * particle_mass / (4.0 * math.pi * rho)) ** (1.0 / 3.0)
+
+
 def cubic_lattice(n_side, length=1.0):
     """Cell centres of an n_side^3 cubic lattice filling [0, length)^3, x fastest."""
     a = length / n_side
@@ -138,7 +143,7 @@ def sedov_ics(n_side, energy=1.0, rho=1.0, u_background=1e-6, des_num_ngb=DES_NU
     pos = jitter(pos, jitter_fraction / n_side, seed) % 1.0
     n = len(pos)
     mass = np.full(n, rho / n)
-    h_b = (3.0 * des_num_ngb / (4.0 * math.pi * n)) ** (1.0 / 3.0)
+    h_b = kernel_support(rho / n, rho, des_num_ngb)
     r = np.linalg.norm(pos - 0.5, axis=1)
     w = cubic_spline(r / h_b)
     u = np.full(n, u_background)
@@ -241,11 +246,11 @@ def adaptive_smoothed_density(s, t, particle_mass, des_num_ngb=DES_NUM_NGB, ener
     kernel, so ahead of the shock h is (4)^(1/3) = 1.6 times the h of the compressed shell.
     Solved by fixed-point iteration on h (converges: rho_smoothed changes slowly with h).
     Returns (density, h)."""
-    h = (3.0 * des_num_ngb * particle_mass / (4.0 * math.pi * rho)) ** (1.0 / 3.0)
+    h = kernel_support(particle_mass, rho, des_num_ngb)
     for _ in range(30):
         r = np.linspace(max(s - h, 0.0), s + h, 4001)
         value = smoothed_density(s, r, sedov_density(r, t, energy, rho, gamma), h)
-        h_new = (3.0 * des_num_ngb * particle_mass / (4.0 * math.pi * value)) ** (1.0 / 3.0)
+        h_new = kernel_support(particle_mass, value, des_num_ngb)
         if abs(h_new - h) < 1e-6 * h:
             break
         h = 0.5 * (h + h_new)  # damped: the undamped map can overshoot at the steep front
@@ -261,7 +266,7 @@ def smoothed_sedov_shock(t, particle_mass, des_num_ngb=DES_NUM_NGB, energy=1.0, 
     64^3 and t = 0.02, -2.6% at 0.06) and its outer half-jump lies outside R (+1.7%, +0.8%);
     both biases fall with h/R (at 32^3: -3.8% and +5.5% at t = 0.02)."""
     R = sedov_radius(t, energy, rho, gamma)
-    h0 = (3.0 * des_num_ngb * particle_mass / (4.0 * math.pi * rho)) ** (1.0 / 3.0)
+    h0 = kernel_support(particle_mass, rho, des_num_ngb)
     s = np.linspace(max(R - 1.2 * h0, 0.5 * h0), R + 1.2 * h0, samples)
     profile = np.array([adaptive_smoothed_density(x, t, particle_mass, des_num_ngb, energy, rho, gamma)[0]
                         for x in s])
