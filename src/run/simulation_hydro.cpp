@@ -112,16 +112,12 @@ void Simulation::compute_hydro() {
       volume > 0 ? std::cbrt(3.0 * dcfg.des_num_ngb * volume / (4.0 * std::numbers::pi * mass_count[1]))
                  : (diagonal2 > 0 ? std::sqrt(diagonal2) : 1.0);
 
-  // Density with a halo wide enough for every local h (redone wider when one outgrew it).
+  // Density with a halo wide enough for every local h (redone wider where one outgrew it).
   load();
-  double margin = 0;
-  for (std::size_t i = 0; i < n_gas; ++i)
-    margin = std::max(margin, gas.smoothing_length[i] > 0 ? gas.smoothing_length[i] : dcfg.initial_smoothing_length);
-  margin *= 1.3;
   std::optional<sph::NeighbourTree> grid;
   sph::DensityReport density;
+  hydro_.ghosts.import(gas, dcfg.initial_smoothing_length);
   for (int attempt = 0;; ++attempt) {
-    hydro_.ghosts.import(gas, margin);
     collectively(comm_, [&] {
       grid.emplace(gas.position, hydro_.box, hydro_.threads);
       density = sph::compute_density<Kernel>(gas, *grid, dcfg, hydro_.lists);
@@ -129,8 +125,9 @@ void Simulation::compute_hydro() {
     if (hydro_.ghosts.margin_sufficient(gas)) break;
     if (attempt >= 20)
       throw Error("SPH: the halo of imported gas did not cover the smoothing lengths after 20 widenings");
-    margin = hydro_.ghosts.wider_margin(gas);
+    hydro_.ghosts.widen(gas);
     load();  // the same first h as the first attempt: results do not depend on the retries
+    hydro_.ghosts.reimport(gas);
   }
 
   // Entropy formulation: A from u once the first density is known (Gadget-2's init.c).

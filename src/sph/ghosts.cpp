@@ -21,54 +21,128 @@ GhostExchange::GhostExchange(const Box& box, MPI_Comm comm) : box_(box), comm_(c
   MPI_Comm_size(comm_, &ranks_);
 }
 
-bool GhostExchange::within(const Vec3& x, int rank, double reach) const {
-  const auto& b = boxes_[static_cast<std::size_t>(rank)];
-  if (b[0] > b[3]) return false;  // that rank holds no gas
+double GhostExchange::distance2(const double* a, const double* b) const {
   double d2 = 0;
   for (int k = 0; k < 3; ++k) {
-    const double lo = b[k], hi = b[3 + k];
-    double d = std::max({0.0, lo - x[k], x[k] - hi});
+    double d = std::max({0.0, b[k] - a[3 + k], a[k] - b[3 + k]});
     if (box_.periodic) {
-      const double l = box_.length[k];
-      for (const double image : {x[k] - l, x[k] + l}) d = std::min(d, std::max({0.0, lo - image, image - hi}));
+      const double l = box_.length[static_cast<std::size_t>(k)];
+      for (const double s : {-l, l}) d = std::min(d, std::max({0.0, b[k] - (a[3 + k] + s), (a[k] + s) - b[3 + k]}));
     }
     d2 += d * d;
   }
-  // A little beyond the reach: the finder computes r_ij with other roundings.
-  const double r = reach * (1 + 1e-9);
-  return d2 < r * r;
+  return d2;
 }
 
-void GhostExchange::import(GasSet& gas, double margin) {
+// A little beyond the reach: the finder computes r_ij with other roundings.
+static double with_slack(double reach) { return reach * (1 + 1e-9); }
+
+double GhostExchange::patch_h_max(const GasSet& gas, std::size_t p) const {
+  double h_max = 0;
+  for (std::size_t q = p * kPatchSize; q < std::min(order_.size(), (p + 1) * kPatchSize); ++q) {
+    const double h = gas.smoothing_length[order_[q]];
+    h_max = std::max(h_max, h > 0 ? h : fallback_h_);
+  }
+  return h_max;
+}
+
+template <class Reach>
+std::vector<std::vector<std::uint32_t>> GhostExchange::near_patches(int rank, Reach&& reach) const {
+  std::vector<std::vector<std::uint32_t>> out(mine_.size());
+  const int first = patch_begin_[static_cast<std::size_t>(rank)], last = patch_begin_[static_cast<std::size_t>(rank) + 1];
+  for (std::size_t q = 0; q < mine_.size(); ++q)
+    for (int b = first; b < last; ++b) {
+      const Patch& theirs = patches_[static_cast<std::size_t>(b)];
+      const double r = with_slack(reach(q, theirs));
+      if (distance2(mine_[q].data(), theirs.data()) < r * r) out[q].push_back(static_cast<std::uint32_t>(b));
+    }
+  return out;
+}
+
+bool GhostExchange::near(const Vec3& x, double radius, const std::vector<std::uint32_t>& candidates) const {
+  const double point[6] = {x[0], x[1], x[2], x[0], x[1], x[2]};
+  for (std::uint32_t b : candidates) {
+    const Patch& theirs = patches_[b];
+    const double r = with_slack(radius >= 0 ? radius : theirs[6]);
+    if (distance2(point, theirs.data()) < r * r) return true;
+  }
+  return false;
+}
+
+void GhostExchange::import(GasSet& gas, double fallback_h) {
   gas.resize(gas.n_local);
   imported_ = 0;
   send_.assign(static_cast<std::size_t>(ranks_), {});
   if (ranks_ == 1) return;
-  std::array<double, 7> mine{};
-  for (int k = 0; k < 3; ++k) {
-    mine[k] = std::numeric_limits<double>::max();
-    mine[3 + k] = std::numeric_limits<double>::lowest();
-  }
-  for (std::size_t i = 0; i < gas.n_local; ++i)
+  fallback_h_ = fallback_h;
+  // Local particles in Morton order of their cell in the local box (10 bits per axis).
+  const std::size_t n = gas.n_local;
+  Vec3 lo{0, 0, 0}, hi{0, 0, 0};
+  for (std::size_t i = 0; i < n; ++i)
     for (int k = 0; k < 3; ++k) {
-      mine[k] = std::min(mine[k], gas.position[i][k]);
-      mine[3 + k] = std::max(mine[3 + k], gas.position[i][k]);
+      lo[k] = i == 0 ? gas.position[i][k] : std::min(lo[k], gas.position[i][k]);
+      hi[k] = i == 0 ? gas.position[i][k] : std::max(hi[k], gas.position[i][k]);
     }
-  mine[6] = margin;
-  std::vector<double> all(7 * static_cast<std::size_t>(ranks_));
-  MPI_Allgather(mine.data(), 7, MPI_DOUBLE, all.data(), 7, MPI_DOUBLE, comm_);
-  boxes_.resize(static_cast<std::size_t>(ranks_));
-  margins_.resize(static_cast<std::size_t>(ranks_));
-  for (int r = 0; r < ranks_; ++r) {
-    for (int k = 0; k < 6; ++k) boxes_[static_cast<std::size_t>(r)][static_cast<std::size_t>(k)] = all[7 * r + k];
-    margins_[static_cast<std::size_t>(r)] = all[7 * r + 6];
+  std::vector<std::uint64_t> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint64_t k3 = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double extent = hi[k] - lo[k];
+      const double u = extent > 0 ? (gas.position[i][k] - lo[k]) / extent : 0.0;
+      const std::uint64_t c = std::min<std::uint64_t>(1023, static_cast<std::uint64_t>(u * 1024.0));
+      for (int bit = 0; bit < 10; ++bit) k3 |= ((c >> bit) & 1u) << (3 * bit + k);
+    }
+    key[i] = (k3 << 32) | i;  // ties by index: the same order on every run
   }
+  std::sort(key.begin(), key.end());
+  order_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) order_[i] = static_cast<std::uint32_t>(key[i] & 0xffffffffu);
+  mine_.assign((n + kPatchSize - 1) / kPatchSize, {});
+  for (std::size_t p = 0; p < mine_.size(); ++p) {
+    Patch& patch = mine_[p];
+    for (int k = 0; k < 3; ++k) {
+      patch[static_cast<std::size_t>(k)] = std::numeric_limits<double>::max();
+      patch[static_cast<std::size_t>(3 + k)] = std::numeric_limits<double>::lowest();
+    }
+    for (std::size_t q = p * kPatchSize; q < std::min(n, (p + 1) * kPatchSize); ++q)
+      for (int k = 0; k < 3; ++k) {
+        patch[static_cast<std::size_t>(k)] = std::min(patch[static_cast<std::size_t>(k)], gas.position[order_[q]][k]);
+        patch[static_cast<std::size_t>(3 + k)] = std::max(patch[static_cast<std::size_t>(3 + k)], gas.position[order_[q]][k]);
+      }
+    patch[6] = 1.3 * patch_h_max(gas, p);
+  }
+  reimport(gas);
+}
+
+void GhostExchange::reimport(GasSet& gas) {
+  gas.resize(gas.n_local);
+  imported_ = 0;
+  send_.assign(static_cast<std::size_t>(ranks_), {});
+  if (ranks_ == 1) return;
+  // Every rank's patches (7 doubles each).
+  const std::size_t n_ranks = static_cast<std::size_t>(ranks_);
+  int my_count = static_cast<int>(mine_.size() * 7);
+  std::vector<int> counts(n_ranks), offsets(n_ranks);
+  MPI_Allgather(&my_count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+  patch_begin_.assign(n_ranks + 1, 0);
+  for (std::size_t r = 0; r < n_ranks; ++r) {
+    offsets[r] = 7 * patch_begin_[r];
+    patch_begin_[r + 1] = patch_begin_[r] + counts[r] / 7;
+  }
+  patches_.resize(static_cast<std::size_t>(patch_begin_[n_ranks]));
+  MPI_Allgatherv(mine_.data(), my_count, MPI_DOUBLE, patches_.data(), counts.data(), offsets.data(), MPI_DOUBLE,
+                 comm_);
   for (int r = 0; r < ranks_; ++r) {
     if (r == rank_) continue;
+    // j goes to r when within the margin of one of r's patches.
+    const auto candidates = near_patches(r, [](std::size_t, const Patch& theirs) { return theirs[6]; });
     auto& list = send_[static_cast<std::size_t>(r)];
-    for (std::size_t i = 0; i < gas.n_local; ++i)
-      if (within(gas.position[i], r, margins_[static_cast<std::size_t>(r)]))
-        list.push_back(static_cast<std::uint32_t>(i));
+    for (std::size_t p = 0; p < mine_.size(); ++p) {
+      if (candidates[p].empty()) continue;
+      for (std::size_t q = p * kPatchSize; q < std::min(order_.size(), (p + 1) * kPatchSize); ++q)
+        if (near(gas.position[order_[q]], -1, candidates[p])) list.push_back(order_[q]);
+    }
+    std::sort(list.begin(), list.end());
   }
   exchange(gas, false);
 }
@@ -76,33 +150,38 @@ void GhostExchange::import(GasSet& gas, double margin) {
 bool GhostExchange::margin_sufficient(const GasSet& gas) const {
   int ok = 1;
   if (ranks_ > 1) {
-    double h_max = 0;
-    for (std::size_t i = 0; i < gas.n_local; ++i) h_max = std::max(h_max, gas.smoothing_length[i]);
-    ok = h_max <= margins_[static_cast<std::size_t>(rank_)] ? 1 : 0;
+    for (std::size_t p = 0; p < mine_.size() && ok; ++p) ok = patch_h_max(gas, p) <= mine_[p][6] ? 1 : 0;
     MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, comm_);
   }
   return ok != 0;
 }
 
-double GhostExchange::wider_margin(const GasSet& gas) const {
-  double h_max = 0;
-  for (std::size_t i = 0; i < gas.n_local; ++i) h_max = std::max(h_max, gas.smoothing_length[i]);
-  return std::max(1.25 * h_max, margins_.empty() ? 0.0 : margins_[static_cast<std::size_t>(rank_)]);
+void GhostExchange::widen(const GasSet& gas) {
+  for (std::size_t p = 0; p < mine_.size(); ++p) mine_[p][6] = std::max(1.25 * patch_h_max(gas, p), mine_[p][6]);
 }
 
 void GhostExchange::refresh(GasSet& gas, NeighbourLists& lists) {
   if (ranks_ == 1) return;
   // The same particles first (their indices on the receiver do not change), then those whose
-  // support reaches the receiver's box although the margin did not.
+  // support reaches a patch of the receiver although the margins did not.
+  std::vector<std::uint8_t> sent(gas.n_local);
+  std::vector<double> h_max(mine_.size());
+  for (std::size_t p = 0; p < mine_.size(); ++p) h_max[p] = patch_h_max(gas, p);
   for (int r = 0; r < ranks_; ++r) {
     if (r == rank_) continue;
     auto& list = send_[static_cast<std::size_t>(r)];
-    const double margin = margins_[static_cast<std::size_t>(r)];
-    for (std::size_t i = 0; i < gas.n_local; ++i) {
-      const double h = gas.smoothing_length[i];
-      if (h > margin && !within(gas.position[i], r, margin) && within(gas.position[i], r, h))
-        list.push_back(static_cast<std::uint32_t>(i));
+    std::fill(sent.begin(), sent.end(), 0);
+    for (std::uint32_t i : list) sent[i] = 1;
+    const auto candidates = near_patches(r, [&](std::size_t p, const Patch&) { return h_max[p]; });
+    const std::size_t before = list.size();
+    for (std::size_t p = 0; p < mine_.size(); ++p) {
+      if (candidates[p].empty()) continue;
+      for (std::size_t q = p * kPatchSize; q < std::min(order_.size(), (p + 1) * kPatchSize); ++q) {
+        const std::uint32_t i = order_[q];
+        if (!sent[i] && near(gas.position[i], gas.smoothing_length[i], candidates[p])) list.push_back(i);
+      }
     }
+    std::sort(list.begin() + static_cast<std::ptrdiff_t>(before), list.end());
   }
   const std::size_t before = gas.size();
   exchange(gas, true);

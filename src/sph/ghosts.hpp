@@ -1,19 +1,23 @@
 // The MPI layer of SPH: the gas of other ranks that this rank's pair sums need (design.md:
 // "physics code is written for a local set of particles plus imported neighbours").
 //
-// Halo import around each rank's bounding box of local gas. A pair (i, j) matters to the
-// owner of i when r_ij < max(h_i, h_j) (density: r_ij < h_i; forces: either support), and
-// x_i lies in its owner's box, so j is needed when its distance d_j to that box (periodic
-// images included) is below max(margin, h_j) with margin >= max_i h_i:
-//  1. import(): before the density pass, every rank sends the gas within `margin` of the
-//     other ranks' boxes (margin: that rank's own estimate of its largest h, enlarged);
+// Halo import around patches of each rank's local gas: the local particles in Morton order,
+// cut into runs of kPatchSize, each with its tight box and its own margin (1.3 times the
+// largest h in it). A pair (i, j) matters to the owner of i when r_ij < max(h_i, h_j)
+// (density: r_ij < h_i; forces: either support), and x_i lies in a patch box of its owner,
+// so j is needed when its distance d_j to that box (periodic images included) is below
+// max(margin of the patch, h_j) with the patch's margin >= h_i. One margin for the whole
+// rank (its largest h) imports whole clouds' worth of gas on clumpy sets; per patch, the
+// halo follows the local h:
+//  1. import(): before the density pass, every rank sends the gas within the margin of some
+//     patch of the other ranks (margins from the h the particles start with);
 //  2. the density pass solves the local particles on local + imported candidates; if some
-//     local h came out above the margin, the import is redone with a wider one (the caller
-//     checks with margin_sufficient(); it is collective);
+//     local h came out above its patch's margin, widen() enlarges those margins and the
+//     import is redone (the caller checks with margin_sufficient(); it is collective);
 //  3. refresh(): after the density pass, every rank sends again the same particles, in the
-//     same order, with their new density block, and appends those with d_j < h_j that the
-//     margin missed. The imported indices of step 1 stay valid, so the density pass's
-//     neighbour lists serve the force pass unchanged (one neighbour list, both passes).
+//     same order, with their new density block, and appends those with d_j < h_j to some
+//     patch box that the margins missed. The imported indices of step 1 stay valid, so the
+//     density pass's neighbour lists serve the force pass unchanged (one neighbour list).
 // Every pair of the sums is then present on the rank of i exactly once per image, whatever
 // the rank count; only the summation order changes with it (round-off).
 #pragma once
@@ -35,12 +39,15 @@ class GhostExchange {
   GhostExchange(const Box& box, MPI_Comm comm);
 
   // Replaces the imported part of `gas` (after load_local_gas) by the gas of other ranks
-  // within `margin` of this rank's local box (margin is this rank's; collective).
-  void import(GasSet& gas, double margin);
-  // Collective: true on every rank if every rank's largest local h is within its margin.
+  // within the margins of this rank's patches: 1.3 times the largest h of each patch,
+  // `fallback_h` standing for h <= 0 (collective).
+  void import(GasSet& gas, double fallback_h);
+  // Collective: true on every rank if every local h is within its patch's margin.
   bool margin_sufficient(const GasSet& gas) const;
-  // The margin a rank should ask for when margin_sufficient() failed (this rank's).
-  double wider_margin(const GasSet& gas) const;
+  // After margin_sufficient() failed: margins of 1.25 times the patches' largest h of this
+  // attempt where that is wider; then load the local gas again and reimport().
+  void widen(const GasSet& gas);
+  void reimport(GasSet& gas);
   // After the density pass: refreshes the imported particles (density block, h) and appends
   // those whose own h reaches this rank's box; `lists` grows with them (no list of their own).
   void refresh(GasSet& gas, NeighbourLists& lists);
@@ -49,15 +56,27 @@ class GhostExchange {
 
  private:
   struct Record;
-  // Gas particle j of this rank goes to `rank`: distance to its box below `reach`.
-  bool within(const Vec3& x, int rank, double reach) const;
+  // lo x y z, hi x y z, margin (lo > hi: no gas).
+  using Patch = std::array<double, 7>;
+  static constexpr std::size_t kPatchSize = 128;
+  // Squared distance between two boxes (a point: lo = hi), periodic images included.
+  double distance2(const double* a, const double* b) const;
+  // For each local patch, the patches of `rank` within its box's distance `reach(patch)`.
+  template <class Reach>
+  std::vector<std::vector<std::uint32_t>> near_patches(int rank, Reach&& reach) const;
+  // x lies within `radius` (< 0: each patch's margin) of one of the listed patches.
+  bool near(const Vec3& x, double radius, const std::vector<std::uint32_t>& candidates) const;
   void exchange(GasSet& gas, bool refresh);
+  double patch_h_max(const GasSet& gas, std::size_t p) const;
 
   Box box_;
   MPI_Comm comm_ = MPI_COMM_NULL;
   int rank_ = 0, ranks_ = 1;
-  std::vector<std::array<double, 6>> boxes_;  // per rank: lo x y z, hi x y z (lo > hi: no gas)
-  std::vector<double> margins_;               // per rank
+  double fallback_h_ = 0;
+  std::vector<std::uint32_t> order_;          // local particles in Morton order
+  std::vector<Patch> mine_;                   // this rank's patches: runs of order_ of kPatchSize
+  std::vector<Patch> patches_;                // every rank's, by rank
+  std::vector<int> patch_begin_;              // per rank + 1: first patch in patches_
   std::vector<std::vector<std::uint32_t>> send_;  // per destination: local indices, in order
   std::vector<std::size_t> imported_from_;        // per source: particles of the import (step 1)
   std::size_t imported_ = 0;
