@@ -89,7 +89,8 @@ void GhostExchange::import(GasSet& gas, double fallback_h) {
     for (int k = 0; k < 3; ++k) {
       const double extent = hi[k] - lo[k];
       const double u = extent > 0 ? (gas.position[i][k] - lo[k]) / extent : 0.0;
-      const std::uint64_t c = std::min<std::uint64_t>(1023, static_cast<std::uint64_t>(u * 1024.0));
+      // (a non-finite position gets cell 0 here; the neighbour tree reports it)
+      const std::uint64_t c = static_cast<std::uint64_t>(std::min(1023.0, std::max(0.0, u * 1024.0)));
       for (int bit = 0; bit < 10; ++bit) k3 |= ((c >> bit) & 1u) << (3 * bit + k);
     }
     key[i] = (k3 << 32) | i;  // ties by index: the same order on every run

@@ -49,19 +49,19 @@ class GhostExchange {
   void widen(const GasSet& gas);
   void reimport(GasSet& gas);
   // After the density pass: refreshes the imported particles (density block, h) and appends
-  // those whose own h reaches this rank's box; `lists` grows with them (no list of their own).
+  // those whose own h reaches a patch of this rank; `lists` grows with them (no list of their own).
   void refresh(GasSet& gas, NeighbourLists& lists);
 
   std::size_t imported() const { return imported_; }
 
  private:
   struct Record;
-  // lo x y z, hi x y z, margin (lo > hi: no gas).
+  // A patch: the tight box of its particles (lo x y z, hi x y z) and its margin.
   using Patch = std::array<double, 7>;
   static constexpr std::size_t kPatchSize = 128;
   // Squared distance between two boxes (a point: lo = hi), periodic images included.
   double distance2(const double* a, const double* b) const;
-  // For each local patch, the patches of `rank` within its box's distance `reach(patch)`.
+  // For each local patch q, the patches b of `rank` whose box lies within reach(q, b) of q's.
   template <class Reach>
   std::vector<std::vector<std::uint32_t>> near_patches(int rank, Reach&& reach) const;
   // x lies within `radius` (< 0: each patch's margin) of one of the listed patches.
