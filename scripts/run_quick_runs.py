@@ -125,7 +125,12 @@ def main():
             continue
         values = read_parameters(param)
         t_max = float(values["TimeMax"])
-        ics, _ = make_ics(ics_cmd, values["InitCondFile"], work)
+        try:
+            ics, _ = make_ics(ics_cmd, values["InitCondFile"], work)
+        except RuntimeError as e:  # a finding for the table, not the end of the other runs
+            print(f"{param.stem:18s} {setup:12s} {e}", flush=True)
+            rows[param.stem] = f"| {param.stem} | {setup} | | | | | | | **no**: {str(e).splitlines()[0]} |"
+            continue
         run_dir = work / param.stem
         out = run_dir / "out"
         shutil.rmtree(out, ignore_errors=True)

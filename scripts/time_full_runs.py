@@ -53,7 +53,12 @@ def main():
             print(f"{param.stem:14s} {setup:12s} missing {exe}: make SETUP={setup}")
             continue
         values = read_parameters(param)
-        ics, t_ics = make_ics(ics_cmd, values["InitCondFile"], work)
+        try:
+            ics, t_ics = make_ics(ics_cmd, values["InitCondFile"], work)
+        except RuntimeError as e:  # a finding for the table, not the end of the other runs
+            print(f"{param.stem:14s} {setup:12s} {e}", flush=True)
+            rows[param.stem] = f"| {param.stem} | {setup} | | | | | | **ICs failed**: {str(e).splitlines()[0]} | | |"
+            continue
         dt = float(values["MaxSizeTimestep"])
         full_steps = round(float(values["TimeMax"]) / dt)
         run_dir = work / param.stem
