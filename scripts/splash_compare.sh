@@ -44,17 +44,16 @@ snap=$(ls "$WORK"/out/snapshot_* | tail -1)
 echo "gcturb wrote $snap ($(wc -c < "$snap") bytes, format 1)"
 # SPLASH: x, y, render column 9 (density), projected; the pixel map as text for its peak.
 (cd "$WORK" && splash -f gadget "$snap" -x 1 -y 2 -r 9 --codeunits -o ascii -dev splash.png > splash.log 2>&1)
-pix=$WORK/$(basename "$snap")_columndensity_proj.pix
-[ -f "$pix" ] || pix=$(ls "$WORK"/*_proj.pix | tail -1)
+pix=$(ls -t "$WORK"/"$(basename "$snap")"_*columndensity_proj.pix | head -1)
 # gcturb's map of the same file, with the parameter file's units and the pixel size of SPLASH's
 ul=$(awk '$1 == "UnitLength_in_cm" {print $2}' "$PARAM")
 um=$(awk '$1 == "UnitMass_in_g" {print $2}' "$PARAM")
 uv=$(awk '$1 == "UnitVelocity_in_cm_per_s" {print $2}' "$PARAM")
 mu=$(awk '$1 == "MeanMolecularWeight" {print $2}' "$PARAM")
-"$PYTHON" - "$pix" "$snap" "$WORK" "$ul" "$um" "$uv" "$mu" <<'EOF'
+"$PYTHON" - "$ROOT" "$pix" "$snap" "$WORK" "$ul" "$um" "$uv" "$mu" <<'EOF'
 import json, subprocess, sys
 import numpy as np
-pix, snap, work, ul, um, uv, mu = sys.argv[1:]
+root, pix, snap, work, ul, um, uv, mu = sys.argv[1:]
 head = [line for line in open(pix).read().split("\n")[:12] if line.startswith("#")]
 
 
@@ -68,13 +67,15 @@ x0, x1 = header_numbers("x axis")
 y0, y1 = header_numbers("y axis")
 nx, ny = (int(w) for w in next(line for line in head if "2D pixel array" in line).split("array")[1].split()[0:3:2])
 sigma = np.loadtxt(pix, comments="#")
+if "log column density" in next(line for line in head if "column density" in line):
+    sigma = 10.0 ** sigma  # SPLASH chose a log colour scale: the pixel map is log10 then
 msun_pc2_to_n = float(um) / (float(mu) * 1.67262192e-24 * float(ul) ** 3)  # Msun/pc^2 -> cm^-3 pc
 width = max(x1 - x0, y1 - y0)
 npix = int(round(width / ((x1 - x0) / nx)))
 subprocess.run([sys.executable, "-m", "analysis.maps", snap, "--inclination", "0", "--npix", str(npix),
                 "--width", repr(width), "--center", repr((x0 + x1) / 2), repr((y0 + y1) / 2), "0",
                 "--unit-length-cm", ul, "--unit-mass-g", um, "--unit-velocity-cm-per-s", uv, "--mu", mu,
-                "--output", work + "/gcturb_map"], check=True, capture_output=True)
+                "--output", work + "/gcturb_map"], cwd=root, check=True, capture_output=True)
 meta = json.load(open(work + "/gcturb_map.json"))["panels"][0]
 print(f"SPLASH: {nx} x {ny} pixels over x {x0:.1f}..{x1:.1f}, y {y0:.1f}..{y1:.1f} pc; peak {sigma.max():.5g} Msun/pc^2 "
       f"= {sigma.max() * msun_pc2_to_n:.5g} cm^-3 pc")
