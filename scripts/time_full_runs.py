@@ -23,8 +23,8 @@ from scene_runs import (ROOT, be_nice, cpu_totals, existing_rows, header_command
                         read_parameters, run_gcturb, scene_params, write_section)
 from analysis import snapshot  # noqa: E402  (scene_runs puts ROOT on sys.path)
 
-TABLE_HEADER = ("| run | setup | particles | ICs s | start s | s/step | steps of the thesis run | "
-                "extrapolated wall (2 cores) | load | CPU s |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+TABLE_HEADER = ("| run | setup | particles | ICs s | start s | step 1 s | s/step | steps of the thesis run | "
+                "extrapolated wall (2 cores) | load | CPU s |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
 
 
 def main():
@@ -42,7 +42,8 @@ def main():
     preamble = (f"`nice -n 10 /usr/bin/python3 scripts/time_full_runs.py --steps {a.steps}` (2 MPI ranks x 1 "
                 f"thread; last invocation: {machine()}). s/step: wall seconds per step from cpu.txt, steps "
                 "2..N; extrapolated wall = s/step x TimeMax/step of the thesis parameter file; start s = wall "
-                "time outside the steps (start-up, ICs read, cube library); load = 1-minute load average at the "
+                "time outside the steps (start-up, ICs read, cube library); step 1 s: the first step (the density solve "
+                "and the trees from scratch); load = 1-minute load average at the "
                 "start of the run.\n\n")
     print(f"{'run':14s} {'setup':12s} {'N':>8s} {'ICs s':>6s} {'start s':>8s} {'s/step':>8s} {'steps':>8s} "
           f"{'wall (2 cores)':>18s} {'load':>5s} {'CPU s':>6s}")
@@ -57,7 +58,7 @@ def main():
             ics, t_ics = make_ics(ics_cmd, values["InitCondFile"], work)
         except RuntimeError as e:  # a finding for the table, not the end of the other runs
             print(f"{param.stem:14s} {setup:12s} {e}", flush=True)
-            rows[param.stem] = f"| {param.stem} | {setup} | | | | | | **ICs failed**: {str(e).splitlines()[0]} | | |"
+            rows[param.stem] = f"| {param.stem} | {setup} | | | | | | | **ICs failed**: {str(e).splitlines()[0]} | | |"
             continue
         dt = float(values["MaxSizeTimestep"])
         full_steps = round(float(values["TimeMax"]) / dt)
@@ -71,7 +72,7 @@ def main():
         proc, wall, cpu, load = run_gcturb(exe, p, run_dir)
         if proc.returncode != 0:
             print(f"{param.stem:14s} {setup:12s} run failed ({proc.returncode}): {proc.stderr.strip()[-300:]}")
-            rows[param.stem] = (f"| {param.stem} | {setup} | | | | | | **failed** ({proc.returncode}): "
+            rows[param.stem] = (f"| {param.stem} | {setup} | | | | | | | **failed** ({proc.returncode}): "
                                 f"{proc.stderr.strip()[-200:].replace('|', '/').replace(chr(10), ' ')} | {load:.1f} | |")
             write_section(a.markdown, title, preamble + TABLE_HEADER + "\n" + "\n".join(rows[k] for k in sorted(rows)))
             continue
@@ -84,7 +85,7 @@ def main():
               f"{full_steps:8d} {hours:10.0f} h ({hours / 24:4.0f} d) {load:5.1f} {cpu:6.0f}", flush=True)
         print(f"full-run {param.stem} {n} {per_step:.4g} {full_steps} {hours:.4g} {load:.1f}", flush=True)
         rows[param.stem] = (f"| {param.stem} | {setup} | {n} | {t_ics:.0f} | {wall - tot[steps[-1]]:.1f} | "
-                            f"{per_step:.2f} | {full_steps} | {hours:.0f} h = {hours / 24:.1f} d | {load:.1f} | {cpu:.0f} |")
+                            f"{tot[steps[0]]:.0f} | {per_step:.2f} | {full_steps} | {hours:.0f} h = {hours / 24:.1f} d | {load:.1f} | {cpu:.0f} |")
         write_section(a.markdown, title, preamble + TABLE_HEADER + "\n" + "\n".join(rows[k] for k in sorted(rows)))
 
 
