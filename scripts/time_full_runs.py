@@ -85,7 +85,8 @@ def main():
               f"{full_steps:8d} {hours:10.0f} h ({hours / 24:4.0f} d) {load:5.1f} {cpu:6.0f}", flush=True)
         print(f"full-run {param.stem} {n} {per_step:.4g} {full_steps} {hours:.4g} {load:.1f}", flush=True)
         rows[param.stem] = (f"| {param.stem} | {setup} | {n} | {t_ics:.0f} | {wall - tot[steps[-1]]:.1f} | "
-                            f"{tot[steps[0]]:.0f} | {per_step:.2f} | {full_steps} | {hours:.0f} h = {hours / 24:.1f} d | {load:.1f} | {cpu:.0f} |")
+                            f"{tot[steps[0]]:.0f} | {per_step:.2f} | {full_steps} | "
+                            f"{hours:.0f} h = {hours / 24:.1f} d | {load:.1f} | {cpu:.0f} |")
         write_section(a.markdown, title, preamble + TABLE_HEADER + "\n" + "\n".join(rows[k] for k in sorted(rows)))
 
 
