@@ -116,7 +116,9 @@ def machine():
     """Commit, host and CPU, for the header of a table of timings."""
     commit = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=ROOT, capture_output=True,
                             text=True).stdout.strip()
-    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+    # the tables and pictures the scripts write themselves do not make the code dirty
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                            ":!docs/scene_runs.md", ":!docs/figures"], cwd=ROOT,
                            capture_output=True, text=True).stdout.strip()
     cpu = platform.processor()
     try:
