@@ -17,6 +17,7 @@
 #include <string>
 
 #include "../gravity/distributions.hpp"
+#include "gravity/morton.hpp"
 #include "sph/cell_grid.hpp"
 #include "sph/density.hpp"
 #include "sph/eos.hpp"
@@ -30,15 +31,7 @@ using namespace gcturb::sph;
 
 namespace {
 
-std::uint64_t spread(std::uint64_t v) {  // 21 bits -> every third bit
-  v &= 0x1fffff;
-  v = (v | v << 32) & 0x1f00000000ffffULL;
-  v = (v | v << 16) & 0x1f0000ff0000ffULL;
-  v = (v | v << 8) & 0x100f00f00f00f00fULL;
-  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-  v = (v | v << 2) & 0x1249249249249249ULL;
-  return v;
-}
+using gravity::morton_spread;
 
 // CPU time of this thread (1 thread: the machine is shared, and wall time would count other
 // jobs), or wall time with threads.
@@ -65,7 +58,7 @@ GasSet lattice_gas(int n_side, Box& box) {
   std::vector<std::pair<std::uint64_t, int>> key(n);
   for (int p = 0; p < n; ++p) {
     auto q = [&](double c) { return static_cast<std::uint64_t>(c * (1 << 21)); };
-    key[p] = {spread(q(x[p].x)) | spread(q(x[p].y)) << 1 | spread(q(x[p].z)) << 2, p};
+    key[p] = {morton_spread(q(x[p].x)) | morton_spread(q(x[p].y)) << 1 | morton_spread(q(x[p].z)) << 2, p};
   }
   std::sort(key.begin(), key.end());
   GasSet g;
@@ -94,7 +87,7 @@ GasSet cmz_gas(Box& box) {
   std::vector<std::pair<std::uint64_t, std::size_t>> key(n);
   for (std::size_t p = 0; p < n; ++p) {
     auto q = [&](int k) { return static_cast<std::uint64_t>((set.position[p][k] - lo[k]) / side * ((1 << 21) - 1)); };
-    key[p] = {spread(q(0)) | spread(q(1)) << 1 | spread(q(2)) << 2, p};
+    key[p] = {morton_spread(q(0)) | morton_spread(q(1)) << 1 | morton_spread(q(2)) << 2, p};
   }
   std::sort(key.begin(), key.end());
   std::mt19937_64 rng(1);

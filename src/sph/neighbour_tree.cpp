@@ -7,23 +7,14 @@
 #include <utility>
 
 #include "core/error.hpp"
+#include "gravity/morton.hpp"
 #include "sph/threads.hpp"
 
 namespace gcturb::sph {
 
 namespace {
 
-constexpr int kBitsPerAxis = 21;
-
-std::uint64_t spread_bits(std::uint64_t v) {  // 21 bits -> every third bit of 63
-  v &= 0x1fffff;
-  v = (v | v << 32) & 0x1f00000000ffffULL;
-  v = (v | v << 16) & 0x1f0000ff0000ffULL;
-  v = (v | v << 8) & 0x100f00f00f00f00fULL;
-  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-  v = (v | v << 2) & 0x1249249249249249ULL;
-  return v;
-}
+constexpr int kBitsPerAxis = gravity::kMortonBitsPerDim;
 
 // Squared distance between the boxes [alo, ahi] and [blo, bhi] (0 if they overlap).
 inline double box_distance2(const double* alo, const double* ahi, const double* blo, const double* bhi) {
@@ -61,7 +52,7 @@ NeighbourTree::NeighbourTree(const std::vector<Vec3>& positions, const Box& box,
       std::uint64_t key = 0;
       for (int k = 0; k < 3; ++k) {
         const double q = std::clamp((positions[i][k] - limits_.origin[k]) * scale, 0.0, top);
-        key |= spread_bits(static_cast<std::uint64_t>(q)) << k;
+        key |= gravity::morton_spread(static_cast<std::uint64_t>(q)) << k;
       }
       order[i] = {key, static_cast<std::uint32_t>(i)};
     }
