@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/gravity/cpu_time.hpp"
 #include "bench/gravity/distributions.hpp"
 #include "gravity/octree.hpp"
 #include "gravity/softening.hpp"
@@ -39,11 +40,7 @@ struct Settings {
   int group = 128, leaf = 16, targets = 2000, reps = 3;
 };
 
-double process_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
+using bench::process_cpu_seconds;
 
 struct Exact {
   std::vector<std::uint32_t> target;  // particle indices

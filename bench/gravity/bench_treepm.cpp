@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/gravity/cpu_time.hpp"
 #include "bench/gravity/distributions.hpp"
 #include "domain/decomposition.hpp"
 #include "gravity/softening.hpp"
@@ -29,11 +30,7 @@ using namespace gcturb;
 
 namespace {
 
-double process_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
+using bench::process_cpu_seconds;
 
 double max_over_ranks(double x) {
   MPI_Allreduce(MPI_IN_PLACE, &x, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
