@@ -367,7 +367,6 @@ class DensitySolver {
         const __m512d r2 =
             _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
         const __mmask8 in = _mm512_mask_cmp_pd_mask(valid, r2, limit, _CMP_LT_OQ);
-        if (!in) continue;
         _mm512_storeu_pd(&r2_[m], _mm512_maskz_compress_pd(in, r2));
         _mm512_storeu_pd(&m_[m], _mm512_maskz_compress_pd(in, _mm512_maskz_loadu_pd(valid, &c.m[k])));
         const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(k)), lanes);
@@ -388,14 +387,40 @@ class DensitySolver {
       select_run(0, n);
     } else {
       // Runs beyond the radius are skipped: every entry of a run is at least as far as its box
-      // (the rounded distances are monotonic in the coordinates), so none would be selected.
-      for (const GroupCandidates::Run& run : g.runs) {
+      // (the rounded distances are monotonic in the coordinates; the margin covers a
+      // different contraction of the sums into fused multiply-adds), so none would be selected.
+      const GroupCandidates::Runs& runs = g.runs;
+      const double run_r2max = r2max * (1 + 1e-12);
+      const std::size_t n_runs = runs.size();
+      std::size_t r = 0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+      // Eight run boxes at a time: one mask of the runs to scan instead of a hard-to-predict
+      // branch per run.
+      const __m512d cx = _mm512_set1_pd(x.x), cy = _mm512_set1_pd(x.y), cz = _mm512_set1_pd(x.z);
+      const __m512d run_limit = _mm512_set1_pd(run_r2max), zero = _mm512_setzero_pd();
+      for (; r < n_runs; r += 8) {
+        const __mmask8 valid = static_cast<__mmask8>(n_runs - r >= 8 ? 0xff : (1u << (n_runs - r)) - 1);
+        const auto gap = [&](const __m512d& centre, int k) {
+          const __m512d below = _mm512_sub_pd(_mm512_maskz_loadu_pd(valid, &runs.lo[k][r]), centre);
+          const __m512d above = _mm512_sub_pd(centre, _mm512_maskz_loadu_pd(valid, &runs.hi[k][r]));
+          return _mm512_maskz_max_pd(valid, zero, _mm512_maskz_max_pd(valid, below, above));
+        };
+        const __m512d dx = gap(cx, 0), dy = gap(cy, 1), dz = gap(cz, 2);
+        const __m512d d2 =
+            _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+        for (unsigned in = _mm512_mask_cmp_pd_mask(valid, d2, run_limit, _CMP_LT_OQ); in; in &= in - 1) {
+          const std::size_t q = r + static_cast<std::size_t>(__builtin_ctz(in));
+          select_run(runs.begin[q], runs.end[q]);
+        }
+      }
+#endif
+      for (; r < n_runs; ++r) {
         double d2 = 0;
         for (int k = 0; k < 3; ++k) {
-          const double d = std::max({0.0, run.lo[k] - x[k], x[k] - run.hi[k]});
+          const double d = std::max({0.0, runs.lo[k][r] - x[k], x[k] - runs.hi[k][r]});
           d2 += d * d;
         }
-        if (d2 < r2max) select_run(run.begin, run.end);
+        if (d2 < run_r2max) select_run(runs.begin[r], runs.end[r]);
       }
     }
     for (std::size_t q = m; q < padded(m); ++q) r2_[q] = m_[q] = 0;

@@ -150,11 +150,80 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
     chunk_i.resize(chunks);
     chunk_entry.resize(chunks);
   }
+  // The partners of all particles among j's list entries i (every particle local and
+  // active): i local with h_i not clearly above h_j (h2_limit) and r_ij >= h_i, the
+  // separation from i's side as its search computed it. Appends i to pair_i and (j seen
+  // from i) to pair_entry. With AVX-512, eight entries at a time with gathers (the scalar
+  // form's branches on h_i and r_ij are taken about half the time, in no predictable order).
+  static_assert(sizeof(Vec3) == 3 * sizeof(double));
+  bool shifted = false;
+  for (const Vec3& s : shifts.shift) shifted = shifted || s.x != 0 || s.y != 0 || s.z != 0;
+  const auto transpose_list = [&](const std::uint32_t* e, std::uint32_t count, std::uint32_t ju, double h2_limit,
+                                  EntryVector& pair_i, EntryVector& pair_entry) {
+    std::size_t m = pair_i.size(), k = 0;
+    pair_i.resize(m + count + 8);
+    pair_entry.resize(m + count + 8);
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+    const double* xs = &x[0].x;
+    const double* ss = &shifts.shift[0].x;
+    const Vec3& xj = x[ju];
+    const __m512d zero = _mm512_setzero_pd(), limit = _mm512_set1_pd(h2_limit);
+    const __m512d xjx = _mm512_set1_pd(xj.x), xjy = _mm512_set1_pd(xj.y), xjz = _mm512_set1_pd(xj.z);
+    const __m256i index_mask = _mm256_set1_epi32(static_cast<int>(kIndexMask));
+    const __m256i locals = _mm256_set1_epi32(static_cast<int>(n_local)), all_images = _mm256_set1_epi32(26);
+    const __m256i j_entry = _mm256_set1_epi32(static_cast<int>(ju));
+    for (; k < count; k += 8) {
+      const __mmask8 valid = static_cast<__mmask8>(count - k >= 8 ? 0xff : (1u << (count - k)) - 1);
+      const __m256i entry = _mm256_maskz_loadu_epi32(valid, e + k);
+      const __m256i i = _mm256_and_si256(entry, index_mask);
+      const __mmask8 local = _mm256_mask_cmplt_epu32_mask(valid, i, locals);
+      const __m512d h2i = _mm512_mask_i32gather_pd(zero, local, i, h2.data(), 8);
+      const __mmask8 maybe = _mm512_mask_cmp_pd_mask(local, h2i, limit, _CMP_LE_OQ);
+      if (!maybe) continue;
+      const __m256i i3 = _mm256_add_epi32(i, _mm256_add_epi32(i, i));
+      const __m512d xix = _mm512_mask_i32gather_pd(zero, maybe, i3, xs, 8);
+      const __m512d xiy = _mm512_mask_i32gather_pd(zero, maybe, i3, xs + 1, 8);
+      const __m512d xiz = _mm512_mask_i32gather_pd(zero, maybe, i3, xs + 2, 8);
+      const __m256i code_from_i = _mm256_sub_epi32(all_images, _mm256_srli_epi32(entry, kImageShiftBits));
+      __m512d dx, dy, dz;  // x_i - (x_j + s L), as pair_r2
+      if (shifted) {
+        const __m256i c3 = _mm256_add_epi32(code_from_i, _mm256_add_epi32(code_from_i, code_from_i));
+        dx = _mm512_sub_pd(xix, _mm512_add_pd(xjx, _mm512_mask_i32gather_pd(zero, maybe, c3, ss, 8)));
+        dy = _mm512_sub_pd(xiy, _mm512_add_pd(xjy, _mm512_mask_i32gather_pd(zero, maybe, c3, ss + 1, 8)));
+        dz = _mm512_sub_pd(xiz, _mm512_add_pd(xjz, _mm512_mask_i32gather_pd(zero, maybe, c3, ss + 2, 8)));
+      } else {
+        dx = _mm512_sub_pd(xix, xjx);
+        dy = _mm512_sub_pd(xiy, xjy);
+        dz = _mm512_sub_pd(xiz, xjz);
+      }
+      const __m512d r2 =
+          _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+      const __mmask8 partner = _mm512_mask_cmp_pd_mask(maybe, r2, h2i, _CMP_GE_OQ);
+      const __m256i packed = _mm256_or_si256(j_entry, _mm256_slli_epi32(code_from_i, kImageShiftBits));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(pair_i.data() + m), _mm256_maskz_compress_epi32(partner, i));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(pair_entry.data() + m),
+                          _mm256_maskz_compress_epi32(partner, packed));
+      m += static_cast<std::size_t>(__builtin_popcount(partner));
+    }
+#endif
+    for (; k < count; ++k) {
+      const std::uint32_t i = neighbour_index(e[k]);
+      if (i >= n_local || h2[i] > h2_limit) continue;
+      const int code_from_i = opposite_image(neighbour_image(e[k]));
+      if (detail::pair_r2(x[i], x[ju], shifts.shift[code_from_i]) >= h2[i]) {
+        pair_i[m] = i;
+        pair_entry[m] = pack_neighbour(ju, code_from_i);
+        ++m;
+      }
+    }
+    pair_i.resize(m);
+    pair_entry.resize(m);
+  };
   std::vector<Candidates> cands(static_cast<std::size_t>(std::max(threads, 1)));
   std::vector<std::vector<std::uint32_t>> maybes(static_cast<std::size_t>(std::max(threads, 1)));
   parallel_chunks(threads, chunks, [&](int t, std::size_t chunk) {
-    std::vector<std::uint32_t>& pair_i = chunk_i[chunk];
-    std::vector<std::uint32_t>& pair_entry = chunk_entry[chunk];
+    EntryVector& pair_i = chunk_i[chunk];
+    EntryVector& pair_entry = chunk_entry[chunk];
     pair_i.clear();
     pair_entry.clear();
     Candidates& cand = cands[static_cast<std::size_t>(t)];
@@ -166,10 +235,14 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
         const std::uint32_t* e = lists.entries.data() + lists.begin[j];
         // r < h_j; with h_j clearly below h_i the pair is in i's list (the margin covers the
         // rounding of r computed from j's side rather than i's), so only larger h_i matter.
-        // First a branch-free compaction of the entries with h_i not clearly above h_j (about
-        // half, in no predictable order), then the exact test on those.
         const double h2_limit = h2[j] * (1 + 1e-12);
         const std::uint32_t count = lists.count[j];
+        if (active.empty()) {
+          transpose_list(e, count, ju, h2_limit, pair_i, pair_entry);
+          continue;
+        }
+        // With active flags: a branch-free compaction of the entries with h_i not clearly
+        // above h_j (about half, in no predictable order), then the exact test on those.
         if (maybe.size() < count) maybe.resize(count + count / 2);
         std::uint32_t* __restrict out = maybe.data();
         std::size_t m = 0;
@@ -180,7 +253,7 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
         }
         for (std::size_t k = 0; k < m; ++k) {
           const std::uint32_t i = neighbour_index(out[k]);
-          if (!active.empty() && !active[i]) continue;
+          if (!active[i]) continue;
           const int code_from_i = opposite_image(neighbour_image(out[k]));
           if (detail::pair_r2(x[i], x[j], shifts.shift[code_from_i]) >= h2[i]) {
             pair_i.push_back(i);

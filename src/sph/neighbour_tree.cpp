@@ -204,12 +204,12 @@ void NeighbourTree::find_box(const Vec3& lo, const Vec3& hi, double radius, Grou
     out.reserve_more(last - first);
     const std::size_t m = out.n, len = last - first;
     // The box of the image positions (x_j + s L rounds monotonically in x_j, so it holds them).
-    GroupCandidates::Run run{static_cast<std::uint32_t>(m), static_cast<std::uint32_t>(m + len), {}, {}};
+    double run_lo[3], run_hi[3];
     for (int k = 0; k < 3; ++k) {
-      run.lo[k] = leaf.lo[k] + s[k];
-      run.hi[k] = leaf.hi[k] + s[k];
+      run_lo[k] = leaf.lo[k] + s[k];
+      run_hi[k] = leaf.hi[k] + s[k];
     }
-    out.runs.push_back(run);
+    out.runs.push_back(static_cast<std::uint32_t>(m), static_cast<std::uint32_t>(m + len), run_lo, run_hi);
     for (std::size_t p = 0; p < len; ++p) {
       out.packed[m + p] = index_[first + p] | image;
       out.x[m + p] = x_[first + p] + s.x;  // image positions

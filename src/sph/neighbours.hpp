@@ -98,13 +98,25 @@ struct Candidates {
 // with the bounding box of their image positions, so that a member skips the runs beyond
 // its own radius (none: one run of all entries, no box).
 struct GroupCandidates {
-  struct Run {
-    std::uint32_t begin, end;  // entries [begin, end)
-    double lo[3], hi[3];
+  // The runs, as arrays (a member tests several run boxes at once): entries
+  // [begin[r], end[r]) lie in the box lo[k][r] <= x_k <= hi[k][r].
+  struct Runs {
+    std::vector<std::uint32_t> begin, end;
+    std::array<std::vector<double>, 3> lo, hi;
+    std::size_t size() const { return begin.size(); }
+    bool empty() const { return begin.empty(); }
+    void clear() {
+      begin.clear(); end.clear();
+      for (int k = 0; k < 3; ++k) { lo[k].clear(); hi[k].clear(); }
+    }
+    void push_back(std::uint32_t first, std::uint32_t last, const double (&box_lo)[3], const double (&box_hi)[3]) {
+      begin.push_back(first); end.push_back(last);
+      for (int k = 0; k < 3; ++k) { lo[k].push_back(box_lo[k]); hi[k].push_back(box_hi[k]); }
+    }
   };
   std::vector<std::uint32_t> packed;
   std::vector<double> x, y, z;
-  std::vector<Run> runs;
+  Runs runs;
   std::size_t n = 0;
   void clear() { n = 0; runs.clear(); }
   void reserve_more(std::size_t extra) {
@@ -191,7 +203,7 @@ struct NeighbourLists {
   std::vector<detail::ForceSource, UninitialisedAllocator<detail::ForceSource>> force_records;
   struct PartnerScratch {  // of find_force_partners
     std::vector<double> h2;
-    std::vector<std::vector<std::uint32_t>> chunk_i, chunk_entry;  // per chunk of j
+    std::vector<EntryVector> chunk_i, chunk_entry;  // per chunk of j
   } partner_scratch;
 
   void reset(std::size_t n_total) {
