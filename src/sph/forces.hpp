@@ -229,6 +229,9 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
     Candidates& cand = cands[static_cast<std::size_t>(t)];
     std::vector<std::uint32_t>& maybe = maybes[static_cast<std::size_t>(t)];
     for (std::size_t j = chunk * per_chunk; j < std::min(n_all, (chunk + 1) * per_chunk); ++j) {
+      // The lists lie in the order the density pass solved them: fetch one a few ahead.
+      if (const std::size_t ahead = j + 4; ahead < lists.has_list.size() && lists.has_list[ahead])
+        lists.prefetch(ahead);
       const double hj = gas.smoothing_length[j];
       const std::uint32_t ju = static_cast<std::uint32_t>(j);
       if (j < lists.has_list.size() && lists.has_list[j]) {
@@ -347,6 +350,7 @@ ForceReport compute_forces(GasSet& gas, NeighbourLists& lists, const Finder& fin
     detail::PairBuffers& b = buffers[static_cast<std::size_t>(t)];
     ForceReport& rep = reports[static_cast<std::size_t>(t)];
     for (std::size_t i = chunk * per_chunk; i < std::min(n_local, (chunk + 1) * per_chunk); ++i) {
+      if (const std::size_t ahead = i + 4; ahead < n_local) lists.prefetch(ahead);  // lists are in solve order
       if (!cfg.active.empty() && !cfg.active[i]) continue;
       const detail::ForceSource& si = src[i];
       const std::size_t n_list = lists.count[i];

@@ -205,6 +205,14 @@ struct NeighbourLists {
     std::vector<double> h2;
     std::vector<EntryVector> chunk_i, chunk_entry;  // per chunk of j
   } partner_scratch;
+  std::vector<std::uint32_t> force_order;  // local particles in the order their lists were written
+
+  // Asks the cache for particle p's density list (the lists lie in the order the density
+  // pass solved the particles, so a pass in index order jumps through them).
+  void prefetch(std::size_t p) const {
+    const char* first = reinterpret_cast<const char*>(entries.data() + begin[p]);
+    for (std::size_t byte = 0; byte < count[p] * sizeof(std::uint32_t); byte += 64) __builtin_prefetch(first + byte);
+  }
 
   void reset(std::size_t n_total) {
     entries.clear();  // keeps its capacity

@@ -103,13 +103,14 @@ void check_tree_against_brute(const std::vector<Vec3>& x, const Box& box, const 
       ASSERT_EQ(norm(Vec3{cand.x[k], cand.y[k], cand.z[k]} - (x[j] + shifts.shift[image])), 0.0);
     }
     std::size_t covered = 0;
-    for (const GroupCandidates::Run& run : cand.runs) {
-      ASSERT_EQ(run.begin, covered);
-      ASSERT_LE(run.end - run.begin, static_cast<std::uint32_t>(leaf_size));
-      covered = run.end;
-      for (std::uint32_t k = run.begin; k < run.end; ++k) {
+    const GroupCandidates::Runs& runs = cand.runs;
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+      ASSERT_EQ(runs.begin[r], covered);
+      ASSERT_LE(runs.end[r] - runs.begin[r], static_cast<std::uint32_t>(leaf_size));
+      covered = runs.end[r];
+      for (std::uint32_t k = runs.begin[r]; k < runs.end[r]; ++k) {
         const double p[3] = {cand.x[k], cand.y[k], cand.z[k]};
-        for (int d = 0; d < 3; ++d) ASSERT_TRUE(p[d] >= run.lo[d] && p[d] <= run.hi[d]);
+        for (int d = 0; d < 3; ++d) ASSERT_TRUE(p[d] >= runs.lo[d][r] && p[d] <= runs.hi[d][r]);
       }
     }
     ASSERT_EQ(covered, cand.n);
