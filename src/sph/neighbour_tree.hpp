@@ -29,8 +29,12 @@ class NeighbourTree {
   // Throws gcturb::Error naming the particle when a periodic position lies outside
   // [0, BoxSize) or a position is not finite.
   // `threads` sort the particles (the tree does not depend on their number).
-  NeighbourTree(const std::vector<Vec3>& positions, const Box& box, int threads = 1, int leaf_size = 16,
-                int group_size = 32);
+  // Leaves of 32 and groups of 64: on the clumpy CMZ set and on a lattice the density pass is
+  // 8-15% faster than with 16 and 32 (bench/hydro/bench_sph_throughput): a member tests the
+  // leaf boxes eight at a time and scans the leaves it reaches with vector compares, so fewer,
+  // larger leaves cost less than the extra candidates they bring.
+  NeighbourTree(const std::vector<Vec3>& positions, const Box& box, int threads = 1, int leaf_size = 32,
+                int group_size = 64);
 
   void find(const Vec3& center, double radius, Candidates& out) const;
   void find_box(const Vec3& lo, const Vec3& hi, double radius, GroupCandidates& out) const;
@@ -61,7 +65,7 @@ class NeighbourTree {
   ImageShifts shifts_;
   SearchLimits limits_;
   std::vector<Node> nodes_;              // nodes_[0] is the root (when there is gas)
-  std::uint32_t leaf_size_ = 8, group_size_ = 32;
+  std::uint32_t leaf_size_ = 32, group_size_ = 64;
   std::vector<std::uint32_t> groups_;    // node index of each group, in tree order
   std::vector<double> x_, y_, z_;        // positions in tree order
   std::vector<std::uint32_t> index_;     // GasSet index of each slot
