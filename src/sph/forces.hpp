@@ -150,11 +150,11 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
     chunk_i.resize(chunks);
     chunk_entry.resize(chunks);
   }
-  // The partners of all particles among j's list entries i (every particle local and
-  // active): i local with h_i not clearly above h_j (h2_limit) and r_ij >= h_i, the
-  // separation from i's side as its search computed it. Appends i to pair_i and (j seen
-  // from i) to pair_entry. With AVX-512, eight entries at a time with gathers (the scalar
-  // form's branches on h_i and r_ij are taken about half the time, in no predictable order).
+  // The partners among j's list entries i: i local (and active) with h_i not clearly above
+  // h_j (h2_limit) and r_ij >= h_i, the separation from i's side as its search computed it.
+  // Appends i to pair_i and (j seen from i) to pair_entry. With AVX-512 and no active flags,
+  // eight entries at a time with gathers (a branch on h_i and r_ij per entry is taken about
+  // half the time, in no predictable order).
   static_assert(sizeof(Vec3) == 3 * sizeof(double));
   bool shifted = false;
   for (const Vec3& s : shifts.shift) shifted = shifted || s.x != 0 || s.y != 0 || s.z != 0;
@@ -172,7 +172,7 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
     const __m256i index_mask = _mm256_set1_epi32(static_cast<int>(kIndexMask));
     const __m256i locals = _mm256_set1_epi32(static_cast<int>(n_local)), all_images = _mm256_set1_epi32(26);
     const __m256i j_entry = _mm256_set1_epi32(static_cast<int>(ju));
-    for (; k < count; k += 8) {
+    for (; active.empty() && k < count; k += 8) {
       const __mmask8 valid = static_cast<__mmask8>(count - k >= 8 ? 0xff : (1u << (count - k)) - 1);
       const __m256i entry = _mm256_maskz_loadu_epi32(valid, e + k);
       const __m256i i = _mm256_and_si256(entry, index_mask);
@@ -208,7 +208,7 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
 #endif
     for (; k < count; ++k) {
       const std::uint32_t i = neighbour_index(e[k]);
-      if (i >= n_local || h2[i] > h2_limit) continue;
+      if (i >= n_local || h2[i] > h2_limit || (!active.empty() && !active[i])) continue;
       const int code_from_i = opposite_image(neighbour_image(e[k]));
       if (detail::pair_r2(x[i], x[ju], shifts.shift[code_from_i]) >= h2[i]) {
         pair_i[m] = i;
@@ -220,14 +220,12 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
     pair_entry.resize(m);
   };
   std::vector<Candidates> cands(static_cast<std::size_t>(std::max(threads, 1)));
-  std::vector<std::vector<std::uint32_t>> maybes(static_cast<std::size_t>(std::max(threads, 1)));
   parallel_chunks(threads, chunks, [&](int t, std::size_t chunk) {
     EntryVector& pair_i = chunk_i[chunk];
     EntryVector& pair_entry = chunk_entry[chunk];
     pair_i.clear();
     pair_entry.clear();
     Candidates& cand = cands[static_cast<std::size_t>(t)];
-    std::vector<std::uint32_t>& maybe = maybes[static_cast<std::size_t>(t)];
     for (std::size_t j = chunk * per_chunk; j < std::min(n_all, (chunk + 1) * per_chunk); ++j) {
       // The lists lie in the order the density pass solved them: fetch one a few ahead.
       if (const std::size_t ahead = j + 4; ahead < lists.has_list.size() && lists.has_list[ahead])
@@ -235,34 +233,10 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
       const double hj = gas.smoothing_length[j];
       const std::uint32_t ju = static_cast<std::uint32_t>(j);
       if (j < lists.has_list.size() && lists.has_list[j]) {
-        const std::uint32_t* e = lists.entries.data() + lists.begin[j];
         // r < h_j; with h_j clearly below h_i the pair is in i's list (the margin covers the
         // rounding of r computed from j's side rather than i's), so only larger h_i matter.
-        const double h2_limit = h2[j] * (1 + 1e-12);
-        const std::uint32_t count = lists.count[j];
-        if (active.empty()) {
-          transpose_list(e, count, ju, h2_limit, pair_i, pair_entry);
-          continue;
-        }
-        // With active flags: a branch-free compaction of the entries with h_i not clearly
-        // above h_j (about half, in no predictable order), then the exact test on those.
-        if (maybe.size() < count) maybe.resize(count + count / 2);
-        std::uint32_t* __restrict out = maybe.data();
-        std::size_t m = 0;
-        for (std::uint32_t k = 0; k < count; ++k) {
-          const std::uint32_t i = neighbour_index(e[k]);
-          out[m] = e[k];
-          m += (i < n_local) & (h2[i] <= h2_limit);
-        }
-        for (std::size_t k = 0; k < m; ++k) {
-          const std::uint32_t i = neighbour_index(out[k]);
-          if (!active[i]) continue;
-          const int code_from_i = opposite_image(neighbour_image(out[k]));
-          if (detail::pair_r2(x[i], x[j], shifts.shift[code_from_i]) >= h2[i]) {
-            pair_i.push_back(i);
-            pair_entry.push_back(pack_neighbour(ju, code_from_i));
-          }
-        }
+        transpose_list(lists.entries.data() + lists.begin[j], lists.count[j], ju, h2[j] * (1 + 1e-12), pair_i,
+                       pair_entry);
       } else if (hj > 0) {
         cand.clear();
         finder.find(gas.position[j], std::min<double>(hj, finder.max_search_radius()), cand);

@@ -205,7 +205,6 @@ struct NeighbourLists {
     std::vector<double> h2;
     std::vector<EntryVector> chunk_i, chunk_entry;  // per chunk of j
   } partner_scratch;
-  std::vector<std::uint32_t> force_order;  // local particles in the order their lists were written
 
   // Asks the cache for particle p's density list (the lists lie in the order the density
   // pass solved the particles, so a pass in index order jumps through them).
