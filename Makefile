@@ -113,7 +113,7 @@ UNIT_BIN := $(patsubst tests/unit/%.cpp,$(BUILD)/tests/%,$(UNIT_SRC))
 # Keep the test main object (make would delete it as an intermediate and relink every time).
 .SECONDARY:
 
-.PHONY: all deps test test-deps docs clean demo reference bench bench-bins bench-turbulence FORCE
+.PHONY: all deps test test-deps docs clean demo reference mutate bench bench-bins bench-turbulence FORCE
 all: $(BUILD)/gcturb $(BUILD)/gcturb-cubes $(BUILD)/gcturb-ics
 
 # The flags stamp: rewritten only when the flags change, and every object depends on it,
@@ -220,6 +220,13 @@ demo:
 reference:
 	@for s in $(REGRESSION_SETUPS); do $(MAKE) --no-print-directory -j$(JOBS) SETUP=$$s all || exit 1; done
 	@$(PYTHON) tests/regression/cases.py --reference
+
+# The mutation harness (tests/mutation/run.py): plants each one-line physics bug of
+# tests/mutation/mutations.py in a scratch copy, rebuilds and runs the tests that should catch
+# it; fails when one is caught by none. About an hour on 2 cores: before a release and when a
+# physics file changes, not in every CI run.
+mutate: test-deps
+	@$(PYTHON) tests/mutation/run.py --report docs/mutation_report.md
 
 clean:
 	rm -rf build

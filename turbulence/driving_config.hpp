@@ -10,7 +10,7 @@
 //   TurbCubeSize               Real     8         code length  L_cube (CMZ 8 pc, ring 64 pc, CND 0.1 / 4 pc)
 //   TurbCubesX, TurbCubesY, TurbCubesZ Integer 64 -            the tiling, centred on the origin
 //   TurbActiveCubes            Integer  0         -            K cubes active per injection; 0: all
-//   TurbAmplitudeMode          String   exact     -            exact | unbiased (kick_amplitude.hpp)
+//   TurbAmplitudeMode          String   exact     -            exact | thesis | unbiased (kick_amplitude.hpp)
 //   TurbRemoveCubeMean         Integer  0         -            1: remove each cube's mass-weighted mean kick
 //   TurbSeed                   Integer  1         -            seed of the cube draws at injections
 //   TurbLibraryFile            String   generate  -            HDF5 library (gcturb-cubes), or generate

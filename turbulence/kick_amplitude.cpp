@@ -19,12 +19,20 @@ DensityFactor density_factor_from_code(long code) {
   }
 }
 
-const char* to_string(AmplitudeMode m) { return m == AmplitudeMode::Exact ? "exact" : "unbiased"; }
+const char* to_string(AmplitudeMode m) {
+  switch (m) {
+    case AmplitudeMode::Exact: return "exact";
+    case AmplitudeMode::Thesis: return "thesis";
+    case AmplitudeMode::Unbiased: return "unbiased";
+  }
+  return "exact";
+}
 
 AmplitudeMode amplitude_mode_from_string(const std::string& s) {
   if (s == "exact") return AmplitudeMode::Exact;
+  if (s == "thesis") return AmplitudeMode::Thesis;
   if (s == "unbiased") return AmplitudeMode::Unbiased;
-  throw Error("turbulence amplitude mode '" + s + "': expected 'exact' or 'unbiased'");
+  throw Error("turbulence amplitude mode '" + s + "': expected 'exact', 'thesis' or 'unbiased'");
 }
 
 namespace {

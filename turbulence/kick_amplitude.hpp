@@ -9,6 +9,12 @@
 // not dE_in whenever b != 0 (the thesis code injected 6e51 erg over 127 injections against
 // 1.3e49 intended, design.md).
 //
+// Thesis mode (thesis §2.8, the rule of the thesis's own code, which made its published runs):
+// A is the larger root for the unsigned field u_i = F_i I_i, and then A is multiplied by -1 on
+// every other injection. With the factor -1 the injection adds a A^2 - b A, not dE_in (b is
+// the same sum as above): on a rotating disk, where |b| >> a A, that is 10^2-10^3 dE_in. The
+// energy it really adds is measured from the velocities and logged (turb.txt, energy.txt).
+//
 // Unbiased mode: A = sqrt(dE_in / a), independent of the velocities. The larger root is
 // large exactly when the field opposes the flow (b < 0), a systematic drag on a rotating
 // disk; this mode injects dE_in on average (the cross term b A averages to zero) instead of
@@ -36,10 +42,10 @@ inline double density_factor(DensityFactor f, double rho, double gravity_constan
   return 1.0;
 }
 
-enum class AmplitudeMode { Exact, Unbiased };
+enum class AmplitudeMode { Exact, Thesis, Unbiased };
 
 const char* to_string(AmplitudeMode m);
-AmplitudeMode amplitude_mode_from_string(const std::string& s);  // "exact" | "unbiased"
+AmplitudeMode amplitude_mode_from_string(const std::string& s);  // "exact" | "thesis" | "unbiased"
 
 // ok = false (with the reason in `problem`) when there is no usable amplitude: then the
 // caller kicks nobody. Never NaN, never an exit.

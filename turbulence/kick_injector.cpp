@@ -158,8 +158,8 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
   rec.sign = InjectionCadence::sign_of(injection);
   rec.energy_target = kick_.energy_per_injection;
 
-  // u_i = sign F(rho_i) I(x_i) for the particles in active cells (the sign flips the field),
-  // block by block. The lattice lookups are memory-latency bound (a 10 x 128^3 library is
+  // u_i = sign F(rho_i) I(x_i) for the particles in active cells (the sign flips the field;
+  // in the thesis mode the field keeps +1 and the sign goes on the root), block by block. The lattice lookups are memory-latency bound (a 10 x 128^3 library is
   // 250 MB and a particle's eight lattice points lie on ~5 cache lines), so a block's
   // stencils are built first (positions, cells and densities only), then interpolated with
   // the lattice values of the particle `ahead` prefetched, in a tight loop whose iterations
@@ -185,7 +185,7 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
   };
   std::string bad_density;
   double bad_count = 0;
-  const double sign = rec.sign;
+  const double sign = kick_.amplitude_mode == AmplitudeMode::Thesis ? 1.0 : rec.sign;
   MemberCache members(tiling_, injection, scratch_.members);
   for (std::size_t first = 0; first < n; first += block.size()) {
     const std::size_t last = std::min(n, first + block.size());
@@ -244,15 +244,18 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
   const double a = reduced[0] + reduced[1], b = reduced[2] + reduced[3];
   const double kicked_total = reduced[4];
 
-  const AmplitudeSolution solution = kick_.amplitude_mode == AmplitudeMode::Exact
-                                         ? solve_exact_amplitude(a, b, kick_.energy_per_injection)
-                                         : unbiased_amplitude(a, kick_.energy_per_injection);
+  const AmplitudeSolution solution = kick_.amplitude_mode == AmplitudeMode::Unbiased
+                                         ? unbiased_amplitude(a, kick_.energy_per_injection)
+                                         : solve_exact_amplitude(a, b, kick_.energy_per_injection);
   if (!solution.ok) {
     rec.warning = "turbulence injection " + std::to_string(injection) + ": no kick: " + solution.problem;
     return rec;
   }
   rec.amplitude = solution.amplitude;
   rec.applied = true;
+  // The thesis mode puts the sign on the root solved for the unsigned field (thesis §2.8).
+  const double amplitude = kick_.amplitude_mode == AmplitudeMode::Thesis ? rec.sign * solution.amplitude
+                                                                          : solution.amplitude;
 
   // Apply, measuring what was done from the velocities before and after (the energy
   // compensated like b, for the same reason).
@@ -263,7 +266,7 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
     const std::size_t i = index[k];
     Vec3& v = gas.velocity[i];
     const Vec3 before = v;
-    v += u[k] * solution.amplitude;
+    v += u[k] * amplitude;
     const Vec3 dv = v - before;
     // (v1 - v0).(v1 + v0) = |v1|^2 - |v0|^2 without cancelling two large squares.
     energy.add(0.5 * gas.mass[i] * dot(dv, v + before));

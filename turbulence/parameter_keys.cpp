@@ -109,7 +109,7 @@ std::vector<KeySpec> turbulence_keys() {
        .required = false,
        .unit = "-",
        .module = "DRIVING=1",
-       .meaning = "exact: A is the larger root of the energy equation (thesis eq. 2.16), every injection adds exactly TurbEnergyIn; unbiased: A = sqrt(TurbEnergyIn / (1/2 sum m F^2 I^2)), independent of the velocities, adds TurbEnergyIn on average without the exact mode's drag on a rotating flow",
+       .meaning = "exact: A is the larger root of the energy equation (thesis eq. 2.16), every injection adds exactly TurbEnergyIn; thesis: the rule of the thesis's code (section 2.8), the larger root for the unsigned field multiplied by -1 on every other injection, which adds a A^2 - b A instead of TurbEnergyIn (the published runs; the energy really added is logged); unbiased: A = sqrt(TurbEnergyIn / (1/2 sum m F^2 I^2)), independent of the velocities, adds TurbEnergyIn on average without the exact mode's drag on a rotating flow",
        .group = Group::Modules,
        .allowed = ""},
       {.name = "TurbRemoveCubeMean",

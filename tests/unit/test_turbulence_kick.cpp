@@ -248,6 +248,43 @@ TEST(TurbulenceKick, UnbiasedModeAmplitude) {
   EXPECT_NEAR(energy_added(before, mine, MPI_COMM_WORLD), expected, 1e-9 * std::abs(expected));
 }
 
+// Thesis mode (thesis §2.8): A is the larger root of dE = a A^2 + b A for the unsigned field
+// u = F I, then multiplied by the injection's sign. On a sign +1 injection that adds dE
+// exactly; on a sign -1 injection it adds a A^2 - b A = dE - 2 b A, which the record and the
+// velocities both show. a and b are summed here from the particles, independently of the
+// injector; b != 0 (the bulk flow along x), so the two energies differ.
+TEST(TurbulenceKick, ThesisModeFlipsTheRootAndAddsAA2MinusBA) {
+  const Gas global = global_gas(kParticles);
+  const Scene s = make_setup(DensityFactor::FreeFall, AmplitudeMode::Thesis);
+  const KickInjector injector(s.library.view(), s.tiling, s.kick);
+  for (std::uint64_t injection : {2u, 3u}) {
+    Gas mine = local_part(global);
+    const Gas before = mine;
+    const InjectionRecord rec = injector.inject(injection, mine.view(), MPI_COMM_WORLD);
+    ASSERT_TRUE(rec.applied);
+    double ab[2] = {0, 0};
+    for (std::size_t k = 0; k < before.size(); ++k) {
+      const auto at = injector.tiling().locate(before.x[k]);
+      if (!at) continue;
+      const Vec3 u = interpolate_cube(s.library.view(), injector.tiling().member(at->cell, injection), at->fx, at->fy,
+                                      at->fz) *
+                     std::sqrt(s.kick.gravity_constant * before.rho[k]);
+      ab[0] += 0.5 * before.m[k] * norm2(u);
+      ab[1] += before.m[k] * dot(u, before.v[k]);
+    }
+    MPI_Allreduce(MPI_IN_PLACE, ab, 2, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+    const double a = ab[0], b = ab[1], e = s.kick.energy_per_injection;
+    const double larger_root = (-b + std::sqrt(b * b + 4 * a * e)) / (2 * a);
+    EXPECT_NEAR(rec.amplitude, larger_root, 1e-10 * larger_root);
+    EXPECT_GT(std::abs(b * larger_root), 0.1 * e);  // the test does tell the two energies apart
+    const double signed_root = rec.sign * larger_root;
+    const double expected = a * signed_root * signed_root + b * signed_root;  // a A^2 - b A for sign -1
+    EXPECT_NEAR(energy_added(before, mine, MPI_COMM_WORLD), expected, 1e-9 * std::abs(expected)) << injection;
+    EXPECT_NEAR(rec.energy_injected, expected, 1e-9 * std::abs(expected));
+    EXPECT_EQ(rec.sign, injection % 2 == 0 ? +1 : -1);
+  }
+}
+
 // Bulk-motion removal: the kick's momentum vanishes in every cell, the energy stays exact.
 TEST(TurbulenceKick, CubeMeanRemovalZeroesEachCellsMomentum) {
   const Gas global = global_gas(kParticles);
