@@ -125,9 +125,11 @@ def test_circular_orbits_around_the_smbh_and_nsc(tmp_path):
     assert np.all(change < 1e-4)
 
 
-def test_outflow_speed_and_energy_in_the_log(tmp_path):
-    """Gas with given densities inside and outside R_out = 1.5 pc and above and below n_0: one
-    step, then each particle's velocity change is compared with eq. 4.7 by hand."""
+@pytest.mark.parametrize("threshold", [10.0, 30.0])
+def test_outflow_speed_and_energy_in_the_log(tmp_path, threshold):
+    """Gas inside and outside R_out = 1.5 pc: one step, then each particle's velocity change is
+    compared with eq. 4.7 by hand. The SPH densities of these few particles come out near
+    17 cm^-3, so n_0 = 10 (the thesis's) kicks the particles inside R_out and n_0 = 30 none."""
     n_per_cm3 = np.array([40.0, 5.0, 1000.0, 40.0, 10.0])
     radii = np.array([1.0, 1.0, 0.5, 2.0, 1.2])
     pos = np.stack([radii, np.zeros(5), np.zeros(5)], axis=1)
@@ -140,7 +142,8 @@ def test_outflow_speed_and_energy_in_the_log(tmp_path):
     dt = 1e-9  # so short that the potential's kick is negligible beside the outflow's
     params = write_parameters(tmp_path / "outflow.param", {
         **UNITS, "InitCondFile": "ics.hdf5", "TimeMax": repr(dt), "MaxSizeTimestep": repr(dt),
-        "MinSizeTimestep": repr(dt), "TimeBetSnapshot": repr(dt), "TimeOfFirstSnapshot": repr(dt)})
+        "MinSizeTimestep": repr(dt), "TimeBetSnapshot": repr(dt), "TimeOfFirstSnapshot": repr(dt),
+        "OutflowThresholdDensity": threshold})
     run_gcturb(params, setup="nsc_orbits")
     _, out = snapshot.read_snapshot(str(tmp_path / "out/snapshot_000"))
     order = np.argsort(out[0]["ParticleIDs"])
@@ -150,8 +153,10 @@ def test_outflow_speed_and_energy_in_the_log(tmp_path):
     # block), not the ICs' (for 5 particles, each at the largest useful h); the SPH kick over
     # dt = 1e-9 is far below the tolerance.
     n_per_cm3 = out[0]["Density"][order] * (MSUN_G / PC_CM**3) / mu_mp
-    expected = np.where((radii < 1.5) & (n_per_cm3 >= 10.0), 0.15 * np.sqrt(10.0 / n_per_cm3) * v_esc, 0.0)
-    print("outflow speeds (km/s):", vx, "by hand:", expected)
+    kicked = (radii < 1.5) & (n_per_cm3 >= threshold)
+    expected = np.where(kicked, 0.15 * np.sqrt(threshold / n_per_cm3) * v_esc, 0.0)
+    print("number densities (cm^-3):", n_per_cm3, "outflow speeds (km/s):", vx, "by hand:", expected)
+    assert kicked.sum() == (4 if threshold == 10.0 else 0)  # both sides of the threshold are exercised
     gravity_kick = nsc_circular_speed(radii) ** 2 / radii * dt
     assert np.allclose(vx + gravity_kick, expected, rtol=1e-9, atol=1e-9)
     assert vx[3] < 0  # outside R_out: only gravity's pull
