@@ -1,4 +1,4 @@
-"""Issue 5, acceptance 3-5, through the whole program (the unit tests check the modules
+"""The galactic-centre modules through the whole program (the unit tests check the modules
 alone): orbits in the Zhao bar and its rotating frame, around the SMBH + NSC, and the
 artificial outflow's energy in the energy log.
 
