@@ -4,8 +4,14 @@ line-of-sight velocity of the streams against position angle in the observed ori
 (Fig. 4.6).
 
 Particles with n = rho/(mu m_p) >= --nmin and 3-D distance from --center > --rmin are
-clustered in 3-D position (DBSCAN, eps in pc, min_samples); particles in no cluster are noise
-(label -1). In the observer's frame (--inclination, --pa as in analysis.maps: X right, Y up,
+clustered (DBSCAN, eps in pc, min_samples; particles in no cluster are noise, label -1) in the
+positions of --space:
+  face-on  (default) the projection on the x-y plane, as the thesis found the streams of
+           Fig. 4.6 ("first identified in the face-on view");
+  sky      the projection on the sky at --inclination/--pa (X, Y), the "orientation-adjusted
+           view" where DBSCAN is "less effective": the tilt brings streams together;
+  3d       the 3-D positions (streams apart in z stay apart).
+In the observer's frame (--inclination, --pa as in analysis.maps: X right, Y up,
 Z towards the observer) the position angle of a particle is measured from +Y (north)
 counter-clockwise (towards east, on the left), and its line-of-sight velocity is
 v_los = -v_Z (positive: receding), in km/s.
@@ -15,7 +21,7 @@ STEM.csv (one row per cluster: label, particles, mass in Msun, centroid in pc, m
 cylindrical radius, mean v_los and mean radial velocity (r-hat . v) in km/s), STEM_members.csv
 (ParticleID and label of every selected particle) and STEM.json.
 
-    python3 -m analysis.streams output/snapshot_200.hdf5 --inclination 70 --pa 20
+    gcturb-streams output/snapshot_200.hdf5 --inclination 70 --pa 20 --space sky
 """
 
 import os
@@ -39,8 +45,11 @@ def build_parser():
                    help="DBSCAN neighbourhood radius in pc (default 0.05)")
     p.add_argument("--min-samples", type=int, default=10,
                    help="DBSCAN: particles within eps for a core point, itself included (default 10)")
+    p.add_argument("--space", choices=SPACES, default="face-on",
+                   help="positions DBSCAN clusters: face-on projection (default, as the thesis), "
+                        "sky projection at --inclination/--pa, or 3d")
     p.add_argument("--inclination", type=float, default=70.0, metavar="DEG",
-                   help="inclination of the observed orientation (default 70, the CND)")
+                   help="inclination of the observed orientation (default 70, the CND: thesis section 4.4.3)")
     p.add_argument("--pa", type=float, default=20.0, metavar="DEG",
                    help="position angle of the observed orientation, as in analysis.maps (default 20, the CND)")
     p.add_argument("--output", "-o", metavar="STEM", help="output stem (default: streams)")
@@ -48,6 +57,19 @@ def build_parser():
     common.add_type_option(p)
     common.add_unit_options(p)
     return p
+
+
+SPACES = ("face-on", "sky", "3d")
+
+
+def clustering_positions(rel_pc, space, rotation):
+    """The coordinates DBSCAN sees: (x, y) face-on, the sky's (X, Y) through `rotation`
+    (common.observer_rotation), or (x, y, z)."""
+    if space == "face-on":
+        return rel_pc[:, :2]
+    if space == "sky":
+        return (rel_pc @ rotation.T)[:, :2]
+    return rel_pc
 
 
 def find_streams(pos_pc, eps_pc, min_samples):
@@ -70,8 +92,8 @@ def main(argv=None):
     rel = snap.pos * u.pc - np.asarray(args.center)
     r = np.linalg.norm(rel, axis=1)
     sel = (n >= args.nmin) & (r > args.rmin)
-    labels = find_streams(rel[sel], args.eps, args.min_samples)
     rot = common.observer_rotation(args.inclination, args.pa)
+    labels = find_streams(clustering_positions(rel[sel], args.space, rot), args.eps, args.min_samples)
     obs = rel[sel] @ rot.T
     vel = snap.vel[sel] * u.km_s
     vobs = vel @ rot.T
@@ -90,8 +112,8 @@ def main(argv=None):
                      "mean_v_rad_km_s": float(np.average(v_rad[k], weights=m[k]))})
     keys = ["label", "particles", "mass_msun", "x_pc", "y_pc", "z_pc", "mean_R_pc", "mean_v_los_km_s", "mean_v_rad_km_s"]
     common.write_csv(stem + ".csv", [[row[k] for row in rows] for k in keys], keys,
-                     "DBSCAN clusters of gas with n >= %g cm^-3 at r > %g pc (eps %g pc, min_samples %d)"
-                     % (args.nmin, args.rmin, args.eps, args.min_samples))
+                     "DBSCAN clusters (%s positions) of gas with n >= %g cm^-3 at r > %g pc (eps %g pc, min_samples %d)"
+                     % (args.space, args.nmin, args.rmin, args.eps, args.min_samples))
     ids = snap.fields.get("ParticleIDs", np.arange(len(snap.mass)))[sel]
     common.write_csv(stem + "_members.csv", [ids, labels, pa_sky, v_los], ["ParticleID", "label", "pa_deg", "v_los_km_s"],
                      "every selected particle: its cluster (-1: noise), sky position angle and v_los",
@@ -99,32 +121,40 @@ def main(argv=None):
     common.write_json(stem + ".json", {"snapshot": args.snapshot, "time_myr": snap.time * u.myr,
                                        "selected": int(sel.sum()), "clusters": len(rows),
                                        "noise": int(np.sum(labels == -1)), "rows": rows,
-                                       "options": {"nmin_cm3": args.nmin, "rmin_pc": args.rmin, "eps_pc": args.eps,
+                                       "options": {"space": args.space, "nmin_cm3": args.nmin, "rmin_pc": args.rmin, "eps_pc": args.eps,
                                                    "min_samples": args.min_samples, "inclination_deg": args.inclination,
                                                    "pa_deg": args.pa, "center_pc": list(args.center)},
                                        "units": u.as_dict()})
-    plot(obs, labels, pa_sky, v_los, args, png)
+    plot(rel[sel], obs, labels, pa_sky, v_los, args, png)
     print("%s: %d particles selected, %d cluster(s); wrote %s, %s.csv, %s_members.csv, %s.json"
           % (args.snapshot, int(sel.sum()), len(rows), png, stem, stem, stem))
     return 0
 
 
-def plot(obs, labels, pa_sky, v_los, args, png):
+def plot(rel, obs, labels, pa_sky, v_los, args, png):
+    """Fig. 4.6: the clusters face-on, in the observed orientation, and v_los against
+    position angle."""
     plt = common.pyplot()
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.4))
+    fig, (a0, a1, a2) = plt.subplots(1, 3, figsize=(14, 4.4))
     noise = labels == -1
-    a1.scatter(obs[noise, 0], obs[noise, 1], s=1, c="0.7", label="noise")
+    a0.scatter(rel[noise, 0], rel[noise, 1], s=1, c="0.7", label="noise")
+    a1.scatter(obs[noise, 0], obs[noise, 1], s=1, c="0.7")
     a2.scatter(pa_sky[noise], v_los[noise], s=1, c="0.7")
     for lab in sorted(set(labels.tolist()) - {-1}):
         k = labels == lab
-        a1.scatter(obs[k, 0], obs[k, 1], s=2, label="stream %d" % lab)
+        a0.scatter(rel[k, 0], rel[k, 1], s=2, label="stream %d" % lab)
+        a1.scatter(obs[k, 0], obs[k, 1], s=2)
         a2.scatter(pa_sky[k], v_los[k], s=2)
+    a0.set_xlabel("x [pc]")
+    a0.set_ylabel("y [pc]")
+    a0.set_title("face-on (clustered in %s positions)" % args.space, fontsize=9)
     a1.set_xlabel("X [pc]")
     a1.set_ylabel("Y [pc]")
-    a1.set_aspect("equal", adjustable="datalim")
     a1.set_title("i = %g°, PA = %g°" % (args.inclination, args.pa), fontsize=9)
+    for a in (a0, a1):
+        a.set_aspect("equal", adjustable="datalim")
     if len(labels) and len(set(labels.tolist())) < 12:
-        a1.legend(fontsize=7, markerscale=4)
+        a0.legend(fontsize=7, markerscale=4)
     a2.set_xlabel("position angle [deg]")
     a2.set_ylabel(r"$v_{\rm los}$ [km s$^{-1}$]")
     a2.set_xlim(0, 360)

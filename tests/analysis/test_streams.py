@@ -72,3 +72,83 @@ def test_help_and_errors(tmp_path):
     nodens = write_gas(tmp_path / "nodens", np.ones((3, 3)), 1.0)
     r = run(nodens, "-o", str(tmp_path / "x"))
     assert r.returncode == 2 and "Density" in r.stderr and "Traceback" not in r.stderr
+
+
+def dense_scene(tmp_path, name, groups):
+    """Gas of the given position arrays, all at n = 3e5 cm^-3 (above --nmin); returns the file
+    and the ParticleID ranges of the groups."""
+    pos = np.concatenate(groups)
+    f = write_gas(tmp_path / name, pos, 0.01, rho=rho_code(np.full(len(pos), 3e5)), h=0.05, mu=MMW)
+    edges = np.cumsum([0] + [len(g) for g in groups])
+    return f, [(lo + 1, hi) for lo, hi in zip(edges[:-1], edges[1:])]
+
+
+def run_streams(f, stem, *options):
+    assert streams.main([f, "--output", stem, *options]) == 0
+    out = json.load(open(stem + ".json"))
+    members = np.loadtxt(stem + "_members.csv", delimiter=",", skiprows=2)
+    return out, members[:, 0].astype(int), members[:, 1].astype(int)
+
+
+def one_label_each(ids, labels, ranges):
+    """The single cluster label of each group's particles (None if the group is split between
+    clusters or more than 5% of it is noise: DBSCAN may leave a few border points out)."""
+    found = []
+    for lo, hi in ranges:
+        group = labels[(ids >= lo) & (ids <= hi)]
+        lab = set(group.tolist()) - {-1}
+        found.append(lab.pop() if len(lab) == 1 and np.mean(group == -1) < 0.05 else None)
+    return found
+
+
+def test_face_on_finds_three_thick_streams(tmp_path):
+    """Three arcs, thin in x-y (0.01 pc) but spread over +-0.3 pc in z: projected face-on (the
+    default, thesis §4.4.4) each is one dense cluster; in 3-D the same particles are too sparse
+    for eps = 0.05 pc and min_samples = 10 (about 2 neighbours each), so they are noise."""
+    rng = np.random.default_rng(5)
+    groups = []
+    for k, phi in enumerate((0.3, 2.4, 4.5)):
+        a = np.linspace(phi, phi + 0.6, 400)
+        r = 3.0 + 0.5 * k
+        g = np.column_stack([r * np.cos(a), r * np.sin(a), rng.uniform(-0.3, 0.3, len(a))])
+        g[:, :2] += rng.normal(0, 0.01, (len(a), 2))
+        groups.append(g)
+    f, ranges = dense_scene(tmp_path, "three", groups)
+    out, ids, labels = run_streams(f, str(tmp_path / "faceon"))
+    assert out["options"]["space"] == "face-on"
+    found = one_label_each(ids, labels, ranges)
+    assert out["clusters"] == 3 and None not in found and len(set(found)) == 3
+    out3, _, labels3 = run_streams(f, str(tmp_path / "3d"), "--space", "3d")
+    assert np.mean(labels3 == -1) > 0.5
+
+
+def test_projection_merges_streams_apart_in_z(tmp_path):
+    """Two streams on the same x-y arc, 1 pc apart in z (20 eps): face-on they fall on top of
+    each other and are one cluster; in 3-D they are two."""
+    rng = np.random.default_rng(6)
+    a = np.linspace(0.0, 0.8, 400)
+    arc = np.column_stack([3.5 * np.cos(a), 3.5 * np.sin(a), np.zeros(len(a))])
+    groups = [arc + (0, 0, z) + rng.normal(0, 0.01, arc.shape) for z in (-0.5, 0.5)]
+    f, ranges = dense_scene(tmp_path, "stacked", groups)
+    out, ids, labels = run_streams(f, str(tmp_path / "faceon"))
+    assert out["clusters"] == 1
+    out3, ids3, labels3 = run_streams(f, str(tmp_path / "3d"), "--space", "3d")
+    found = one_label_each(ids3, labels3, ranges)
+    assert out3["clusters"] == 2 and None not in found and found[0] != found[1]
+
+
+def test_sky_view_superposes_streams_along_the_line_of_sight(tmp_path):
+    """Two streams that are 1 pc apart along the observer's line of sight at the CND's
+    orientation (i = 70, PA = 20, the defaults of thesis §4.4.3): on the sky they coincide
+    (one cluster, "the tilt ... superposes streams"), face-on they are ~0.9 pc apart (two)."""
+    rng = np.random.default_rng(7)
+    rot = common.observer_rotation(70.0, 20.0)
+    s = np.linspace(-0.5, 0.5, 400)
+    sky = np.column_stack([s, np.full(len(s), 3.0), np.zeros(len(s))])   # observer frame X, Y, Z
+    groups = [(sky + (0, 0, z) + rng.normal(0, 0.01, sky.shape)) @ rot for z in (-0.5, 0.5)]
+    f, ranges = dense_scene(tmp_path, "los", groups)
+    out, ids, labels = run_streams(f, str(tmp_path / "faceon"))
+    found = one_label_each(ids, labels, ranges)
+    assert out["clusters"] == 2 and None not in found and found[0] != found[1]
+    outs, _, _ = run_streams(f, str(tmp_path / "sky"), "--space", "sky")
+    assert outs["clusters"] == 1 and outs["options"]["inclination_deg"] == 70.0
