@@ -8,8 +8,22 @@ reads the units from the snapshot (/Units, /Parameters/MeanMolecularWeight):
 
 %s
 
-common: units, loading, orientation and output helpers; kernel: the projected cubic spline.
+common: units, loading, orientation and output helpers; kernel: the projected cubic spline;
+cli: the console scripts (gcturb-maps, ...) of `pip install .`; yt_load: snapshots into yt.
 """
+
+import importlib.util
+import sys
+
+# the modules every command imports; a python3 without them (pyenv's, say, first on PATH)
+# stops here with the fix instead of a traceback from deep inside a command
+REQUIRED = ("numpy", "h5py", "matplotlib")
+_missing = [m for m in REQUIRED if importlib.util.find_spec(m) is None]
+if _missing:
+    raise SystemExit("gcturb analysis: %s cannot import %s. Run the command with /usr/bin/python3 (Debian's "
+                     "python3-%s: sh scripts/install-deps.sh test), or install the package into this python "
+                     "(pip install . in the repository; README.md, Analysis)"
+                     % (sys.executable, ", ".join(_missing), _missing[0]))
 
 # name, one line: what `python3 -m analysis` lists (tests/analysis/test_commands.py checks
 # that every module with a command line is here)

@@ -1,3 +1,4 @@
+#!/usr/bin/env python3
 """Total specific angular momentum over time and the mass distribution in specific angular
 momentum (thesis Figs. 2.6-2.7), in km s^-1 pc.
 
@@ -18,11 +19,11 @@ STEM_dist.csv (bin lower edges and the mass fraction per bin of every snapshot),
 import os
 import sys
 
-import numpy as np
-
 if not __package__:  # run as a script (python3 analysis/angular_momentum.py): find the package beside it
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis import common
+
+import numpy as np  # after the package: it names a missing numpy and the fix
 
 
 def build_parser():

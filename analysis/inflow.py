@@ -1,3 +1,4 @@
+#!/usr/bin/env python3
 """Instantaneous mass inflow rate through radii over a snapshot series.
 
 For each radius R the rate is the mass flux through a thin shell [R - dR/2, R + dR/2]:
@@ -17,11 +18,11 @@ and STEM.json (also the mean over the snapshots in --window).
 import os
 import sys
 
-import numpy as np
-
 if not __package__:  # run as a script (python3 analysis/inflow.py): find the package beside it
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis import common
+
+import numpy as np  # after the package: it names a missing numpy and the fix
 
 
 def build_parser():

@@ -1,3 +1,4 @@
+#!/usr/bin/env python3
 """Column-density maps (thesis Figs. 2.2-2.5, 3.1-3.2, 4.1-4.3, 4.5).
 
 The gas is projected with its SPH kernel (Gadget-2's cubic spline with support h, integrated
@@ -17,11 +18,11 @@ minimum, maximum and the projected mass in Msun).
 import os
 import sys
 
-import numpy as np
-
 if not __package__:  # run as a script (python3 analysis/maps.py): find the package beside it
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis import common, kernel
+
+import numpy as np  # after the package: it names a missing numpy and the fix
 
 
 def build_parser():

@@ -1,3 +1,4 @@
+#!/usr/bin/env python3
 """Mass-weighted density PDF with its lognormal fit, the mass-weighted median density, and the
 mean and RMS number density over a snapshot series (thesis Figs. 2.11-2.15, eq. 2.17).
 
@@ -27,11 +28,11 @@ fraction per bin of every snapshot) and STEM.json.
 import os
 import sys
 
-import numpy as np
-
 if not __package__:  # run as a script (python3 analysis/pdf.py): find the package beside it
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis import common
+
+import numpy as np  # after the package: it names a missing numpy and the fix
 
 
 def build_parser():

@@ -1,3 +1,4 @@
+#!/usr/bin/env python3
 """Surface density Sigma(r) and enclosed mass M(<r); over a snapshot series M(<R) against time
 at chosen radii with the straight-line fit that gives the inflow rate Mdot (thesis Figs.
 2.8-2.10, 3.4-3.5).
@@ -17,11 +18,11 @@ Writes STEM.png, STEM.csv (bin edges, Sigma and M(<r) of every snapshot), STEM.j
 import os
 import sys
 
-import numpy as np
-
 if not __package__:  # run as a script (python3 analysis/profiles.py): find the package beside it
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis import common
+
+import numpy as np  # after the package: it names a missing numpy and the fix
 
 
 def build_parser():

@@ -1,3 +1,4 @@
+#!/usr/bin/env python3
 """Ring edges along +x (the thesis's radial ring thickness, Fig. 3.3), the ring mass and its
 vertical thickness (Table 3.2), for one snapshot or, over a series, against time.
 
@@ -26,11 +27,11 @@ the ring mass against time), STEM.csv (one row per snapshot, in time order), STE
 import os
 import sys
 
-import numpy as np
-
 if not __package__:  # run as a script (python3 analysis/ring.py): find the package beside it
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis import common
+
+import numpy as np  # after the package: it names a missing numpy and the fix
 
 
 def build_parser():

@@ -1,3 +1,4 @@
+#!/usr/bin/env python3
 """Runs a one-snapshot measurement over a snapshot sequence and tabulates its scalar results
 against time.
 
@@ -35,12 +36,12 @@ import shutil
 import sys
 import tempfile
 
-import numpy as np
-
 if not __package__:  # run as a script (python3 analysis/series.py): find the package beside it
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import analysis
 from analysis import common, snapshot
+
+import numpy as np  # after the package: it names a missing numpy and the fix
 
 SKIP_KEYS = {"units", "snapshot", "snapshots", "time_myr", "time_code"}
 

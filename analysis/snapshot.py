@@ -1,3 +1,4 @@
+#!/usr/bin/env python3
 """Read and write Gadget snapshots and initial conditions: format 1, format 2 and HDF5.
 
 A small numpy (+ h5py for HDF5) module for the IC generators (ics/*.py), the analysis scripts
@@ -32,6 +33,10 @@ Command line: python3 analysis/snapshot.py FILE [FORMAT] prints a summary.
 import os
 import struct
 import sys
+
+if not __package__:  # run as a script (python3 analysis/snapshot.py): the package names a missing numpy
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    import analysis  # noqa: F401
 
 import numpy as np
 

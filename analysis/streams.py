@@ -1,3 +1,4 @@
+#!/usr/bin/env python3
 """Stream and clump finding with DBSCAN (scikit-learn) on the dense gas outside an inner radius
 (thesis section 4.4.4: n >= 1e5 cm^-3, eps 0.05 pc, min_samples 10, r > 2 pc), and the
 line-of-sight velocity of the streams against position angle in the observed orientation
@@ -27,11 +28,11 @@ cylindrical radius, mean v_los and mean radial velocity (r-hat . v) in km/s), ST
 import os
 import sys
 
-import numpy as np
-
 if not __package__:  # run as a script (python3 analysis/streams.py): find the package beside it
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis import common
+
+import numpy as np  # after the package: it names a missing numpy and the fix
 
 
 def build_parser():

@@ -1,3 +1,4 @@
+#!/usr/bin/env python3
 """Turbulent viscosity nu_turb by both methods of the thesis (eq. 2.12, eqs. 3.1-3.2, Table
 3.2), in cm^2/s, at cylindrical radii R about --center, over a time window of a snapshot series.
 
@@ -33,11 +34,11 @@ snapshot and radius: M(<R_mdot), Sigma, c_s, Omega, H_rms, H_half) and STEM.json
 import os
 import sys
 
-import numpy as np
-
 if not __package__:  # run as a script (python3 analysis/viscosity.py): find the package beside it
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from analysis import common, profiles
+
+import numpy as np  # after the package: it names a missing numpy and the fix
 
 KPC_PER_PC = 1e-3
 
