@@ -19,6 +19,10 @@ Method 1 (alpha viscosity, thesis eq. 3.1):   nu = alpha c_s H, with H in three 
   with EOS=adiabatic U is the specific energy u and c_s^2 = gamma (gamma - 1) u. The EOS is
   read from the snapshot's /Code/BuildFlags; files without it (format 1/2) are taken as
   isothermal (the thesis's runs) unless --eos says otherwise.
+The scales the thesis compares nu with: nu_min = R^2 / t_H (thesis §2.7: the viscous time
+R^2/nu shorter than the Hubble time t_H = 14 Gyr, --t-hubble; 8e23 cm^2/s at R = 200 pc) at
+every R, with nu/nu_min for each method, and Lynden-Bell & Pringle's galactic estimate
+nu = c a / (3 f) (thesis eq. 3.3: c = 8 km/s, a = 10 pc, f = 0.1 give 8e25 cm^2/s; --lbp).
 Every method-1 quantity is averaged over the snapshots in the window that have gas in the
 annulus (c_s, Omega and H are undefined without; the table's snapshots_without_gas counts
 those skipped, and it is an error if none has gas there); Sigma over all of them.
@@ -71,11 +75,28 @@ def build_parser():
     p.add_argument("--spherical", action="store_true",
                    help="Mdot from M(<r) within spheres (default: cylinders about the z axis, as "
                         "analysis.profiles)")
+    p.add_argument("--t-hubble", type=float, default=14.0, metavar="GYR",
+                   help="Hubble time of nu_min = R^2/t_H in Gyr (default 14, thesis section 2.7)")
+    p.add_argument("--lbp", type=float, nargs=3, default=(8.0, 10.0, 0.1), metavar=("C_KM_S", "A_PC", "F"),
+                   help="velocity dispersion, cloud size and filling fraction of eq. 3.3's nu = c a/(3 f) "
+                        "(default 8 10 0.1, Lynden-Bell & Pringle's)")
     p.add_argument("--output", "-o", metavar="STEM", help="output stem (default: viscosity)")
     common.add_center_option(p)
     common.add_type_option(p)
     common.add_unit_options(p)
     return p
+
+
+def nu_min_cm2_s(radius_pc, t_hubble_gyr=14.0):
+    """The smallest viscosity that acts within a Hubble time on a disk of radius R:
+    nu_min = R^2 / t_H (thesis §2.7, after Sormani et al. 2018), in cm^2/s."""
+    return (radius_pc * common.PARSEC_CM) ** 2 / (t_hubble_gyr * 1e9 * common.YEAR_S)
+
+
+def nu_lynden_bell_pringle_cm2_s(c_km_s, a_pc, filling_fraction):
+    """nu = c a / (3 f) (thesis eq. 3.3, Lynden-Bell & Pringle 1974) in cm^2/s: velocity
+    dispersion c, cloud size a, filling fraction f."""
+    return c_km_s * common.KM_CM * a_pc * common.PARSEC_CM / (3.0 * filling_fraction)
 
 
 def sound_speed_sq(snap, eos, gamma):
@@ -163,6 +184,9 @@ def main(argv=None):
             raise common.AnalysisError("--%s must be positive" % name)
     if not args.gamma > 1:
         raise common.AnalysisError("--gamma must exceed 1")
+    if not args.t_hubble > 0 or not min(args.lbp) > 0:
+        raise common.AnalysisError("--t-hubble and the --lbp values must be positive")
+    nu_lbp = nu_lynden_bell_pringle_cm2_s(*args.lbp)
     types = common.parse_types(args.types)
     png, stem = common.output_paths(args.output, "viscosity")
     snaps, notes = [], set()
@@ -211,7 +235,11 @@ def main(argv=None):
             "nu_cs_H_omega_cm2_s": nu_cm2_s(args.alpha, avg["c_s_km_s"], h_cs),
             "nu_cs_H_rms_cm2_s": nu_cm2_s(args.alpha, avg["c_s_km_s"], avg["H_rms_pc"]),
             "nu_cs_H_half_cm2_s": nu_cm2_s(args.alpha, avg["c_s_km_s"], avg["H_half_pc"]),
-            "snapshots_in_window": int(sel.sum()), "snapshots_without_gas": skipped})
+            "snapshots_in_window": int(sel.sum()), "snapshots_without_gas": skipped,
+            "nu_min_cm2_s": nu_min_cm2_s(R, args.t_hubble)})
+        row = table[-1]
+        for key in ("nu_mdot", "nu_cs_H_omega", "nu_cs_H_rms", "nu_cs_H_half"):
+            row[key + "_over_nu_min"] = row[key + "_cm2_s"] / row["nu_min_cm2_s"]
     keys = list(table[0].keys())
     window = "%g..%g Myr" % tuple(args.window) if args.window else "all snapshots"
     common.write_csv(stem + ".csv", [[row[k] for row in table] for k in keys], keys,
@@ -228,6 +256,8 @@ def main(argv=None):
                      "per snapshot; M_enc is M(<mdot_radius); Sigma, c_s, Omega (measured, with the frame's), "
                      "H in the annulus about R")
     common.write_json(stem + ".json", {"table": table, "fits": fits, "window_myr": args.window, "alpha": args.alpha,
+                                       "t_hubble_gyr": args.t_hubble, "nu_lbp_cm2_s": nu_lbp,
+                                       "lbp_c_km_s_a_pc_f": list(args.lbp),
                                        "snapshots": [x[1] for x in snaps], "time_myr": t,
                                        "center_pc": list(args.center), "spherical": args.spherical})
     plot(t, sel, menc, get, fits, table, png)
@@ -236,6 +266,9 @@ def main(argv=None):
         print("R = %g pc: nu = Mdot/(3 pi Sigma) = %.3g; alpha c_s H = %.3g (c_s/Omega), %.3g (RMS z), "
               "%.3g (half-mass z) cm^2/s" % (row["radius_pc"], row["nu_mdot_cm2_s"], row["nu_cs_H_omega_cm2_s"],
                                              row["nu_cs_H_rms_cm2_s"], row["nu_cs_H_half_cm2_s"]))
+        print("  nu_min = R^2/t_H = %.3g cm^2/s (t_H %g Gyr); nu/nu_min = %.3g (Mdot)"
+              % (row["nu_min_cm2_s"], args.t_hubble, row["nu_mdot_over_nu_min"]))
+    print("eq. 3.3: nu = c a/(3 f) = %.3g cm^2/s (c %g km/s, a %g pc, f %g)" % ((nu_lbp,) + tuple(args.lbp)))
     return 0
 
 

@@ -154,3 +154,24 @@ def test_no_snapshot_with_gas_at_the_radius_is_an_error(tmp_path):
     files = series(tmp_path, times=(0, 1), annulus_r=R + 4 * DR)
     with pytest.raises(common.AnalysisError, match=r"R = 30 pc: none of the 2 snapshot\(s\) in the window has gas"):
         run(files, str(tmp_path / "n"))
+
+
+def test_nu_min_and_eq_3_3_against_the_thesis_numbers():
+    """nu_min = R^2/t_H at R = 200 pc, t_H = 14 Gyr is '8e23 cm^2/s' (thesis §2.7: 8.6e23
+    unrounded) and eq. 3.3 with c = 8 km/s, a = 10 pc, f = 0.1 is '8e25 cm^2/s' (8.2e25): the
+    thesis gives one digit, so 10%; a unit slip (Myr, kpc) or a lost 1/3 is a factor >= 3."""
+    assert viscosity.nu_min_cm2_s(200.0) == pytest.approx(8e23, rel=0.1)
+    assert viscosity.nu_lynden_bell_pringle_cm2_s(8.0, 10.0, 0.1) == pytest.approx(8e25, rel=0.1)
+    # and to round-off against the closed forms with the constants of src/core/units.hpp
+    assert viscosity.nu_min_cm2_s(200.0) == pytest.approx((200 * 3.0856775814913673e18) ** 2 / (14e9 * 3.15576e7),
+                                                          rel=1e-12)
+
+
+def test_nu_min_in_the_table(tmp_path):
+    """The command's table carries nu_min at its radius and each nu over it."""
+    out = run(series(tmp_path), str(tmp_path / "numin"), "--t-hubble", "7")
+    row = out["table"][0]
+    nu_min = (R * common.PARSEC_CM) ** 2 / (7e9 * common.YEAR_S)
+    assert row["nu_min_cm2_s"] == pytest.approx(nu_min, rel=1e-12)
+    assert row["nu_mdot_over_nu_min"] == pytest.approx(expected()["nu_mdot_cm2_s"] / nu_min, rel=1e-6)
+    assert out["nu_lbp_cm2_s"] == pytest.approx(8e5 * 10 * common.PARSEC_CM / 0.3, rel=1e-12)
