@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
-"""Writes the parameter files of the thesis runs (paramfiles/{cmz,ring,cnd}/*.param) and their
-`quick` siblings from one table, so that the 16 runs share every value they share and each
-value is written (with its thesis reference) once. Run it after editing this table:
+"""Writes the parameter files of the thesis runs (paramfiles/{cmz,ring,cnd}/*.param), the CMZ
+parameter scans (paramfiles/cmz_scan/*.param: §2.9's 25 N_t x Delta E_in runs and footnote 5's
+axisymmetric-bar runs) and their `quick` siblings from one table, so that the runs share every
+value they share and each value is written (with its thesis reference) once; also the CND's
+output list (paramfiles/cnd/cnd_output_times.txt). Run it after editing this table:
 
     /usr/bin/python3 paramfiles/make_paramfiles.py
 
@@ -95,16 +97,26 @@ def write(path, title, how, entries):
     path.write_text("\n".join(lines) + "\n")
 
 
-def run_entries(ics, out, t_max_yr, dt_yr, snap_yr, stats_yr, extra):
+def on_steps(t_yr, dt_yr):
+    """A time in years as a whole number of fixed steps dt_yr, in code time (12 digits)."""
+    return float(f"{round(t_yr / dt_yr) * yr(dt_yr):.12g}")
+
+
+def run_entries(ics, out, t_max_yr, dt_yr, snap_yr, stats_yr, extra, output_list=None):
     """The run's times as whole numbers of the fixed step (written rounded to 7 digits), so
-    that TimeMax, the snapshot and the statistics times fall exactly on step ends."""
+    that TimeMax, the snapshot and the statistics times fall exactly on step ends. With
+    output_list (a path from the repository root) the snapshots are at its times instead
+    (OutputListOn 1, as Gadget-2)."""
     dt = yr(dt_yr)
 
     def steps(t_yr):
-        return float(f"{round(t_yr / dt_yr) * dt:.12g}")
+        return on_steps(t_yr, dt_yr)
 
+    listed = ([("OutputListOn", 1, "snapshots at the times of OutputListFilename, not every TimeBetSnapshot"),
+               ("OutputListFilename", output_list, "relative to the directory the run starts in")]
+              if output_list else [])
     return [("InitCondFile", ics, "made by gcturb-ics (see above)"),
-            ("OutputDir", out, ""),
+            ("OutputDir", out, "")] + listed + [
             ("TimeMax", steps(t_max_yr), f"{t_max_yr / 1e6:g} Myr = {round(t_max_yr / dt_yr)} steps"),
             ("TimeBetSnapshot", steps(snap_yr), f"{snap_yr / 1e6:g} Myr"),
             ("TimeOfFirstSnapshot", 0.0, ""),
@@ -143,6 +155,37 @@ def cmz():
                   run_entries(ics, f"output/{stem}", t_max, 1000, 0.5e6 if quick else 5e6, 1e5 if quick else 1e6, extra))
 
 
+# --- CMZ parameter scans: thesis §2.9 (25 runs, Figs. 2.11-2.15) and footnote 5 (§2.6) -------------
+def cmz_scan():
+    runs = {}  # name: (title, Myr, N_t, Delta E_in erg, b22, Omega_bar)
+    for n_t in (1, 2, 3, 4, 5):
+        for e in (46, 47, 48, 49, 50):
+            runs[f"scan_Nt{n_t}_E{e}"] = (f"§2.9 scan (Figs. 2.11-2.15): N_t = {n_t}, Delta E_in = 1e{e} erg, "
+                                          "100 Myr (the thesis stopped the N_t = 5 runs at 50 Myr)",
+                                          100, n_t, float(f"1e{e}"), 0.1, 40)
+    runs["fn5_axisymmetric_rotating"] = ("thesis footnote 5: axisymmetric bar (b22 = 0) rotating at Omega_bar = 40 "
+                                         "km/s/kpc, otherwise the fiducial run (N_t = 2, 1e47 erg)", 250, 2, 1e47, 0.0, 40)
+    runs["fn5_axisymmetric_static"] = ("thesis footnote 5: axisymmetric bar (b22 = 0), not rotating (Omega_bar = 0), "
+                                       "otherwise the fiducial run (N_t = 2, 1e47 erg)", 250, 2, 1e47, 0.0, 0)
+    for name, (title, myr, n_t, e_in, b22, omega) in runs.items():
+        for quick in (False, True):
+            ics = "cmz_quick_ics.hdf5" if quick else "cmz_ics.hdf5"
+            gen = ("build/cmz/gcturb-ics cmz --scale 0.02 --cube-points 32 -o cmz_quick_ics   (2e4 particles)"
+                   if quick else "build/cmz/gcturb-ics cmz -o cmz_ics   (thesis §2.4: 1e6 particles)")
+            bar = [(k, b22, "footnote 5: b22 = 0, an axisymmetric bar") if k == "BarB22" and b22 != 0.1 else (k, v, c)
+                   for k, v, c in BAR]
+            extra = [("ExternalPressure", 1e-10, "erg/cm^3, thesis §2.2.2"),
+                     ("OmegaBar", omega, "km/s/kpc" + (", thesis §2.2.3" if omega else ", footnote 5: not rotating"))]
+            extra += bar + driving(e_in, 1, 8, (64, 64, 64), steps=n_t, points=32 if quick else 128)
+            stem = name + ("_quick" if quick else "")
+            write(HERE / "cmz_scan" / f"{stem}.param",
+                  [("QUICK (2e4 particles, 5 Myr, minutes on 2 cores): " if quick else "") + title],
+                  ["make SETUP=cmz", gen, f"mpirun -np 2 build/cmz/gcturb paramfiles/cmz_scan/{stem}.param",
+                   "Fixed 1000-yr steps (thesis §2.3); 64^3 tiles of 8 pc (§2.3); as cmz_fiducial otherwise."],
+                  run_entries(ics, f"output/{stem}", 5e6 if quick else myr * 1e6, 1000, 0.5e6 if quick else 5e6,
+                              1e5 if quick else 1e6, extra))
+
+
 # --- nuclear rings, thesis ch. 3, Table 3.1 -----------------------------------------------------
 def ring():
     table = {  # name: (turbulence N_t or None, c_s km/s, self-gravity, Omega_bar)
@@ -175,7 +218,23 @@ def ring():
 
 
 # --- CND, thesis ch. 4, Table 4.1 ----------------------------------------------------------------
+CND_EPOCHS_MYR = (1.71, 1.83, 2.39)   # Figs. 4.4 (1.71 Myr), 4.5 (1.83 Myr), 4.6 (2.39 Myr)
+CND_OUTPUT_LIST = "paramfiles/cnd/cnd_output_times.txt"
+
+
+def cnd_output_list(t_max_yr, every_yr, dt_yr):
+    """The full CND runs' snapshot times: every 0.1 Myr (Figs. 4.1-4.3) and the epochs of
+    Figs. 4.4-4.6, on step ends, in code time."""
+    times = sorted({on_steps(k * every_yr, dt_yr) for k in range(round(t_max_yr / every_yr) + 1)}
+                   | {on_steps(t * 1e6, dt_yr) for t in CND_EPOCHS_MYR})
+    lines = ["% snapshot times (code time, pc/(km/s) = 0.9778 Myr) of the full CND runs (OutputListOn 1):",
+             "% every 0.1 Myr to 3 Myr and the epochs 1.71, 1.83, 2.39 Myr of thesis Figs. 4.4-4.6;",
+             "% written by paramfiles/make_paramfiles.py"] + [f"{t:.12g}" for t in times]
+    (HERE / "cnd" / Path(CND_OUTPUT_LIST).name).write_text("\n".join(lines) + "\n")
+
+
 def cnd():
+    cnd_output_list(3e6, 0.1e6, 100)
     table = {  # name: (STS?, Delta E_in erg, Delta t yr)
         "STS-t100-47": (True, 1e47, 100), "STS-t500-47": (True, 1e47, 500),
         "LTS-t5-49": (False, 1e49, 1e5), "LTS-t5-50": (False, 1e50, 1e5),
@@ -197,16 +256,19 @@ def cnd():
             extra = [("ExternalPressure", 1e-10, "erg/cm^3: 'identical to Section 2.2.2' (thesis §4.2)")] + NSC + turb
             stem = name + ("_quick" if quick else "")
             title = f"{name} (thesis Table 4.1): Delta E_in = {e_in:g} erg every {every:g} yr, {model}"
+            epochs = [] if quick else ["Snapshots every 0.1 Myr and at 1.71, 1.83, 2.39 Myr (Figs. 4.4-4.6), from",
+                                       f"{CND_OUTPUT_LIST}: start the run in the repository's root."]
             write(HERE / "cnd" / f"{stem}.param",
                   [("QUICK (3e4 particles, 0.2 Myr, minutes on 2 cores): " if quick else "") + title],
                   [f"make SETUP={setup}", gen, f"mpirun -np 2 build/{setup}/gcturb paramfiles/cnd/{stem}.param",
                    "3 Myr (Figs. 4.1-4.3). Fixed 100-yr steps: the thesis gives Delta t = N_t Delta t_s but not",
-                   "Delta t_s for the CND; 100 yr is the shortest injection interval (ours)."],
+                   "Delta t_s for the CND; 100 yr is the shortest injection interval (ours)."] + epochs,
                   run_entries(ics + ".hdf5", f"output/{stem}", 0.2e6 if quick else 3e6, 100,
-                              0.02e6 if quick else 0.1e6, 1e4, extra))
+                              0.02e6 if quick else 0.1e6, 1e4, extra, output_list=None if quick else CND_OUTPUT_LIST))
 
 
 if __name__ == "__main__":
     cmz()
+    cmz_scan()
     ring()
     cnd()

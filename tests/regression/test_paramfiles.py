@@ -1,6 +1,8 @@
-"""Every thesis parameter file (paramfiles/{cmz,ring,cnd}) is accepted by the build its header
-names: the strict parser reads the whole file before the ICs, so a run in an empty directory
-must stop at the missing IC file, not at a key. Checked for the parameter files whose SETUP
+"""Every thesis parameter file (paramfiles/{cmz,ring,cnd}, and the CMZ scans of
+paramfiles/cmz_scan) is accepted by the build its header names: the strict parser reads the
+whole file before the ICs, so a run in an empty directory must stop at the missing IC file, not
+at a key (an output list, OutputListOn 1, is copied there first: it is read before the ICs, and
+must parse too). Checked for the parameter files whose SETUP
 make test builds (the regression setups); scripts/time_full_runs.py starts all of them."""
 import re
 import subprocess
@@ -12,6 +14,11 @@ from support import BUILD_ROOT, ROOT
 
 SETUPS_BUILT_BY_MAKE_TEST = ("cmz", "ring", "cnd_lts")
 PARAMS = sorted(p for d in ("cmz", "ring", "cnd") for p in (ROOT / "paramfiles" / d).glob("*.param"))
+SCANS = sorted((ROOT / "paramfiles" / "cmz_scan").glob("*.param"))
+# the scans' full files have the keys of their quick siblings and of cmz_fiducial (one
+# generator); parsing them would build 27 libraries of 128^3 cubes (12 s each), so only the
+# quick ones (1 s each) are run
+SCAN_QUICK = [p for p in SCANS if p.stem.endswith("_quick")]
 
 
 def setup_of(param):
@@ -24,13 +31,48 @@ def test_every_run_has_a_quick_sibling():
     assert {p.stem for p in PARAMS} == full | {f + "_quick" for f in full}
 
 
-@pytest.mark.parametrize("param", [p for p in PARAMS if setup_of(p) in SETUPS_BUILT_BY_MAKE_TEST],
+def test_the_cmz_scans_have_quick_siblings_and_the_thesis_values():
+    """§2.9: N_t = 1..5 x Delta E_in = 1e46..1e50 erg (25 runs); footnote 5: b22 = 0 with
+    Omega_bar = 40 and 0 km/s/kpc."""
+    full = {p.stem for p in SCANS if not p.stem.endswith("_quick")}
+    assert {p.stem for p in SCANS} == full | {f + "_quick" for f in full}
+    value = lambda p, key: float(re.search(rf"^{key}\s+(\S+)", p.read_text(), re.M).group(1))
+    runs = [p for p in SCANS if p.stem in full]
+    scan = {(value(p, "TurbStepsBetweenInjections"), value(p, "TurbEnergyIn")) for p in runs if value(p, "BarB22") > 0}
+    assert scan == {(n, 10.0 ** e) for n in (1, 2, 3, 4, 5) for e in (46, 47, 48, 49, 50)}
+    footnote = {value(p, "OmegaBar") for p in runs if value(p, "BarB22") == 0}
+    assert footnote == {0.0, 40.0} and len(runs) == 27
+
+
+@pytest.mark.parametrize("param", [p for p in PARAMS + SCAN_QUICK if setup_of(p) in SETUPS_BUILT_BY_MAKE_TEST],
                          ids=lambda p: p.stem)
 def test_parameter_file_parses(param, tmp_path):
     exe = BUILD_ROOT / setup_of(param) / "gcturb"
     if not exe.exists():
         pytest.fail(f"{exe} is missing: make SETUP={setup_of(param)}")
+    listed = re.search(r"^OutputListFilename\s+(\S+)", param.read_text(), re.M)
+    if listed:  # a path from the repository's root, where the runs start
+        (tmp_path / listed.group(1)).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / listed.group(1)).write_bytes((ROOT / listed.group(1)).read_bytes())
     proc = subprocess.run([str(exe), str(param)], cwd=tmp_path, capture_output=True, text=True, timeout=60)
     ics = re.search(r"^InitCondFile\s+(\S+)", param.read_text(), re.M).group(1)
     assert proc.returncode != 0
     assert "cannot find the initial conditions" in proc.stderr and ics in proc.stderr, proc.stderr
+
+
+def test_cnd_runs_write_the_thesis_epochs():
+    """The full CND runs take their snapshot times from the output list, which holds the epochs
+    of Figs. 4.4-4.6 (1.71, 1.83, 2.39 Myr) on the 100-yr steps: 1.71 Myr is 17100 steps of
+    100 yr = 1.748838 code times (pc/(km/s) = 0.97779 Myr); 1e-6 is the list's rounding."""
+    full = [p for p in PARAMS if "/cnd/" in str(p) and not p.stem.endswith("_quick")]
+    assert len(full) == 4
+    for p in full:
+        text = p.read_text()
+        assert re.search(r"^OutputListOn\s+1\b", text, re.M), p.name
+        assert re.search(r"^OutputListFilename\s+paramfiles/cnd/cnd_output_times.txt\b", text, re.M), p.name
+    lines = (ROOT / "paramfiles" / "cnd" / "cnd_output_times.txt").read_text().splitlines()
+    times = [float(x) for x in lines if x and not x.startswith("%")]
+    code_time_myr = 3.0856775814913673e18 / 1e5 / 3.15576e7 / 1e6
+    for myr in (1.71, 1.83, 2.39):
+        assert min(abs(t * code_time_myr - myr) for t in times) < 1e-6, myr
+    assert times == sorted(times) and len(times) == 31 + 3
