@@ -2,7 +2,13 @@
 """Total specific angular momentum over time and the mass distribution in specific angular
 momentum (thesis Figs. 2.6-2.7), in km s^-1 pc.
 
-Per particle j = (r - centre) x (v - v_centre). For each snapshot the table gives
+Per particle j = (r - centre) x (v - v_centre), in the inertial frame by default (--frame):
+velocities of a rotating frame (FRAME=rotating snapshots: Gadget's velocities are the bar
+frame's) get Omega z x r added back, so j_z(inertial) = j_z(rotating) + Omega R^2 (docs/physics.md,
+"Frame of the angular momentum", gives both on the CMZ ICs). --frame rotating measures in the
+frame rotating at Omega (the snapshot's frame, or --frame-omega; for an inertial snapshot
+/Parameters/OmegaBar, the bar's). The table gives both frames' l_sum and j_mean_z. For each
+snapshot the table gives
   l_sum    = sum over particles of j_z (the thesis's "total specific angular momentum", which
              for ~1e6 particles is ~1e10 km/s pc),
   j_mean_z = sum(m j_z)/sum(m), the mass-weighted mean specific angular momentum, and
@@ -37,6 +43,9 @@ def build_parser():
                    help="what the time panel plots: l_sum (default, as Fig. 2.6) or j_mean_z")
     p.add_argument("--center-velocity", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("VX", "VY", "VZ"),
                    help="velocity of the centre in km/s (default 0 0 0)")
+    p.add_argument("--frame", choices=("inertial", "rotating"), default="inertial",
+                   help="frame of j for the plot, the distribution and the j_mean columns: inertial (default, "
+                        "the thesis's) or rotating with the bar")
     p.add_argument("--output", "-o", metavar="STEM", help="output stem (default: angular_momentum)")
     common.add_center_option(p)
     common.add_frame_omega_option(p)
@@ -56,6 +65,15 @@ def specific_angular_momentum(snap, center_pc, center_kms, frame_omega_km_s_kpc=
     return np.cross(r, v)
 
 
+def rotating_frame_omega(snap, args):
+    """Omega (km/s/kpc) of the rotating frame of --frame rotating: the snapshot's own frame,
+    else the bar's pattern speed /Parameters/OmegaBar, else 0."""
+    omega = common.frame_omega_of(snap, args)
+    if omega == 0.0 and getattr(args, "frame_omega", None) is None:
+        omega = float((snap.header.get("Parameters", {}) or {}).get("OmegaBar", 0.0))
+    return omega
+
+
 def main(argv=None):
     args = build_parser().parse_args(argv)
     if not args.bin_width > 0:
@@ -65,12 +83,23 @@ def main(argv=None):
     rows, dists = [], []
     for path in args.snapshots:
         snap = common.load(path, args, types)
-        j = specific_angular_momentum(snap, args.center, args.center_velocity, common.frame_omega_of(snap, args))
+        j_in = specific_angular_momentum(snap, args.center, args.center_velocity, common.frame_omega_of(snap, args))
+        omega_rot = rotating_frame_omega(snap, args)
+        # the rotating frame's j: v - Omega z x r, so j_z less Omega R^2 (km/s/kpc -> km/s/pc)
+        j_rot = specific_angular_momentum(snap, args.center, args.center_velocity,
+                                          common.frame_omega_of(snap, args) - omega_rot)
+        j = j_in if args.frame == "inertial" else j_rot
         m = snap.mass
         rows.append({"snapshot": path, "time_myr": snap.time * snap.units.myr, "particles": len(m),
+                     "frame": args.frame,
                      "l_sum_km_s_pc": float(j[:, 2].sum()),
                      "j_mean_z_km_s_pc": float(np.sum(m * j[:, 2]) / m.sum()),
                      "j_mean_km_s_pc": float(np.linalg.norm((m[:, None] * j).sum(axis=0)) / m.sum()),
+                     "l_sum_inertial_km_s_pc": float(j_in[:, 2].sum()),
+                     "j_mean_z_inertial_km_s_pc": float(np.sum(m * j_in[:, 2]) / m.sum()),
+                     "l_sum_rotating_km_s_pc": float(j_rot[:, 2].sum()),
+                     "j_mean_z_rotating_km_s_pc": float(np.sum(m * j_rot[:, 2]) / m.sum()),
+                     "rotating_frame_omega_km_s_kpc": omega_rot,
                      "units": snap.units.as_dict()})
         dists.append((j[:, 2] if args.component == "z" else np.linalg.norm(j, axis=1), m))
     lo = min(np.floor(x.min() / args.bin_width) for x, _ in dists) * args.bin_width
@@ -80,15 +109,18 @@ def main(argv=None):
         raise common.AnalysisError("--bin-width %g gives %d bins; choose a larger one" % (args.bin_width, nbins))
     edges = lo + args.bin_width * np.arange(nbins + 1)
     fractions = [np.histogram(x, bins=edges, weights=m)[0] / m.sum() for x, m in dists]
-    keys = ["time_myr", "particles", "l_sum_km_s_pc", "j_mean_z_km_s_pc", "j_mean_km_s_pc"]
+    keys = ["time_myr", "particles", "l_sum_km_s_pc", "j_mean_z_km_s_pc", "j_mean_km_s_pc",
+            "l_sum_inertial_km_s_pc", "j_mean_z_inertial_km_s_pc", "l_sum_rotating_km_s_pc",
+            "j_mean_z_rotating_km_s_pc", "rotating_frame_omega_km_s_kpc"]
     common.write_csv(stem + ".csv", [[r[k] for r in rows] for k in keys], keys,
-                     "specific angular momentum in km/s pc about the centre %s pc\nsnapshots: %s"
-                     % (list(args.center), " ".join(args.snapshots)))
+                     "specific angular momentum in km/s pc about the centre %s pc (first three columns: "
+                     "%s frame)\nsnapshots: %s" % (list(args.center), args.frame, " ".join(args.snapshots)))
     common.write_csv(stem + "_dist.csv", [edges[:-1]] + fractions,
                      ["j_%s_lower_km_s_pc" % args.component] + ["mass_fraction_%d" % k for k in range(len(rows))],
                      "mass fraction per bin of %g km/s pc; column k+1 is snapshot k of the .csv" % args.bin_width)
     common.write_json(stem + ".json", {"rows": rows, "bin_width_km_s_pc": args.bin_width,
-                                       "component": args.component, "center_pc": list(args.center),
+                                       "component": args.component, "frame": args.frame,
+                                       "center_pc": list(args.center),
                                        "center_velocity_km_s": list(args.center_velocity)})
     plot(rows, edges, fractions, args, png)
     print("wrote %s, %s.csv, %s_dist.csv, %s.json" % (png, stem, stem, stem))

@@ -82,3 +82,24 @@ def test_rotating_frame_velocities_are_made_inertial(tmp_path):
     assert json.load(open(stem + ".json"))["rows"][0]["j_mean_z_km_s_pc"] == pytest.approx(V * A / 2, rel=1e-4)
     assert angular_momentum.main([f, "--output", stem, "--frame-omega", "0"]) == 0
     assert json.load(open(stem + ".json"))["rows"][0]["j_mean_z_km_s_pc"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_both_frames(tmp_path):
+    """--frame rotating: j_z(rotating) = j_z(inertial) - Omega R^2 for the frame rotating at
+    Omega. A disk at rest in a FRAME=rotating snapshot (Omega = V/A) has mean j_z 0 in that frame
+    and Omega A^2/2 = V A/2 inertially; an inertial snapshot of the uniform disk (mean 2 A V/3)
+    with /Parameters/OmegaBar = Omega has 2 A V/3 - V A/2 = A V/6 in the bar's frame. 1e-4: the
+    disk's quantiles are exact to 1/N = 1e-5."""
+    pos, vel = disk()
+    omega_km_s_kpc = 1000.0 * V / A
+    rot = write_gas(tmp_path / "rot", pos, 1.0, vel=np.zeros((N, 3)), code={"BuildFlags": "FRAME=rotating"},
+                    parameters={"OmegaBar": omega_km_s_kpc})
+    inertial = write_gas(tmp_path / "in", pos, 1.0, vel=vel, parameters={"OmegaBar": omega_km_s_kpc})
+    stem = str(tmp_path / "am")
+    assert angular_momentum.main([rot, inertial, "--output", stem, "--frame", "rotating"]) == 0
+    r0, r1 = json.load(open(stem + ".json"))["rows"]
+    assert r0["j_mean_z_km_s_pc"] == pytest.approx(0.0, abs=1e-6 * A * V)
+    assert r0["j_mean_z_inertial_km_s_pc"] == pytest.approx(V * A / 2, rel=1e-4)
+    assert r1["j_mean_z_km_s_pc"] == pytest.approx(A * V / 6, rel=1e-4)
+    assert r1["j_mean_z_inertial_km_s_pc"] == pytest.approx(2 * A * V / 3, rel=1e-4)
+    assert r1["j_mean_z_rotating_km_s_pc"] == r1["j_mean_z_km_s_pc"]
