@@ -35,7 +35,8 @@ COMMANDS = (
     ("inflow", "mass flux through shells of radius R over time"),
     ("viscosity", "turbulent viscosity Mdot/(3 pi Sigma) (eq. 2.12) and alpha c_s H (Table 3.2)"),
     ("ring", "ring edges and radial thickness along +x, ring mass, over time (Fig. 3.3)"),
-    ("streams", "DBSCAN streams/clumps of dense gas, v_los against position angle"),
+    ("streams", "DBSCAN streams of dense gas (face-on, sky or 3-D), v_los against position angle"),
+    ("scale_height", "z against R with H = c_s/Omega(R) and the measured heights (Fig. 2.10)"),
     ("series", "runs any one-snapshot command over a snapshot sequence: a table and time plot"),
 )
 
