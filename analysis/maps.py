@@ -5,7 +5,9 @@ The gas is projected with its SPH kernel (Gadget-2's cubic spline with support h
 along the line of sight: analysis.kernel), not binned; the column density is the number
 column N = Sigma / (mu m_p) in cm^-3 pc, the thesis's unit. Each inclination given makes one
 panel; the position angle turns the image (see --pa). An optional Gaussian beam (FWHM in pc)
-smooths the map as in Fig. 4.5.
+smooths the map as in Fig. 4.5. With --clumps the apparent clumps of each panel (Fig. 4.5,
+thesis §4.4.3: local maxima and their half-maximum regions, analysis.clumps) are found, circled
+and listed with their sizes in STEM_iINC_clumps.csv and STEM.json.
 
 Writes STEM.png, one STEM_iINC.csv per panel (the map, rows from bottom to top, columns from
 left to right, in cm^-3 pc) and STEM.json (extent in pc, pixel size, units, per-panel
@@ -13,6 +15,7 @@ minimum, maximum and the projected mass in Msun).
 
     python3 -m analysis.maps output/snapshot_010.hdf5 --width 40 --inclination 0 90
     python3 -m analysis.maps snap.hdf5 --inclination 70 --pa 20 --beam 0.15 --width 10
+    gcturb-maps snapshot_018.hdf5 --inclination 70 --pa 20 --beam 0.15 --width 11 --scale linear --clumps
 """
 
 import os
@@ -20,7 +23,7 @@ import sys
 
 if not __package__:  # run as a script (python3 analysis/maps.py): find the package beside it
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from analysis import common, kernel
+from analysis import clumps, common, kernel
 
 import numpy as np  # after the package: it names a missing numpy and the fix
 
@@ -45,6 +48,12 @@ def build_parser():
     p.add_argument("--vmax", type=float, metavar="N", help="upper end of the colour scale in cm^-3 pc")
     p.add_argument("--beam", type=float, metavar="FWHM_PC",
                    help="convolve with a Gaussian beam of this FWHM in pc (Fig. 4.5: 0.15)")
+    p.add_argument("--clumps", action="store_true",
+                   help="find the clumps of each panel (Fig. 4.5; analysis.clumps) and list their sizes")
+    p.add_argument("--clump-contrast", type=float, default=2.0, metavar="X",
+                   help="a clump's peak is at least X times the median non-empty pixel (default 2)")
+    p.add_argument("--clump-rmin", type=float, default=0.0, metavar="PC",
+                   help="leave out clumps peaking within this distance of the centre on the sky (default 0)")
     p.add_argument("--cmap", default="inferno", help="matplotlib colour map (default inferno)")
     p.add_argument("--output", "-o", metavar="STEM",
                    help="output stem (default: the snapshot's name + _map, in the current directory)")
@@ -108,10 +117,19 @@ def main(argv=None):
             pix_area_pc2 = (width / args.npix) ** 2
             mass_msun = float(n_col.sum() * pix_area_pc2 * common.PARSEC_CM ** 3 * snap.units.mu
                               * common.PROTON_MASS_G / common.SOLAR_MASS_G)
-            panels.append((inc, n_col, extent))
+            found = clumps.find_clumps(n_col, extent, args.clump_contrast, args.beam, args.clump_rmin) \
+                if args.clumps else []
+            panels.append((inc, n_col, extent, found))
             meta.append({"inclination_deg": inc, "table": os.path.basename(table),
                          "min_cm3_pc": float(n_col.min()), "max_cm3_pc": float(n_col.max()),
                          "mass_in_map_msun": mass_msun})
+            if args.clumps:
+                keys = ["x_pc", "y_pc", "peak_cm3_pc", "size_pc", "area_pc2", "pixels"]
+                common.write_csv("%s_i%g_clumps.csv" % (stem, inc), [[c[k] for c in found] for k in keys], keys,
+                                 "clumps (analysis.clumps): peaks >= %g x the median pixel, size = diameter of the "
+                                 "half-maximum region's area; inclination %g, PA %g, beam %s pc"
+                                 % (args.clump_contrast, inc, args.pa, args.beam))
+                meta[-1]["clumps"] = found
         plot(panels, args, snap, png)
         common.write_json(stem + ".json", {
             "snapshot": path, "time_code": snap.time, "time_myr": snap.time * snap.units.myr,
@@ -128,6 +146,7 @@ def plot(panels, args, snap, png):
     from matplotlib.colors import LogNorm, Normalize
     fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 4.2), squeeze=False)
     positive = np.concatenate([p[1][p[1] > 0] for p in panels]) if panels else np.array([1.0])
+    from matplotlib.patches import Circle
     vmax = args.vmax or (positive.max() if positive.size else 1.0)
     if args.scale == "log":
         vmin = args.vmin or max(vmax * 1e-4, positive.min() if positive.size else vmax * 1e-4)
@@ -138,13 +157,15 @@ def plot(panels, args, snap, png):
     cmap = plt.get_cmap(args.cmap).copy()
     cmap.set_under(cmap(0.0))
     cmap.set_bad(cmap(0.0))
-    for ax, (inc, n_col, extent) in zip(axes[0], panels):
+    for ax, (inc, n_col, extent, found) in zip(axes[0], panels):
         shown = np.where(n_col > 0, n_col, np.nan) if args.scale == "log" else n_col
         im = ax.imshow(shown, origin="lower", extent=extent, norm=norm, cmap=cmap, interpolation="nearest")
         ax.set_xlabel("X [pc]")
         ax.set_ylabel("Y [pc]" if inc == 0 else "Z [pc]" if inc == 90 else "y on the sky [pc]")
         ax.set_title("i = %g°, PA = %g°, t = %.3g Myr" % (inc, args.pa, snap.time * snap.units.myr), fontsize=9)
         fig.colorbar(im, ax=ax, label=r"$N$ [cm$^{-3}$ pc]")
+        for c in found:   # Fig. 4.5's yellow circles
+            ax.add_patch(Circle((c["x_pc"], c["y_pc"]), 0.5 * c["size_pc"], fill=False, color="yellow", lw=1))
     fig.tight_layout()
     fig.savefig(png, dpi=110)
     plt.close(fig)

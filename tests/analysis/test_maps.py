@@ -89,3 +89,34 @@ def test_help_and_errors(tmp_path, sphere):
     nodens = write_gas(tmp_path / "noh", np.zeros((3, 3)), 1.0)
     r = run(nodens, "--output", str(tmp_path / "x"))
     assert r.returncode == 2 and "SmoothingLength" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_clumps_sizes_with_and_without_the_beam(tmp_path):
+    """--clumps (Fig. 4.5, analysis.clumps) on two Gaussian blobs (sigma 0.1 pc: FWHM w = 0.2355
+    pc; 3000 particles of h = 0.05 pc each) over a faint uniform disk (1/20 of the peak after the
+    beam; --clump-contrast 20 keeps its noise out): two clumps at the blobs' centres, of size
+    sqrt(w^2 + b^2), 0.279 pc with Fig. 4.5's beam b = 0.15 pc and 0.379 pc with 0.3 pc.
+    Tolerance 5%: the kernel and the 0.02-pc pixels widen the blobs by a few %; a radius for a
+    diameter, or the beam left out, is off by 16% or more."""
+    rng = np.random.default_rng(4)
+    centres = np.array([[2.0, 0.0, 0.0], [-1.5, 1.5, 0.0]])
+    blobs = np.concatenate([c + rng.normal(0, 0.1, (3000, 3)) for c in centres])
+    r, phi = 4 * np.sqrt(rng.uniform(0, 1, 20000)), rng.uniform(0, 2 * np.pi, 20000)
+    disk = np.column_stack([r * np.cos(phi), r * np.sin(phi), rng.normal(0, 0.05, 20000)])
+    pos = np.concatenate([blobs, disk])
+    mass = np.concatenate([np.full(6000, 1.0), np.full(20000, 0.2)])
+    h = np.concatenate([np.full(6000, 0.05), np.full(20000, 0.3)])
+    f = write_gas(tmp_path / "blobs", pos, mass, rho=np.ones(len(pos)), h=h, mu=MU)
+    w = 2 * np.sqrt(2 * np.log(2)) * 0.1
+    for beam in (0.15, 0.3):
+        want = np.hypot(w, beam)
+        stem = str(tmp_path / ("c%g" % beam))
+        assert maps.main([f, "--inclination", "0", "--width", "8", "--npix", "400", "--beam", str(beam), "--clumps",
+                          "--clump-contrast", "20", "--output", stem]) == 0
+        found = json.load(open(stem + ".json"))["panels"][0]["clumps"]
+        assert len(found) == 2
+        for c in found:
+            d = np.hypot(centres[:, 0] - c["x_pc"], centres[:, 1] - c["y_pc"])
+            assert d.min() < 0.03
+            print("beam %g: size %.4f pc, expected %.4f" % (beam, c["size_pc"], want))
+            assert c["size_pc"] == pytest.approx(want, rel=0.05), (beam, c["size_pc"], want)
