@@ -20,8 +20,17 @@ Writes STEM.png (Sigma along +x with the edges; with several snapshots also r_mi
 the ring mass against time), STEM.csv (one row per snapshot, in time order), STEM_profile.csv
 (bin edges and Sigma of every snapshot) and STEM.json.
 
+With --runs DIR... (the eight runs of Table 3.1: output/SBLSP ... output/FBHT) every run's
+snapshots (DIR/--pattern) are measured and Fig. 3.3 is drawn for all of them in one panel: the
+ring's span r_min..r_max against time, black for a slow bar and blue for a fast one
+(/Parameters/OmegaBar below or above --fast-bar, else the name's SB/FB), dashed with turbulence
+(/Code/BuildFlags DRIVING=1, else a name ending in T), the runs side by side at each time;
+and each run's ring mass against time in a second panel. STEM_runs.csv has one row per run and
+snapshot.
+
     python3 -m analysis.ring output/snapshot_200.hdf5 --range 50 1500
     python3 -m analysis.ring output/snapshot_*.hdf5 --strip 20 --fraction 0.2 --output ring_sblt
+    gcturb-ring --runs output/{SB,FB}{LSP,HSP,LT,HT} --range 50 1500 --output fig3_3
 """
 
 import os
@@ -36,7 +45,13 @@ import numpy as np  # after the package: it names a missing numpy and the fix
 
 def build_parser():
     p = common.new_parser("ring", __doc__)
-    p.add_argument("snapshots", nargs="+", help="snapshot file(s) (any order: rows are sorted by time)")
+    p.add_argument("snapshots", nargs="*", help="snapshot file(s) (any order: rows are sorted by time)")
+    p.add_argument("--runs", nargs="+", metavar="DIR",
+                   help="run directories (instead of snapshots): all runs in one figure, as Figs. 3.3-3.5")
+    p.add_argument("--pattern", default="snapshot_*.hdf5",
+                   help="snapshot files of a run directory, a glob (default snapshot_*.hdf5)")
+    p.add_argument("--fast-bar", type=float, default=50.0, metavar="KM_S_KPC",
+                   help="OmegaBar above which a run is a fast bar (default 50: Table 3.1's 40 and 63)")
     region = p.add_mutually_exclusive_group()
     region.add_argument("--wedge", type=float, metavar="DEG",
                         help="full opening angle in degrees of the wedge about +x (default 10)")
@@ -141,6 +156,10 @@ def main(argv=None):
         raise common.AnalysisError("--mass-between needs 0 <= R1 < R2")
     types = common.parse_types(args.types)
     png, stem = common.output_paths(args.output, "ring")
+    if args.runs:
+        return main_runs(args, types, png, stem)
+    if not args.snapshots:
+        raise common.AnalysisError("give snapshot files or --runs DIR ...")
     rows = sorted((measure(common.load(p, args, types), args, args.range) for p in args.snapshots),
                   key=lambda r: r["time_myr"])
     keys = ["time_myr", "r_min_pc", "r_max_pc", "radial_thickness_pc", "r_peak_pc", "sigma_peak_msun_pc2",
@@ -163,6 +182,68 @@ def main(argv=None):
     plot(rows, png)
     print("wrote %s, %s.csv, %s_profile.csv, %s.json" % (png, stem, stem, stem))
     return 0
+
+
+def run_style(snap, name, fast_bar):
+    """(fast bar?, turbulence?) of a run, from its snapshot's parameters and build flags, else
+    from its name (Table 3.1: SB/FB..., ...T for the turbulent ones)."""
+    omega = (snap.header.get("Parameters", {}) or {}).get("OmegaBar")
+    fast = float(omega) > fast_bar if omega is not None else name.upper().startswith("FB")
+    driving = common.build_flag(snap.header, "DRIVING")
+    turbulent = driving == "1" if driving is not None else name.upper().endswith("T")
+    return bool(fast), bool(turbulent)
+
+
+def main_runs(args, types, png, stem):
+    import glob
+    runs = []
+    for d in args.runs:
+        files = sorted(glob.glob(os.path.join(d, args.pattern)))
+        if not files:
+            raise common.AnalysisError("%s: no snapshot matches %s" % (d, args.pattern))
+        name = os.path.basename(os.path.normpath(d))
+        snaps = [common.load(f, args, types) for f in files]
+        rows = sorted((measure(s, args, args.range) for s in snaps), key=lambda r: r["time_myr"])
+        fast, turbulent = run_style(snaps[0], name, args.fast_bar)
+        runs.append({"run": name, "directory": d, "fast_bar": fast, "turbulence": turbulent, "rows": rows})
+    keys = ["time_myr", "r_min_pc", "r_max_pc", "radial_thickness_pc", "ring_mass_msun", "H_rms_pc", "H_half_pc"]
+    table = [(k, r) for k, run in enumerate(runs) for r in run["rows"]]
+    common.write_csv(stem + "_runs.csv", [[k for k, _ in table]] + [[r[key] for _, r in table] for key in keys],
+                     ["run_index"] + keys, "ring edges along +x per run and snapshot (Fig. 3.3); runs: %s"
+                     % " ".join("%d=%s" % (k, run["run"]) for k, run in enumerate(runs)))
+    common.write_json(stem + ".json", {"runs": [dict(run, rows=[{k: v for k, v in r.items() if not k.startswith("_")}
+                                                                 for r in run["rows"]]) for run in runs],
+                                       "center_pc": list(args.center)})
+    plot_runs(runs, png)
+    print("wrote %s, %s_runs.csv, %s.json (%d runs)" % (png, stem, stem, len(runs)))
+    return 0
+
+
+def plot_runs(runs, png):
+    """Fig. 3.3: each run's r_min..r_max against time, the runs side by side; and each run's
+    ring mass against time."""
+    plt = common.pyplot()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 4.6))
+    times = sorted({r["time_myr"] for run in runs for r in run["rows"]})
+    step = min(np.diff(times)) if len(times) > 1 else 1.0
+    for k, run in enumerate(runs):
+        colour, ls = ("b" if run["fast_bar"] else "k"), ("--" if run["turbulence"] else "-")
+        shift = (k - 0.5 * (len(runs) - 1)) * 0.8 * step / max(len(runs), 1)
+        t = np.array([r["time_myr"] for r in run["rows"]]) + shift
+        lo, hi = [r["r_min_pc"] for r in run["rows"]], [r["r_max_pc"] for r in run["rows"]]
+        a1.vlines(t, lo, hi, colors=colour, linestyles=ls, label=run["run"])
+        a1.plot(t, lo, "_", color=colour, ms=6)
+        a1.plot(t, hi, "_", color=colour, ms=6)
+        a2.plot(t - shift, [r["ring_mass_msun"] for r in run["rows"]], color=colour, ls=ls, marker="o", ms=3,
+                label=run["run"])
+    a1.set_xlabel("t [Myr]")
+    a1.set_ylabel("ring radius along +x [pc]")
+    a1.legend(fontsize=7, ncol=2)
+    a2.set_xlabel("t [Myr]")
+    a2.set_ylabel(r"$M_{\rm ring}$ [M$_\odot$]")
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
 
 
 def plot(rows, png):

@@ -98,3 +98,33 @@ def test_bad_options(tmp_path):
         ring.main([f, "--range", "400", "500", "--output", str(tmp_path / "x")])
     with pytest.raises(common.AnalysisError, match="--fraction"):
         ring.main([f, "--fraction", "1.5"])
+
+
+def test_eight_runs_in_one_figure(tmp_path):
+    """--runs (Fig. 3.3): eight run directories of Table 3.1's names, each two snapshots of an
+    annulus 100 pc..R2 with its own R2; every run's edges come back (to a bin, as above), and the
+    style follows the snapshot (/Parameters/OmegaBar 63: fast; DRIVING=1: turbulence) where it
+    says, else the name."""
+    names = ["SBLSP", "SBHSP", "SBLT", "SBHT", "FBLSP", "FBHSP", "FBLT", "FBHT"]
+    dirs = []
+    for k, name in enumerate(names):
+        d = tmp_path / name
+        d.mkdir()
+        fast, turb = name.startswith("FB"), name.endswith("T")
+        code = {"BuildFlags": "SETUP=ring DRIVING=%d" % turb} if k % 2 == 0 else None   # odd: by name
+        parameters = {"OmegaBar": 63.0 if fast else 40.0} if k % 2 == 0 else None
+        for t in (0.0, 1.0):
+            write_gas(d / ("snapshot_%03d" % t), annulus(120.0 + 10 * k, n=6000), MP, time=t, code=code,
+                      parameters=parameters)
+        dirs.append(str(d))
+    stem = str(tmp_path / "fig3_3")
+    assert ring.main(["--runs", *dirs, "--range", "50", "300", "--bin-width", str(BIN), "--output", stem]) == 0
+    runs = json.load(open(stem + ".json"))["runs"]
+    assert [r["run"] for r in runs] == names
+    for k, run in enumerate(runs):
+        assert run["fast_bar"] == names[k].startswith("FB") and run["turbulence"] == names[k].endswith("T")
+        assert len(run["rows"]) == 2
+        for r in run["rows"]:
+            assert r["r_min_pc"] == pytest.approx(R1, abs=BIN)
+            assert r["r_max_pc"] == pytest.approx(120.0 + 10 * k, abs=BIN)
+    assert len(np.loadtxt(stem + "_runs.csv", delimiter=",", skiprows=2)) == 16
