@@ -15,7 +15,7 @@ minimum, maximum and the projected mass in Msun).
 
     python3 -m analysis.maps output/snapshot_010.hdf5 --width 40 --inclination 0 90
     python3 -m analysis.maps snap.hdf5 --inclination 70 --pa 20 --beam 0.15 --width 10
-    gcturb-maps snapshot_018.hdf5 --inclination 70 --pa 20 --beam 0.15 --width 11 --scale linear --clumps
+    gcturb-maps output/LTS-t5-50/snapshot_020.hdf5 --inclination 70 --pa 20 --beam 0.15 --width 11 --scale linear --clumps
 """
 
 import os
