@@ -2,12 +2,13 @@
 # Installs the Debian 12 packages gcturb needs that are missing, and says what it installs.
 #   sh scripts/install-deps.sh build   compiler, Open MPI, HDF5, FFTW, GSL
 #   sh scripts/install-deps.sh test    the above + GoogleTest, the Python modules of the tests and
-#                                      analysis, and yt and SPLASH, the readers the files are checked with
+#                                      analysis (and setuptools and venv, to pip-install it), and yt and
+#                                      SPLASH, the readers the files are checked with
 #   sh scripts/install-deps.sh demo    the same as test (the demo draws with matplotlib)
 set -u
 what=${1:-build}
 build_pkgs="g++ make pkg-config libopenmpi-dev openmpi-bin libhdf5-dev libfftw3-dev libfftw3-mpi-dev libgsl-dev"
-test_pkgs="$build_pkgs libgtest-dev python3 python3-numpy python3-h5py python3-pytest python3-scipy python3-matplotlib python3-sklearn python3-yt splash hdf5-tools binutils"
+test_pkgs="$build_pkgs libgtest-dev python3 python3-numpy python3-h5py python3-pytest python3-scipy python3-matplotlib python3-sklearn python3-yt python3-setuptools python3-venv splash hdf5-tools binutils"
 demo_pkgs="$test_pkgs"
 case "$what" in
   build) pkgs=$build_pkgs ;;
