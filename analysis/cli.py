@@ -11,7 +11,7 @@ import analysis
 def _entry(name):
     def run():
         from analysis import common
-        return sys.exit(common.run_command(importlib.import_module("analysis." + name).main))
+        sys.exit(common.run_command(importlib.import_module("analysis." + name).main))
     run.__name__ = name
     run.__doc__ = "gcturb-%s: python3 -m analysis.%s" % (name.replace("_", "-"), name)
     return run
@@ -24,7 +24,7 @@ for _name, _ in analysis.COMMANDS:
 def snapshot():
     """gcturb-snapshot: analysis/snapshot.py (the header and blocks of a snapshot)."""
     from analysis import snapshot as s
-    return sys.exit(s.main(sys.argv))
+    sys.exit(s.main(sys.argv))
 
 
 def listing():
