@@ -91,7 +91,7 @@ def test_help_and_errors(tmp_path, sphere):
     assert r.returncode == 2 and "SmoothingLength" in r.stderr and "Traceback" not in r.stderr
 
 
-def test_clumps_sizes_with_and_without_the_beam(tmp_path):
+def test_clump_sizes_through_the_beam(tmp_path):
     """--clumps (Fig. 4.5, analysis.clumps) on two Gaussian blobs (sigma 0.1 pc: FWHM w = 0.2355
     pc; 3000 particles of h = 0.05 pc each) over a faint uniform disk (1/20 of the peak after the
     beam; --clump-contrast 20 keeps its noise out): two clumps at the blobs' centres, of size
