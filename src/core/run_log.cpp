@@ -52,9 +52,10 @@ void RunLog::begin_step(long step, double time, double dt) {
 }
 
 // Gadget-2's energy.txt: time, Eint, Epot, Ekin, then (Eint, Epot, Ekin) of each of the six
-// types, then the mass of each type: 28 columns. gcturb appends four: the external-potential
-// part of Epot, the cumulative energy injected by turbulence and by the outflow, and the
-// rotating frame's centrifugal energy (0 in an inertial frame).
+// types, then the mass of each type: 28 columns. gcturb appends six: the external-potential
+// part of Epot, the cumulative energy injected by turbulence and by the outflow, the
+// rotating frame's centrifugal energy (0 in an inertial frame), and the cumulative SPH
+// heating and work against P_ext, which close the budget (docs/physics.md, "Energy budget").
 void RunLog::energy(const EnergyBudget& e) {
   if (rank_ != 0) return;
   std::fprintf(energy_, "%.10g %.10g %.10g %.10g", e.time, e.total_thermal(), e.total_potential(),
@@ -62,8 +63,8 @@ void RunLog::energy(const EnergyBudget& e) {
   for (int t = 0; t < kNumTypes; ++t)
     std::fprintf(energy_, " %.10g %.10g %.10g", e.thermal[t], e.potential[t], e.kinetic[t]);
   for (int t = 0; t < kNumTypes; ++t) std::fprintf(energy_, " %.10g", e.mass[t]);
-  std::fprintf(energy_, " %.10g %.10g %.10g %.10g\n", e.external_potential, e.injected_turbulence,
-               e.injected_outflow, e.frame_potential);
+  std::fprintf(energy_, " %.10g %.10g %.10g %.10g %.10g %.10g\n", e.external_potential, e.injected_turbulence,
+               e.injected_outflow, e.frame_potential, e.sph_heating, e.external_work);
   std::fflush(energy_);
 }
 

@@ -21,6 +21,8 @@ struct EnergyBudget {
   double injected_outflow = 0;     // cumulative energy added by the artificial outflow
   double frame_potential = 0;      // sum m Phi_frame, the rotating frame's centrifugal term:
                                    // kinetic + potential + this is the Jacobi integral
+  double sph_heating = 0;          // cumulative sum m du/dt dt of the SPH energy equation
+  double external_work = 0;        // cumulative work done by the gas against P_ext
   double total_thermal() const;
   double total_potential() const;
   double total_kinetic() const;

@@ -239,6 +239,10 @@ RunState Simulation::run_state() const {
   s.have_entropy = hydro_.have_entropy;
   s.hydro_predict_dt = hydro_.predict_dt;
   s.hydro_step = hydro_.step;
+  s.sph_heating = sph_heating_;
+  s.external_work = external_work_;
+  s.hydro_heating_rate = hydro_.heating_rate;
+  s.hydro_external_work_rate = hydro_.external_work_rate;
   s.forces_since_decomposition = forces_since_decomposition_;
   s.forces_total = forces_total_;
   s.timers = timers_;
@@ -257,6 +261,10 @@ void Simulation::restore(const RunState& s) {
   hydro_.have_entropy = s.have_entropy;
   hydro_.predict_dt = s.hydro_predict_dt;
   hydro_.step = s.hydro_step;
+  sph_heating_ = s.sph_heating;
+  external_work_ = s.external_work;
+  hydro_.heating_rate = s.hydro_heating_rate;
+  hydro_.external_work_rate = s.hydro_external_work_rate;
   forces_since_decomposition_ = s.forces_since_decomposition;
   forces_total_ = s.forces_total;
   timers_ = s.timers;

@@ -33,6 +33,8 @@ struct RunState {
   bool have_entropy = false;        // SPH: A was set from u after the first density
   double hydro_predict_dt = 0;      // SPH: how far v and A are predicted at the force time
   double hydro_step = 0;            // SPH: the step just ended (the viscosity limiter's)
+  double sph_heating = 0, external_work = 0;  // cumulative, all ranks (energy.txt)
+  double hydro_heating_rate = 0, hydro_external_work_rate = 0;  // of the forces in the store
   StepTimers timers;                // cumulative over every job of the run (cpu.txt)
 
   // Every member with its record name, in file order: a new member is added here too.
@@ -44,7 +46,8 @@ struct RunState {
     f("injected_outflow", injected_outflow); f("injected_turbulence", injected_turbulence);
     f("forces_since_decomposition", forces_since_decomposition); f("forces_total", forces_total);
     f("have_entropy", have_entropy); f("hydro_predict_dt", hydro_predict_dt); f("hydro_step", hydro_step);
-    f("timers", timers);
+    f("timers", timers); f("sph_heating", sph_heating); f("external_work", external_work);
+    f("hydro_heating_rate", hydro_heating_rate); f("hydro_external_work_rate", hydro_external_work_rate);
   }
 };
 

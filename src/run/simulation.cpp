@@ -199,6 +199,10 @@ void Simulation::kick(double dt) {
   for (std::size_t i = 0; i < particles_.size(); ++i)
     frame_.kick(particles_.velocity[i], particles_.position[i],
                 particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], dt);
+  // The energy the SPH forces of this kick take from the orbits (docs/physics.md, "Energy
+  // budget"): each half kick integrates the rates of the forces it applies.
+  sph_heating_ += hydro_.heating_rate * dt;
+  external_work_ += hydro_.external_work_rate * dt;
   // Entropy formulation: A advances with the viscous dA/dt in the same half kicks.
   if constexpr (config::Eos::entropy_evolves)
     for (std::size_t i = 0, n = particles_.count_gas(); i < n; ++i)
@@ -279,6 +283,8 @@ EnergyBudget Simulation::energy_budget() const {
   e.frame_potential = sum[4 * kNumTypes + 1];
   e.injected_outflow = injected_outflow_;
   e.injected_turbulence = injected_turbulence_;
+  e.sph_heating = sph_heating_;
+  e.external_work = external_work_;
   return e;
 }
 

@@ -104,6 +104,9 @@ class Simulation {
   double elapsed_at_last_restart_ = 0;  // rank 0's wall seconds into this job at the last restart files
   double injected_outflow_ = 0;  // cumulative, all ranks
   double injected_turbulence_ = 0;  // cumulative, all ranks
+  // Cumulative, all ranks: the SPH heating and the work against P_ext, integrated by the
+  // kicks that apply the forces they come from (docs/physics.md, "Energy budget").
+  double sph_heating_ = 0, external_work_ = 0;
 
   // SPH (design.md, "Physics: SPH"): the gas of this rank plus its imported neighbours, the
   // one neighbour list of the density and force passes, and the MPI halo.
@@ -121,6 +124,9 @@ class Simulation {
     double step = 0;                 // the step just ended (Gadget-2's viscosity limiter)
     std::vector<double> step_lengths;
     double min_h = 0, max_density = 0;  // all ranks, for the progress line
+    // sum_i m_i du_i/dt of the last force computation, all ranks: the heating and the work
+    // against P_ext (sph::GasSet::heating_rate, external_work_rate)
+    double heating_rate = 0, external_work_rate = 0;
     bool isolated_reported = false;
   };
   Hydro hydro_;

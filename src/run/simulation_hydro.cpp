@@ -148,6 +148,14 @@ void Simulation::compute_hydro() {
 
   sph::store_density(gas, particles_);
   sph::store_forces(gas, particles_);
+  std::array<double, 2> rates{};  // sum_i m_i du_i/dt: heating, work against P_ext
+  for (std::size_t i = 0; i < n_gas; ++i) {
+    rates[0] += gas.mass[i] * gas.heating_rate[i];
+    rates[1] += gas.mass[i] * gas.external_work_rate[i];
+  }
+  MPI_Allreduce(MPI_IN_PLACE, rates.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
+  hydro_.heating_rate = rates[0];
+  hydro_.external_work_rate = rates[1];
   if (!hydro_.have_entropy) {
     for (std::size_t i = 0; i < n_gas; ++i) particles_.entropy[i] = gas.entropy[i];
     hydro_.have_entropy = true;

@@ -82,6 +82,7 @@ inline double pair_r2(const Vec3& xi, const Vec3& xj, const Vec3& shift) {
 struct PairSums {
   Vec3 acc;
   double heating = 0;  // 1/2 sum_j m_j Pi_ij v_ij . grad_i Wbar_ij
+  double compression = 0;  // sum_j m_j v_ij . grad_i W_ij(h_i), the SPH estimate of -rho_i div v_i
   double max_signal_velocity = 0;
 };
 
@@ -91,7 +92,7 @@ inline PairSums pair_sums(const PairBuffers& b, std::size_t padded, const ForceS
   using simd::Vd;
   const double hinv_i = si.hinv, dwnorm_i = Kernel::norm * hinv_i * hinv_i * hinv_i * hinv_i;
   const double c_i = si.c, rho_i = si.rho, bal_i = si.balsara, pf_i = si.pf, m_i = si.mass, dt_i = si.dt;
-  Vd ax = 0.0, ay = 0.0, az = 0.0, heat = 0.0, vmax = c_i;
+  Vd ax = 0.0, ay = 0.0, az = 0.0, heat = 0.0, compress = 0.0, vmax = c_i;
   for (std::size_t k = 0; k < padded; k += simd::kWidth) {
     const Vd dx = simd::load(&b.dx[k]), dy = simd::load(&b.dy[k]), dz = simd::load(&b.dz[k]);
     const Vd r2 = dx * dx + dy * dy + dz * dz;
@@ -121,8 +122,9 @@ inline PairSums pair_sums(const PairBuffers& b, std::size_t padded, const ForceS
     ay -= hfc * dy;
     az -= hfc * dz;
     heat += 0.5 * hfc_visc * vdotr;
+    compress += mj * dwi * rinv * vdotr;
   }
-  return {{simd::sum(ax), simd::sum(ay), simd::sum(az)}, simd::sum(heat), simd::max_of(vmax)};
+  return {{simd::sum(ax), simd::sum(ay), simd::sum(az)}, simd::sum(heat), simd::sum(compress), simd::max_of(vmax)};
 }
 
 }  // namespace detail
@@ -357,6 +359,12 @@ ForceReport compute_forces(GasSet& gas, NeighbourLists& lists, const Finder& fin
                                             : detail::pair_sums<Kernel, false>(b, padded, si, alpha);
       gas.acceleration[i] = sums.acc;
       gas.entropy_rate[i] = Eos::entropy_evolves ? Eos::entropy_rate_factor(si.rho) * sums.heating : 0.0;
+      // The energy equation's terms, with the f_i of the momentum equation (thesis eq. 2.5):
+      // the pressure pair terms of the momentum equation do work -m_i f_i (P_i - P_ext) /
+      // rho_i^2 x compression summed over i, the viscous ones -m_i heating.
+      const double f_rho2 = gas.grad_h_factor[i] / (si.rho * si.rho);
+      gas.heating_rate[i] = f_rho2 * gas.pressure[i] * sums.compression + sums.heating;
+      gas.external_work_rate[i] = -f_rho2 * p_ext * sums.compression;
       gas.max_signal_velocity[i] = sums.max_signal_velocity;
       ++rep.particles;
       rep.pairs += n;

@@ -24,6 +24,8 @@ void GasSet::resize(std::size_t n) {
   sound_speed.resize(n);
   acceleration.resize(n);
   entropy_rate.resize(n);
+  heating_rate.resize(n);
+  external_work_rate.resize(n);
   max_signal_velocity.resize(n);
 }
 

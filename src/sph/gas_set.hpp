@@ -53,6 +53,14 @@ struct GasSet {
   std::vector<double> sound_speed;    // every particle
   std::vector<Vec3> acceleration;
   std::vector<double> entropy_rate;
+  // du/dt of the SPH energy equation (the adiabatic term, and the viscous one of Springel 2005 eq. 15),
+  // split as the energy log needs it (docs/physics.md, "Energy budget"): heating_rate from
+  // the gas's own pressure f_i P_i / rho_i^2 sum_j m_j v_ij . grad_i W_ij(h_i) plus the
+  // viscous heating; external_work_rate = -f_i P_ext / rho_i^2 sum_j m_j v_ij . grad_i W_ij(h_i),
+  // the work per unit mass done against P_ext. m_i times their sum is minus the power of
+  // the SPH forces on particle i's share of the pairs.
+  std::vector<double> heating_rate;
+  std::vector<double> external_work_rate;
   std::vector<double> max_signal_velocity;
 
   std::size_t size() const { return position.size(); }

@@ -110,7 +110,7 @@ TYPED_TEST(ForceKernelTest, MomentumAndEnergyConservedByThePairSums) {
       fcfg.art_bulk_visc_const = alpha;
       forces<K, Eos>(g, box, lists, fcfg, ConstantExternalPressure{p_ext});
       Vec3 momentum{};
-      double momentum_scale = 0, dke = 0, du = 0, dke_scale = 0;
+      double momentum_scale = 0, dke = 0, du = 0, dke_scale = 0, logged = 0;
       for (std::size_t i = 0; i < g.n_local; ++i) {
         momentum += g.mass[i] * g.acceleration[i];
         momentum_scale += g.mass[i] * norm(g.acceleration[i]);
@@ -122,9 +122,12 @@ TYPED_TEST(ForceKernelTest, MomentumAndEnergyConservedByThePairSums) {
         const double p = g.pressure[i], rho = g.density[i];
         du += g.mass[i] * ((p - p_ext) / (rho * rho) * rho_rate[i] +
                            std::pow(rho, gamma - 1) / (gamma - 1) * g.entropy_rate[i]);
+        // The energy log's rates (docs/physics.md, "Energy budget"): the same power, split.
+        logged += g.mass[i] * (g.heating_rate[i] + g.external_work_rate[i]);
       }
       EXPECT_LT(norm(momentum), 1e-14 * momentum_scale) << K::name << " alpha " << alpha;
       EXPECT_LT(std::abs(dke + du), 1e-12 * dke_scale) << K::name << " alpha " << alpha << " p_ext " << p_ext;
+      EXPECT_LT(std::abs(dke + logged), 1e-12 * dke_scale) << K::name << " alpha " << alpha << " p_ext " << p_ext;
       if (alpha > 0) {
         double heating = 0;
         for (std::size_t i = 0; i < g.n_local; ++i) {
