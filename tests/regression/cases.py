@@ -39,6 +39,18 @@ CASES = {
     # injection every 10 steps (1000 yr) instead of 1e5 yr, so that the run contains three
     "cnd": dict(setup="cnd_lts", param="paramfiles/cnd/LTS-t5-50_quick.param",
                 ics=["cnd", "--scale", "0.003"], overrides={"TurbTimeBetweenInjections": "steps:10"}),
+    # the cnd case with the CND's inner edge at 1 pc instead of 1.5 (thesis §4.3), so that gas
+    # lies inside R_out = 1.5 pc and the outflow (eq. 4.7) acts from the first step; an
+    # injection every 7 steps, so that the last step's velocities are the outflow's alone
+    "cnd_outflow": dict(setup="cnd_lts", param="paramfiles/cnd/LTS-t5-50_quick.param",
+                        ics=["cnd", "--scale", "0.003", "--r-min", "1.0"],
+                        overrides={"TurbTimeBetweenInjections": "steps:7"}),
+    # the cmz case with the octree (GravitySolver tree, Gadget-2's relative criterion,
+    # ErrTolForceAcc 0.005): its force depends on the decomposition, which is the same on
+    # every run on RANKS ranks, so compare.py's tolerances hold (README.md: the measured rerun)
+    "cmz_tree": dict(setup="cmz", param="paramfiles/cmz/cmz_fiducial_quick.param",
+                     ics=["cmz", "--clouds", "10", "--scale", "0.03", "--cube-points", "8"],
+                     overrides={"GravitySolver": "tree"}),
 }
 
 
@@ -56,8 +68,9 @@ def write_case_parameters(case, workdir, overrides=None):
     values = read_parameters(ROOT / case["param"])
     dt = float(values["MaxSizeTimestep"])
     t_end = f"{STEPS * dt:.12g}"
+    # energy.txt every step: the physical checks of test_regression.py read the budget per step
     values.update(InitCondFile="ics.hdf5", OutputDir="out", TimeMax=t_end, TimeBetSnapshot=t_end,
-                  TimeBetStatistics=t_end, GravitySolver="direct", OutputInDoublePrecision="1")
+                  TimeBetStatistics=f"{dt:.12g}", GravitySolver="direct", OutputInDoublePrecision="1")
     if "TurbLibraryPoints" in values:
         values["TurbLibraryPoints"] = "16"  # a cheap library: the regression is about the code
     for k, v in {**case["overrides"], **(overrides or {})}.items():
