@@ -62,11 +62,13 @@ def write_parameters(path, overrides=None, drop=()):
     return Path(path)
 
 
-def run_gcturb(param_file, ranks=1, setup="generic", args=(), timeout=900, check=True):
+def run_gcturb(param_file, ranks=1, setup="generic", args=(), timeout=900, check=True, env=None):
+    """Runs gcturb on `param_file` in its directory; `env` adds environment variables."""
     cmd = [str(binary(setup)), str(param_file), *map(str, args)]
     if ranks > 1:
         cmd = MPIRUN + ["-np", str(ranks)] + cmd
-    proc = subprocess.run(cmd, cwd=Path(param_file).parent, capture_output=True, text=True, timeout=timeout)
+    proc = subprocess.run(cmd, cwd=Path(param_file).parent, capture_output=True, text=True, timeout=timeout,
+                          env=None if env is None else {**os.environ, **env})
     if check and proc.returncode != 0:
         raise AssertionError(f"gcturb failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
     return proc

@@ -76,7 +76,7 @@ CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& uni
 
 double CubeKicks::drive(ParticleStore& particles, long step, double time, MPI_Comm comm, RunLog& info) {
   if (!log_) {
-    log_ = std::make_unique<TurbulenceLog>(log_path_, info.writes(), info.appends());
+    log_ = std::make_unique<TurbulenceLog>(log_path_, info.writes(), info.appends(), log_cut_to_);
     info.info(description_);
   }
   const std::int64_t tick = time_line_.tick(time);
@@ -101,6 +101,7 @@ void CubeKicks::save(io::RestartWriter& w) const {
   w.value("driver.injections_done", s.injections_done);
   w.value("driver.next_step", s.next_step);
   w.value("driver.next_tick", s.next_tick);
+  w.value("driver.log_length", log_ ? log_->length() : std::int64_t{-1});
 }
 
 void CubeKicks::load(io::RestartReader& r) {
@@ -108,6 +109,7 @@ void CubeKicks::load(io::RestartReader& r) {
   r.value("driver.injections_done", s.injections_done);
   r.value("driver.next_step", s.next_step);
   r.value("driver.next_tick", s.next_tick);
+  r.value("driver.log_length", log_cut_to_);
   cadence_.restore(s);
 }
 

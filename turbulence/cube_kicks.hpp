@@ -15,7 +15,9 @@
 // Library-level use (tests, bench/): the constructor, due(step, tick) and inject().
 //
 // Restarts: state() is three integers (injection_cadence.hpp); restore() it and the run
-// continues with the same cadence, signs and random draws as if it had not stopped.
+// continues with the same cadence, signs and random draws as if it had not stopped. The
+// restart files also hold the log's length, and the log is cut back to it, so that the
+// injections made again after a restart are logged once.
 // When the library lives in a node-shared window (make_cube_kicks), destroying the module is
 // collective: every rank destroys it, before MPI_Finalize.
 #pragma once
@@ -93,6 +95,7 @@ class CubeKicks {
   std::string log_path_;
   std::string description_;  // for info.txt, at the first drive()
   std::unique_ptr<TurbulenceLog> log_;
+  std::int64_t log_cut_to_ = -1;  // load(): the log's length when the restart files were written
 };
 
 }  // namespace gcturb::turbulence

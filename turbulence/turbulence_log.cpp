@@ -3,6 +3,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 
 #include "core/error.hpp"
 
@@ -23,14 +24,25 @@ std::string format_injection_line(double time, const InjectionRecord& r) {
   return buf;
 }
 
-TurbulenceLog::TurbulenceLog(const std::string& path, bool write, bool append) {
+TurbulenceLog::TurbulenceLog(const std::string& path, bool write, bool append, std::int64_t cut_to) : path_(path) {
   if (!write) return;
+  std::error_code ec;
+  if (append && cut_to >= 0 && std::filesystem::file_size(path, ec) > static_cast<std::uintmax_t>(cut_to) && !ec) {
+    std::filesystem::resize_file(path, static_cast<std::uintmax_t>(cut_to), ec);
+    if (ec) throw Error("OutTestTurbFile " + path + ": cannot cut it back to the restart point: " + ec.message());
+  }
   file_ = std::fopen(path.c_str(), append ? "a" : "w");
   if (!file_) throw Error("OutTestTurbFile " + path + ": cannot open: " + std::strerror(errno));
   if (!append) {
     std::fprintf(file_, "%s\n", injection_log_header().c_str());
     std::fflush(file_);
   }
+}
+
+std::int64_t TurbulenceLog::length() const {
+  std::error_code ec;
+  const auto size = file_ ? std::filesystem::file_size(path_, ec) : 0;
+  return file_ && !ec ? static_cast<std::int64_t>(size) : -1;
 }
 
 TurbulenceLog::~TurbulenceLog() {

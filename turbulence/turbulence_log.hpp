@@ -5,6 +5,7 @@
 // and a "# warning:" line after any injection that was not applied, saying why.
 #pragma once
 
+#include <cstdint>
 #include <cstdio>
 #include <string>
 
@@ -19,15 +20,19 @@ std::string injection_log_header();
 class TurbulenceLog {
  public:
   // Opened on the writing rank only (write = true there); `append` continues a restarted
-  // run's file instead of starting a new one.
-  TurbulenceLog(const std::string& path, bool write, bool append);
+  // run's file instead of starting a new one, first cut back to `cut_to` bytes if it is longer
+  // (a restart from restart files: the injections after them are made and logged again).
+  TurbulenceLog(const std::string& path, bool write, bool append, std::int64_t cut_to = -1);
   ~TurbulenceLog();
   TurbulenceLog(const TurbulenceLog&) = delete;
   TurbulenceLog& operator=(const TurbulenceLog&) = delete;
 
   void record(double time, const InjectionRecord& rec);
+  // The file's length (every record is flushed at once), or -1 where it is not written.
+  std::int64_t length() const;
 
  private:
+  std::string path_;
   std::FILE* file_ = nullptr;
 };
 

@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <numeric>
 
 #include "core/error.hpp"
@@ -15,8 +16,7 @@ double EnergyBudget::total_kinetic() const { return std::accumulate(kinetic.begi
 
 namespace {
 
-std::FILE* open_log(const params::ParameterSet& p, const char* key, bool append) {
-  const std::string path = p.string("OutputDir") + "/" + p.string(key);
+std::FILE* open_log(const std::string& path, const char* key, bool append) {
   std::FILE* f = std::fopen(path.c_str(), append ? "a" : "w");
   if (!f) throw Error(path + ": cannot write this log file (" + key + "): " + std::strerror(errno));
   return f;
@@ -24,13 +24,42 @@ std::FILE* open_log(const params::ParameterSet& p, const char* key, bool append)
 
 }  // namespace
 
-RunLog::RunLog(const params::ParameterSet& p, int rank, int ranks, bool append)
+RunLog::RunLog(const params::ParameterSet& p, int rank, int ranks, bool append,
+               const std::vector<std::pair<std::string, std::int64_t>>& cut_to)
     : append_(append), rank_(rank), ranks_(ranks) {
   if (rank_ != 0) return;
-  info_ = open_log(p, "InfoFile", append);
-  energy_ = open_log(p, "EnergyFile", append);
-  timings_ = open_log(p, "TimingsFile", append);
-  cpu_ = open_log(p, "CpuFile", append);
+  constexpr const char* keys[] = {"InfoFile", "EnergyFile", "TimingsFile", "CpuFile"};
+  std::vector<std::string> cuts;
+  for (std::size_t i = 0; i < paths_.size(); ++i) {
+    paths_[i] = p.string("OutputDir") + "/" + p.string(keys[i]);
+    for (const auto& [path, length] : cut_to) {
+      std::error_code ec;
+      const auto size = std::filesystem::file_size(path, ec);
+      if (!append || path != paths_[i] || ec || length < 0 || size <= static_cast<std::uintmax_t>(length)) continue;
+      std::filesystem::resize_file(path, static_cast<std::uintmax_t>(length), ec);
+      if (ec) throw Error(path + ": cannot cut this log back to where the restart set was written: " + ec.message());
+      cuts.push_back("cut " + path + " back from " + std::to_string(size) + " to " + std::to_string(length) +
+                     " bytes, where the restart set was written (this run logs the later steps again)");
+    }
+  }
+  info_ = open_log(paths_[0], keys[0], append);
+  energy_ = open_log(paths_[1], keys[1], append);
+  timings_ = open_log(paths_[2], keys[2], append);
+  cpu_ = open_log(paths_[3], keys[3], append);
+  for (const std::string& c : cuts) info(c);
+}
+
+std::vector<std::pair<std::string, std::int64_t>> RunLog::file_lengths() {
+  std::vector<std::pair<std::string, std::int64_t>> lengths;
+  if (rank_ != 0) return lengths;
+  std::FILE* const files[] = {info_, energy_, timings_, cpu_};
+  for (std::size_t i = 0; i < paths_.size(); ++i) {
+    std::fflush(files[i]);
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(paths_[i], ec);
+    lengths.emplace_back(paths_[i], ec ? std::int64_t{-1} : static_cast<std::int64_t>(size));
+  }
+  return lengths;
 }
 
 RunLog::~RunLog() {

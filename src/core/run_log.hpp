@@ -5,7 +5,10 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/params.hpp"
 #include "core/particles.hpp"
@@ -35,8 +38,12 @@ struct StepTimers {
 class RunLog {
  public:
   // Opens the four files on rank 0 (truncating: a fresh start; appending to them: a
-  // restart, as Gadget-2 does), nothing elsewhere.
-  RunLog(const params::ParameterSet& p, int rank, int ranks, bool append = false);
+  // restart, as Gadget-2 does), nothing elsewhere. A restart from restart files passes the
+  // lengths the logs had when those were written (file_lengths()): a log of that path that is
+  // longer is first cut back to it, so the steps the restart runs again are not logged twice
+  // (the cut is noted in info.txt).
+  RunLog(const params::ParameterSet& p, int rank, int ranks, bool append = false,
+         const std::vector<std::pair<std::string, std::int64_t>>& cut_to = {});
   ~RunLog();
   RunLog(const RunLog&) = delete;
   RunLog& operator=(const RunLog&) = delete;
@@ -53,10 +60,13 @@ class RunLog {
                 const std::string& extra);
   bool writes() const { return rank_ == 0; }
   bool appends() const { return append_; }  // a restarted run continues the files
+  // Rank 0: each file's path and its length once flushed; elsewhere nothing.
+  std::vector<std::pair<std::string, std::int64_t>> file_lengths();
 
  private:
   bool append_ = false;
   int rank_, ranks_;
+  std::array<std::string, 4> paths_;  // info, energy, timings, cpu
   std::FILE *info_ = nullptr, *energy_ = nullptr, *timings_ = nullptr, *cpu_ = nullptr;
 };
 

@@ -11,7 +11,6 @@
 #include <fstream>
 
 #include "core/error.hpp"
-#include "domain/collective_error.hpp"
 
 namespace gcturb::io {
 
@@ -32,12 +31,6 @@ std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t hash) {
   }
   return hash;
 }
-
-std::string restart_file_name(const std::string& output_dir, const std::string& base, int rank) {
-  return output_dir + "/" + base + "." + std::to_string(rank);
-}
-
-std::string backup_name(const std::string& path) { return path + ".bak"; }
 
 // ---------------------------------------------------------------- writer
 
@@ -150,26 +143,6 @@ void RestartReader::copy_exact(const std::string& name, void* out, std::size_t n
   if (b.size() != n)
     fail("record '" + name + "' holds " + std::to_string(b.size()) + " bytes, " + std::to_string(n) + " expected");
   std::memcpy(out, b.data(), n);
-}
-
-// ---------------------------------------------------------------- the set
-
-void commit_restart_set(RestartWriter& writer, MPI_Comm comm) {
-  const std::string& path = writer.path();
-  std::string problem;
-  std::error_code ec;
-  if (std::filesystem::exists(path, ec)) {
-    std::filesystem::rename(path, backup_name(path), ec);
-    if (ec) problem = path + ": cannot rename the previous restart file to " + backup_name(path) + ": " + ec.message();
-  }
-  // Every old file is now a .bak: the .bak names hold one whole set until the new one is in.
-  domain::throw_if_any_rank(problem, comm);
-  try {
-    writer.file().commit();
-  } catch (const Error& e) {
-    problem = e.what();
-  }
-  domain::throw_if_any_rank(problem, comm);
 }
 
 }  // namespace gcturb::io

@@ -9,9 +9,8 @@
 //   void save(io::RestartWriter&) const;   void load(io::RestartReader&);
 // Records are read back in the order they were written, each by its name.
 //
-// A set of restart files (one per rank, OutputDir/RestartFile.<rank>) is replaced as one:
-// commit_restart_set() renames the previous set to .bak only after every rank has written its
-// new file completely, so a crash at any moment leaves at least one whole set on disk.
+// A set of restart files (one per rank) and how it replaces the previous set as one, whatever
+// crashes when: io/restart_set.hpp.
 #pragma once
 
 #include <cstdint>
@@ -22,25 +21,19 @@
 #include <type_traits>
 #include <vector>
 
-#include <mpi.h>
-
 #include "io/atomic_file.hpp"
 
 namespace gcturb::io {
 
 // Bumped whenever the records a restart file holds change meaning or order.
-inline constexpr std::uint32_t kRestartFormatVersion = 1;
+inline constexpr std::uint32_t kRestartFormatVersion = 2;
 
 // FNV-1a, 64 bit, continued from `hash` (start with kFnvOffset).
 inline constexpr std::uint64_t kFnvOffset = 14695981039346656037ull;
 std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t hash);
 
-// OutputDir/RestartFile.<rank>, and the previous set's name.
-std::string restart_file_name(const std::string& output_dir, const std::string& base, int rank);
-std::string backup_name(const std::string& path);  // path + ".bak" (Gadget-2's convention)
-
-// Writes one restart file under its temporary name (AtomicOutputFile); commit_restart_set()
-// puts it in place.
+// Writes one restart file under its temporary name (AtomicOutputFile); file().commit() or
+// commit_restart_set() (io/restart_set.hpp) puts it in place.
 class RestartWriter {
  public:
   explicit RestartWriter(const std::string& path);
@@ -108,11 +101,5 @@ class RestartReader {
   std::vector<char> data_;
   std::size_t pos_ = 0, end_ = 0;
 };
-
-// Collective, once every rank has finished() its writer (the caller checks that together,
-// e.g. domain::throw_if_any_rank: a failed write leaves the old set untouched): every rank
-// renames its old file to .bak, waits for all, then renames the new one in. Throws on every
-// rank if a rename fails.
-void commit_restart_set(RestartWriter& writer, MPI_Comm comm);
 
 }  // namespace gcturb::io

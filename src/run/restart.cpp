@@ -2,10 +2,11 @@
 // files"). The members of Simulation defined here are its restart hooks: write_restart_files(),
 // from_restart(), from_snapshot(), run_state(), restore().
 //
-// One file per rank, records in this order (io/restart_file.hpp is the container):
+// One file per rank, records in this order (io/restart_file.hpp is the container; the files
+// of one write are a set, io/restart_set.hpp):
 //   header      code_version, build_flags, modules, rank, ranks, set_id, time, step, parameters
 //   state.*     the RunState
-//   run.*       MassTable, total particle count
+//   run.*       MassTable, total particle count, rank 0's log files and their lengths
 //   driver.*    the turbulence driver's own records (Driver::save), then outflow.* (Outflow::save)
 //   domain.*    the decomposition (box, first_key per rank, key per particle)
 //   particles.* the count, the element size of every field, then every field of
@@ -32,6 +33,7 @@
 #include "core/error.hpp"
 #include "domain/collective_error.hpp"
 #include "io/restart_file.hpp"
+#include "io/restart_set.hpp"
 #include "io/snapshot.hpp"
 #include "run/simulation.hpp"
 
@@ -141,12 +143,17 @@ FileHeader read_header(io::RestartReader& r, int expected_rank) {
   return h;
 }
 
-// A message about a restart file, and where the previous set is, if there is one.
-std::string with_backup_hint(const std::string& message, const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::exists(io::backup_name(path), ec)) return message;
-  return message + "\n  the previous restart set is untouched: " + io::backup_name(path) +
-         " and its siblings; to continue from it, rename every RestartFile.<rank>.bak to RestartFile.<rank>";
+// "path\tbytes" lines of the log files (RunLog::file_lengths) and back.
+std::string log_lengths_text(const std::vector<std::pair<std::string, std::int64_t>>& logs) {
+  std::string s;
+  for (const auto& [path, bytes] : logs) s += path + "\t" + std::to_string(bytes) + "\n";
+  return s;
+}
+
+std::vector<std::pair<std::string, std::int64_t>> log_lengths_from_text(const std::string& text) {
+  std::vector<std::pair<std::string, std::int64_t>> logs;
+  for (const auto& [path, bytes] : parameters_from_text(text)) logs.emplace_back(path, std::stoll(bytes));
+  return logs;
 }
 
 // The number NNN of a snapshot file name base_NNN[.K][.hdf5], or -1.
@@ -288,15 +295,19 @@ RunState read_run_state(io::RestartReader& r) {
 
 void Simulation::write_restart_files() {
   const std::string dir = params_.string("OutputDir"), base = params_.string("RestartFile");
-  // One identity for the whole set, so a set mixed from two writes is recognised.
-  std::uint64_t set_id = 0;
+  // The set's number, one above any set file there is (finished or not), and one identity for
+  // the whole set, so that a file of another write is recognised.
+  std::uint64_t ids[2] = {0, 0};  // set, set_id
   if (rank_ == 0) {
+    ids[0] = io::list_restart_sets(dir, base).highest + 1;
     const auto now = std::chrono::system_clock::now().time_since_epoch().count();
-    set_id = io::fnv1a(&now, sizeof now, io::fnv1a(&step_, sizeof step_, io::kFnvOffset));
+    ids[1] = io::fnv1a(&now, sizeof now, io::fnv1a(&step_, sizeof step_, io::kFnvOffset));
   }
-  MPI_Bcast(&set_id, 1, MPI_UINT64_T, 0, comm_);
+  MPI_Bcast(ids, 2, MPI_UINT64_T, 0, comm_);
+  const std::uint64_t set = ids[0], set_id = ids[1];
+  io::restart_write_kill_point(io::kBeforeWrite);
 
-  const std::string path = io::restart_file_name(dir, base, rank_);
+  const std::string path = io::restart_set_file(dir, base, set, rank_);
   std::string problem;
   std::unique_ptr<io::RestartWriter> w;
   try {
@@ -313,10 +324,13 @@ void Simulation::write_restart_files() {
     write_run_state(*w, run_state());
     w->value("run.mass_table", mass_table_);
     w->value("run.total_particles", total_particles_);
+    // Where the logs stand: a restart from this set cuts off the rows of the steps it runs again.
+    w->text("run.logs", log_lengths_text(log_->file_lengths()));
     w->text("driver.name", config::Driver::name);
     driver_.save(*w);
     w->text("outflow.name", config::Outflow::name);
     outflow_.save(*w);
+    io::restart_write_kill_point(io::kRecordsHalfWritten);
     w->value("domain.box", decomposition_.box);
     w->array("domain.first_key", decomposition_.first_key);
     w->array("domain.key", decomposition_.key);
@@ -324,15 +338,21 @@ void Simulation::write_restart_files() {
     w->array("particles.field_sizes", field_sizes(particles_));
     int k = 0;
     particles_.for_each_field([&](const auto& v) { w->array("particles." + std::to_string(k++), v); });
+    io::restart_write_kill_point(io::kBeforeTrailer);
     w->finish();
   } catch (const Error& e) {
     problem = e.what();
   }
-  domain::throw_if_any_rank(problem, comm_);  // the old set is untouched; the temporaries go
-  io::commit_restart_set(*w, comm_);
-  log_->info("wrote restart files " + io::restart_file_name(dir, base, 0) +
-             (ranks_ > 1 ? " to ." + std::to_string(ranks_ - 1) : std::string()) + " at step " +
-             std::to_string(step_) + ", t = " + fmt(time_) + " (a previous set is now *.bak)");
+  domain::throw_if_any_rank(problem, comm_);  // the current set stays current; the temporaries go
+  const io::RestartManifest manifest{.set = set, .set_id = set_id, .ranks = ranks_,
+                                     .step = static_cast<std::int64_t>(step_), .time = time_};
+  io::commit_restart_set(*w, dir, base, manifest, restart_set_, comm_);
+  log_->info("wrote restart set " + io::restart_set_manifest(dir, base, set) + " (" +
+             io::restart_set_file(dir, base, set, 0) +
+             (ranks_ > 1 ? " to ." + std::to_string(ranks_ - 1) : std::string()) + ") at step " +
+             std::to_string(step_) + ", t = " + fmt(time_) +
+             (restart_set_ > 0 ? "; the previous set " + std::to_string(restart_set_) + " is kept" : std::string()));
+  restart_set_ = set;
 }
 
 // Rank 0 renames the snapshots numbered snapshot_number_ and up; every rank learns of a failure.
@@ -355,51 +375,77 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &ranks);
   const std::string dir = params.string("OutputDir"), base = params.string("RestartFile");
-  auto name = [&](int f) { return io::restart_file_name(dir, base, f); };
 
-  // File 0 says how many ranks wrote the set.
+  // The committed sets, newest first (rank 0 lists them; OutputDir is shared).
+  std::vector<std::uint64_t> sets;
+  io::RestartSetListing listing;
+  if (rank == 0) {
+    listing = io::list_restart_sets(dir, base);
+    sets = listing.committed;
+  }
+  auto n_sets = static_cast<unsigned long long>(sets.size());
+  MPI_Bcast(&n_sets, 1, MPI_UNSIGNED_LONG_LONG, 0, comm);
+  sets.resize(n_sets);
+  MPI_Bcast(sets.data(), static_cast<int>(n_sets), MPI_UINT64_T, 0, comm);
+  if (sets.empty())
+    throw Error(params.where("OutputDir") + ": OutputDir '" + dir + "' holds no complete restart set " + base +
+                "-N.set to continue from (start flag 1)" +
+                (listing.unfinished.empty() ? std::string() : "; only the files of an unfinished write: " +
+                                                                  listing.unfinished.front() + " ..."));
+
+  // The newest set whose every file reads back whole and belongs to it; a damaged newer set is
+  // passed over, saying why.
   std::vector<std::unique_ptr<io::RestartReader>> readers;  // this rank's files, in order
   std::vector<FileHeader> headers;
-  std::string problem;
-  int files = 0;
-  if (rank == 0) {
-    try {
-      readers.push_back(std::make_unique<io::RestartReader>(name(0)));
-      headers.push_back(read_header(*readers.back(), 0));
-      files = headers.back().ranks;
-    } catch (const Error& e) {
-      problem = with_backup_hint(e.what(), name(0));
-    }
-  }
-  domain::throw_if_any_rank(problem, comm);
-  std::uint64_t set_id = rank == 0 ? headers[0].set_id : 0;
-  MPI_Bcast(&files, 1, MPI_INT, 0, comm);
-  MPI_Bcast(&set_id, 1, MPI_UINT64_T, 0, comm);
-
-  // Rank r owns files r, r + ranks, ...; a rank without one reads file r % files for the
-  // state every file holds.
   std::vector<int> owned;
-  for (int f = rank; f < files; f += ranks) owned.push_back(f);
-  std::vector<int> to_read = owned.empty() ? std::vector<int>{rank % files} : owned;
-  try {
-    for (int f : to_read) {
-      if (rank == 0 && f == 0) continue;
-      try {
-        readers.push_back(std::make_unique<io::RestartReader>(name(f)));
-        headers.push_back(read_header(*readers.back(), f));
-      } catch (const Error& e) {
-        throw Error(with_backup_hint(e.what(), name(f)));
-      }
-      if (headers.back().ranks != files || headers.back().set_id != set_id)
-        throw Error(with_backup_hint("restart file " + name(f) + " (step " + std::to_string(headers.back().step) +
-                                         ", t = " + fmt(headers.back().time) + ") is not of the same set as " +
-                                         name(0) + ": the run stopped while it replaced them",
-                                     name(f)));
+  std::vector<std::string> passed_over;
+  std::uint64_t set = 0;
+  int files = 0;
+  auto name = [&](int f) { return io::restart_set_file(dir, base, set, f); };
+  for (const std::uint64_t candidate : sets) {
+    set = candidate;
+    readers.clear();
+    headers.clear();
+    std::string problem;
+    io::RestartManifest manifest;
+    try {
+      if (rank == 0) manifest = io::read_restart_manifest(io::restart_set_manifest(dir, base, set));
+    } catch (const Error& e) {
+      problem = e.what();
     }
-  } catch (const Error& e) {
-    problem = e.what();
+    try {
+      domain::throw_if_any_rank(problem, comm);
+      MPI_Bcast(&manifest.ranks, 1, MPI_INT, 0, comm);
+      MPI_Bcast(&manifest.set_id, 1, MPI_UINT64_T, 0, comm);
+      files = manifest.ranks;
+      // Rank r owns files r, r + ranks, ...; a rank without one reads file r % files for the
+      // state every file holds.
+      owned.clear();
+      for (int f = rank; f < files; f += ranks) owned.push_back(f);
+      const std::vector<int> to_read = owned.empty() ? std::vector<int>{rank % files} : owned;
+      try {
+        for (int f : to_read) {
+          readers.push_back(std::make_unique<io::RestartReader>(name(f)));
+          headers.push_back(read_header(*readers.back(), f));
+          if (headers.back().ranks != files || headers.back().set_id != manifest.set_id)
+            readers.back()->fail("(step " + std::to_string(headers.back().step) + ", t = " +
+                                 fmt(headers.back().time) + ") is not of the set its manifest " +
+                                 io::restart_set_manifest(dir, base, set) + " describes");
+        }
+      } catch (const Error& e) {
+        problem = e.what();
+      }
+      domain::throw_if_any_rank(problem, comm);
+      break;
+    } catch (const Error& e) {
+      passed_over.push_back(e.what());
+      if (passed_over.size() == sets.size()) {
+        std::string all = "no restart set in " + dir + " can be continued from:";
+        for (const std::string& why : passed_over) all += "\n  " + why;
+        throw Error(passed_over.size() == 1 ? passed_over[0] : all);
+      }
+    }
   }
-  domain::throw_if_any_rank(problem, comm);
 
   // The parameters: the new file's, with the keys that must not change as they were.
   std::vector<std::string> warnings;
@@ -414,6 +460,7 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
   sim->start_notes_ = std::move(warnings);
 
   const bool same_ranks = files == ranks;
+  std::string problem;
   try {
     for (std::size_t i = 0; i < readers.size(); ++i) {
       io::RestartReader& r = *readers[i];
@@ -422,6 +469,7 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
         sim->restore(read_run_state(r));
         r.value("run.mass_table", sim->mass_table_);
         r.value("run.total_particles", sim->total_particles_);
+        sim->log_lengths_ = log_lengths_from_text(r.text("run.logs"));
         if (r.text("driver.name") != config::Driver::name) r.fail("written with another turbulence driver");
         sim->driver_.load(r);
         if (r.text("outflow.name") != config::Outflow::name) r.fail("written with another outflow module");
@@ -478,9 +526,23 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
         ++sim->statistics_count_;
   }
   sim->move_aside_later_snapshots();
-  const std::string set = name(0) + (files > 1 ? " to ." + std::to_string(files - 1) : std::string());
-  sim->start_notes_.insert(sim->start_notes_.begin(), "restart from " + set + " (step " + std::to_string(sim->step_) +
-                                                          ", t = " + fmt(sim->time_) + ")");
+  sim->restart_set_ = set;
+  std::vector<std::string> notes{"restart from set " + io::restart_set_manifest(dir, base, set) + " (" + name(0) +
+                                 (files > 1 ? " to ." + std::to_string(files - 1) : std::string()) + ", step " +
+                                 std::to_string(sim->step_) + ", t = " + fmt(sim->time_) + ")"};
+  for (const std::string& why : passed_over)
+    notes.push_back("warning: a newer restart set is not usable, so an older one is taken: " + why);
+  // What a crashed write left: its temporaries and the files of sets it did not commit.
+  if (rank == 0) {
+    for (const std::string& path : listing.unfinished) {
+      std::error_code ec;
+      std::filesystem::remove(path, ec);
+      if (ec) problem = path + ": cannot remove this file of an unfinished restart write: " + ec.message();
+      else notes.push_back("removed " + path + ", a file of a restart write that did not finish");
+    }
+  }
+  domain::throw_if_any_rank(problem, comm);
+  sim->start_notes_.insert(sim->start_notes_.begin(), notes.begin(), notes.end());
   return sim;
 }
 

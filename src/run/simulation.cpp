@@ -345,7 +345,7 @@ void Simulation::run() {
     params_.write_used_values((out / "parameters-usedvalues").string());
   }
   MPI_Barrier(comm_);
-  log_ = std::make_unique<RunLog>(params_, rank_, ranks_, start_ != Start::InitialConditions);
+  log_ = std::make_unique<RunLog>(params_, rank_, ranks_, start_ != Start::InitialConditions, log_lengths_);
   log_->info(std::string("gcturb ") + config::version + ", " + config::build_flags);
   for (const std::string& note : start_notes_) log_->info(note);
   log_->info("running on " + std::to_string(ranks_) + " MPI ranks, " + std::to_string(total_particles_) +

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <mpi.h>
@@ -35,7 +36,7 @@ class Simulation {
   // Checks everything and reads the ICs; writes nothing yet (a bad IC leaves OutputDir alone).
   // With another Start the particles are left empty for from_restart()/from_snapshot().
   Simulation(params::ParameterSet params, MPI_Comm comm, Start start = Start::InitialConditions);
-  // Start flag 1: the run continued from OutputDir/RestartFile.<rank> (src/run/restart.cpp).
+  // Start flag 1: the run continued from the newest complete restart set (src/run/restart.cpp).
   static std::unique_ptr<Simulation> from_restart(params::ParameterSet params, MPI_Comm comm);
   // Start flag 2: from snapshot `number` in OutputDir (-1: the last one written).
   static std::unique_ptr<Simulation> from_snapshot(params::ParameterSet params, MPI_Comm comm, int number);
@@ -59,7 +60,7 @@ class Simulation {
   void write_snapshot();
   void write_outputs_due(double dt);
   void write_statistics_if_due(bool force);
-  // Restart files (src/run/restart.cpp): every rank its OutputDir/RestartFile.<rank>.
+  // Restart files (src/run/restart.cpp): every rank its file of a new set (io/restart_set.hpp).
   void write_restart_files();
   RunState run_state() const;
   void move_aside_later_snapshots();
@@ -125,6 +126,9 @@ class Simulation {
   };
   Hydro hydro_;
   std::vector<std::string> start_notes_;  // from from_restart()/from_snapshot(), for info.txt
+  std::uint64_t restart_set_ = 0;         // the restart set this run began from or last wrote (0: none)
+  // Start flag 1: rank 0's log files and their lengths when the restart set was written.
+  std::vector<std::pair<std::string, std::int64_t>> log_lengths_;
 };
 
 }  // namespace gcturb

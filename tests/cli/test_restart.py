@@ -65,7 +65,9 @@ def test_run_to_half_and_restart_equals_run_to_end_bit_for_bit(tmp_path, tmp_pat
     write_parameters(tmp_path / "half.param", dict(COMMON, TimeMax=0.5, GravitySolver=solver))
     run_gcturb(tmp_path / "half.param", ranks=first_ranks)
     out = tmp_path / "out"
-    assert sorted(p.name for p in out.glob("restart.*")) == [f"restart.{r}" for r in range(first_ranks)]
+    newest = max(int(p.name[len("restart-"):-len(".set")]) for p in out.glob("restart-*.set"))
+    assert sorted(p.name for p in out.glob(f"restart-{newest}.*")) == \
+        [f"restart-{newest}.{r}" for r in range(first_ranks)] + [f"restart-{newest}.set"]
     energy_half = (out / "energy.txt").read_text()
     first_snapshots = {n: (out / n).read_bytes() for n in SNAPSHOTS[:3]}
 
@@ -78,11 +80,12 @@ def test_run_to_half_and_restart_equals_run_to_end_bit_for_bit(tmp_path, tmp_pat
     assert energy == (ref / "energy.txt").read_text()
     info = (out / "info.txt").read_text()
     assert info.count("running on") == 2 and "continuing from the restart files at step 50, t = 0.5" in info
+    assert f"restart from set out/restart-{newest}.set" in info
     if first_ranks != second_ranks:
         assert f"written by {first_ranks} ranks; they are redistributed over {second_ranks}" in info
     # What the first run wrote is still there, unchanged; the previous restart set is kept.
     assert {n: (out / n).read_bytes() for n in SNAPSHOTS[:3]} == first_snapshots
-    assert (out / "restart.0.bak").exists()
+    assert sorted(p.name for p in out.glob("restart-*.set")) == [f"restart-{newest}.set", f"restart-{newest + 1}.set"]
 
 
 def test_time_limit_stop_writes_restart_files_and_restart_continues(tmp_path, tmp_path_factory):
@@ -91,13 +94,13 @@ def test_time_limit_stop_writes_restart_files_and_restart_continues(tmp_path, tm
     ref = reference(tmp_path_factory, 1, **adaptive)
     # Gadget-2's ResubmitOn: the command runs once the restart files are in place.
     script = tmp_path / "resubmit.sh"
-    script.write_text("#!/bin/sh\ntest -f out/restart.0 && touch resubmitted\n")
+    script.write_text("#!/bin/sh\ntest -f out/restart-1.set && touch resubmitted\n")
     script.chmod(0o755)
     params = setup_run(tmp_path, TimeLimitCPU=1e-9, ResubmitOn=1, ResubmitCommand="./resubmit.sh", **adaptive)
     run_gcturb(params)
     out = tmp_path / "out"
     info = (out / "info.txt").read_text()
-    assert "85% of TimeLimitCPU" in info and "wrote restart files out/restart.0 at step 1," in info
+    assert "85% of TimeLimitCPU" in info and "wrote restart set out/restart-1.set (out/restart-1.0) at step 1," in info
     assert not (out / "snapshot_001.hdf5").exists()
     assert (tmp_path / "resubmitted").exists()
     # TimeLimitCPU may change on a restart (Gadget-2 takes it from the new parameter file).
@@ -157,11 +160,12 @@ def test_changed_key_that_must_not_change_warns_and_keeps_the_old_value(tmp_path
 
 @pytest.fixture
 def run_with_two_restart_sets(tmp_path):
-    """A run of 5 steps that wrote restart files at every step: restart.0 and restart.0.bak."""
+    """A run of 5 steps that wrote a restart set at every step; sets 4 and 5 are kept."""
     params = setup_run(tmp_path, TimeMax=0.05, CpuTimeBetRestartFile=1e-9)
     run_gcturb(params)
     out = tmp_path / "out"
-    assert (out / "restart.0").exists() and (out / "restart.0.bak").exists()
+    assert sorted(p.name for p in out.glob("restart-*")) == ["restart-4.0", "restart-4.set", "restart-5.0",
+                                                            "restart-5.set"]
     return params, out
 
 
@@ -170,7 +174,7 @@ def restart_is_refused(params, out, expected, setup="generic"):
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     proc = run_gcturb(params, args=(1,), setup=setup, check=False)
     assert proc.returncode != 0
-    assert "restart file out/restart.0: " + expected in proc.stderr, proc.stderr
+    assert "restart file out/restart-5.0: " + expected in proc.stderr, proc.stderr
     assert proc.stderr.count("gcturb: error") == 1
     after = {p.name: p.read_bytes() for p in out.iterdir()}
     assert after == before, "a refused restart must leave OutputDir as it was"
@@ -178,9 +182,12 @@ def restart_is_refused(params, out, expected, setup="generic"):
 
 
 @pytest.mark.parametrize("damage", ["flip", "truncate", "missing"])
-def test_damaged_restart_file_is_refused_naming_it_and_the_backup_set_stays(run_with_two_restart_sets, damage):
+def test_damaged_restart_file_falls_back_to_the_previous_set_naming_it(run_with_two_restart_sets, damage):
+    """A damaged file of the newest set (5): flag 1 says which and why, and continues from set 4
+    by itself; the run still ends as the one that never stopped. With set 4 damaged too, it
+    refuses, naming both files, and changes nothing."""
     params, out = run_with_two_restart_sets
-    path = out / "restart.0"
+    path = out / "restart-5.0"
     data = path.read_bytes()
     if damage == "flip":
         path.write_bytes(data[:len(data) // 2] + bytes([data[len(data) // 2] ^ 0x10]) + data[len(data) // 2 + 1:])
@@ -191,11 +198,19 @@ def test_damaged_restart_file_is_refused_naming_it_and_the_backup_set_stays(run_
     else:
         path.unlink()
         expected = "no such file"
+    older = out / "restart-4.0"
+    good_older = older.read_bytes()
+    older.write_bytes(good_older[:100])
     proc = restart_is_refused(params, out, expected)
-    assert "restart.0.bak" in proc.stderr, "the message says where the previous set is"
-    # The previous set still works: rename it and continue.
-    (out / "restart.0.bak").rename(path)
-    run_gcturb(params, args=(1,))
+    assert "restart file out/restart-4.0: truncated" in proc.stderr, proc.stderr
+    older.write_bytes(good_older)
+    proc = run_gcturb(params, args=(1,))
+    assert "restart from set out/restart-4.set (out/restart-4.0, step 4, t = 0.04)" in proc.stdout
+    assert f"an older one is taken: restart file out/restart-5.0: {expected}" in proc.stdout, proc.stdout
+    whole = setup_run(out.parent / "whole", TimeMax=0.05)
+    run_gcturb(whole)
+    assert_same_snapshots(out.parent / "whole" / "out", out, ["snapshot_000.hdf5"])
+    assert (out / "energy.txt").read_text() == (out.parent / "whole" / "out" / "energy.txt").read_text()
 
 
 def test_restart_by_another_build_is_refused_naming_both(run_with_two_restart_sets):
@@ -205,15 +220,17 @@ def test_restart_by_another_build_is_refused_naming_both(run_with_two_restart_se
     assert "this binary is built with SETUP=nsc_orbits" in proc.stderr
 
 
-def test_restart_set_mixed_from_two_writes_is_refused(tmp_path):
+def test_restart_file_of_another_write_is_not_taken_for_one_of_the_set(tmp_path):
+    """A file of set 5 replaced by one of set 4 (as if copied by hand): set 5 is passed over
+    with a message naming the file; the run continues from set 4."""
     params = setup_run(tmp_path, TimeMax=0.05, CpuTimeBetRestartFile=1e-9)
     run_gcturb(params, ranks=2)
     out = tmp_path / "out"
-    (out / "restart.1.bak").replace(out / "restart.1")  # as if the run died between the renames
-    proc = run_gcturb(params, ranks=2, args=(1,), check=False)
-    assert proc.returncode != 0
-    assert "restart file out/restart.1 (step 4, t = 0.04) is not of the same set as out/restart.0" in proc.stderr, \
-        proc.stderr
+    (out / "restart-5.1").write_bytes((out / "restart-4.1").read_bytes())
+    proc = run_gcturb(params, ranks=2, args=(1,))
+    assert "restart file out/restart-5.1: (step 4, t = 0.04) is not of the set its manifest out/restart-5.set " \
+           "describes" in proc.stdout, proc.stdout
+    assert "restart from set out/restart-4.set" in proc.stdout
 
 
 DRIVING = {"TurbEnergyIn": 0.01, "DensityDepenTurb": 1, "TurbCubeSize": 0.5, "TurbCubesX": 4, "TurbCubesY": 4,
@@ -253,6 +270,97 @@ def test_sph_run_restarts_bit_for_bit(tmp_path, setup, extra):
         assert a["Header"].attrs["Time"] == b["Header"].attrs["Time"] == pytest.approx(0.2)
         for field in ("Coordinates", "Velocities", "Density", "SmoothingLength", "InternalEnergy"):
             assert np.array_equal(a["PartType0"][field][:], b["PartType0"][field][:]), field
+    # energy.txt too, with the cumulative injected energy (column 30) restored, not restarted at 0.
+    energy = (runs["whole"] / "energy.txt").read_text()
+    assert energy == (runs["restarted"] / "energy.txt").read_text()
     if extra:
+        assert np.loadtxt(runs["whole"] / "energy.txt")[-1, 29] > 0
         turb = (runs["whole"] / "turb.txt").read_text()
         assert turb.count("\n") > 10 and turb == (runs["restarted"] / "turb.txt").read_text()
+
+
+def test_logs_are_cut_back_to_the_restart_point(tmp_path):
+    """A run that went on past its last restart set (here: set 2 of steps 2, taken after the
+    later ones are removed) and is continued with flag 1 logs each step once: energy.txt,
+    timings.txt and cpu.txt equal the uninterrupted run's line for line (cpu.txt in its step
+    lines; its seconds differ), and info.txt says what was cut."""
+    whole = setup_run(tmp_path / "whole", TimeMax=0.05)
+    run_gcturb(whole)
+    params = setup_run(tmp_path / "cut", TimeMax=0.05, CpuTimeBetRestartFile=1e-9)
+    run_gcturb(write_parameters(tmp_path / "cut" / "short.param",
+                                dict(COMMON, TimeMax=0.02, CpuTimeBetRestartFile=1e-9)))
+    out = tmp_path / "cut" / "out"
+    saved = {p.name: p.read_bytes() for p in out.glob("restart-*")}
+    run_gcturb(params, args=(1,))  # steps 3 to 5 logged, then back to the set of step 2
+    for p in out.glob("restart-*"):
+        p.unlink()
+    for name, data in saved.items():
+        (out / name).write_bytes(data)
+    proc = run_gcturb(params, args=(1,))
+    assert "cut out/energy.txt back from" in proc.stdout
+    ref = tmp_path / "whole" / "out"
+    for log in ("energy.txt", "timings.txt"):
+        assert (out / log).read_text() == (ref / log).read_text(), log
+    steps = [l for l in (out / "cpu.txt").read_text().splitlines() if l.startswith("Step")]
+    assert steps == [l for l in (ref / "cpu.txt").read_text().splitlines() if l.startswith("Step")]
+    assert (out / "info.txt").read_text().count("Begin Step 3,") == 1
+
+
+KILL_PARAMETERS = dict(TimeMax=0.4, TimeBetSnapshot=0.1, CpuTimeBetRestartFile=1e-9)
+KILL_POINTS = 10  # io::KillPoint: 0 before the write ... 9 after the old set is removed (rank 0)
+RANK1_POINTS = 6  # the points rank 1 passes: up to the barrier after every file is in
+
+
+def kill_plan(rng, whole_job, first_write):
+    """GCTURB_TEST_RESTART_KILL (io/restart_set.hpp): the write of this job to die in, and the
+    point of it where each rank dies; one rank only (the other then dies when mpirun ends the
+    job, wherever it waits) or both, each at its own point."""
+    write = int(rng.integers(first_write, 4))
+    if whole_job:
+        points = [int(rng.integers(0, KILL_POINTS)), int(rng.integers(0, RANK1_POINTS))]
+    else:
+        victim = int(rng.integers(0, 2))
+        points = [-1, -1]
+        points[victim] = int(rng.integers(0, KILL_POINTS if victim == 0 else RANK1_POINTS))
+    return f"{write}:{points[0]},{points[1]}"
+
+
+def kill_chain(directory, ref, seed, whole_job, kills):
+    """One run killed `kills` times (seeded moments) and continued with flag 1 after each, then
+    continued to TimeMax; returns the number of kills. Checks every restart and the end."""
+    rng = np.random.default_rng(seed)
+    params = setup_run(directory, **KILL_PARAMETERS)
+    out = directory / "out"
+    args, first_write, done = (), 2, 0
+    while done < kills:
+        plan = kill_plan(rng, whole_job, first_write)
+        proc = run_gcturb(params, ranks=2, args=args, check=False, env={"GCTURB_TEST_RESTART_KILL": plan})
+        if args:
+            assert "restart from set" in proc.stdout, f"after kill {done} ({directory.name}), plan {plan}:\n" \
+                                                      f"{proc.stdout[-1500:]}\n{proc.stderr[-1500:]}"
+        if proc.returncode == 0:  # reached TimeMax before the planned write: check, start again
+            break
+        done += 1
+        args, first_write = (1,), 1
+    proc = run_gcturb(params, ranks=2, args=(1,))
+    assert "restart from set" in proc.stdout
+    assert_same_snapshots(ref, out, [f"snapshot_{n:03d}.hdf5" for n in range(5)])
+    assert (out / "energy.txt").read_text() == (ref / "energy.txt").read_text()
+    left = sorted(p.name for p in out.glob("restart-*"))
+    assert len(left) == 6 and not any(".tmp-" in n for n in left), left
+    return done
+
+
+@pytest.mark.parametrize("whole_job", [False, True], ids=["one-rank", "all-ranks"])
+def test_kill_during_restart_write_always_continues_bit_for_bit(tmp_path, tmp_path_factory, whole_job):
+    """At least 20 kills (seeded) at moments inside the restart writes of a 2-rank run that
+    writes a set at every step; after each, start flag 1 must find a complete set by itself
+    (and is killed again in a later write). The run that finally reaches TimeMax must equal
+    the run that never stopped in every field of every snapshot and in energy.txt, bit for
+    bit, and leave no temporary or unfinished set behind. Exact comparisons: GravitySolver
+    direct does not depend on the particle order (module docstring)."""
+    ref = reference(tmp_path_factory, 2, **KILL_PARAMETERS)
+    kills, chain = 0, 0
+    while kills < 20:
+        kills += kill_chain(tmp_path / f"chain{chain}", ref, 10 * whole_job + chain, whole_job, 10)
+        chain += 1

@@ -1,7 +1,8 @@
 // The restart-file container (io/restart_file.hpp) and the restart helpers of
 // run/restart.hpp: records read back bit for bit; every single damaged byte and every
-// truncation is refused with the file's name; a committed set keeps the previous one as .bak
-// and a failed write leaves it untouched; keys that must not change keep their old values.
+// truncation is refused with the file's name; a committed set keeps the one named to keep
+// (io/restart_set.hpp), a failed write leaves the sets untouched; keys that must not change
+// keep their old values.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,6 +16,7 @@
 #include "core/params.hpp"
 #include "domain/collective_error.hpp"
 #include "io/restart_file.hpp"
+#include "io/restart_set.hpp"
 #include "mpi_test_support.hpp"
 #include "run/restart.hpp"
 
@@ -32,19 +34,28 @@ void write_all(const std::string& path, const std::string& data) {
   std::ofstream(path, std::ios::binary | std::ios::trunc) << data;
 }
 
-// One small file: a value, a text, an array, committed as this rank's file of the set.
-void write_example(const std::string& path, double time, MPI_Comm comm = MPI_COMM_WORLD) {
+// One small file: a value, a text, an array, put in place as `path`.
+void write_example(const std::string& path, double time) {
   io::RestartWriter w(path);
   w.value("time", time);
   w.text("name", "gcturb");
   w.array("ids", std::vector<std::uint64_t>{3, 1, std::numeric_limits<std::uint64_t>::max()});
   w.finish();
-  io::commit_restart_set(w, comm);
+  w.file().commit();
+}
+
+// This rank's file of set `set` of "restart" in `dir`, committed as a set keeping `keep`.
+void write_example_set(const std::string& dir, std::uint64_t set, double time, std::uint64_t keep) {
+  io::RestartWriter w(io::restart_set_file(dir, "restart", set, comm_rank()));
+  w.value("time", time);
+  w.finish();
+  io::commit_restart_set(w, dir, "restart", {.set = set, .set_id = set, .ranks = testing::comm_size()}, keep,
+                         MPI_COMM_WORLD);
 }
 
 TEST(RestartFile, RecordsReadBackBitForBit) {
   SharedTempDir dir;
-  const std::string path = io::restart_file_name(dir.file(""), "restart", comm_rank());
+  const std::string path = dir.file("restart." + std::to_string(comm_rank()));
   const double t = std::nextafter(0.1, 1.0);
   write_example(path, t);
   io::RestartReader r(path);
@@ -100,30 +111,47 @@ TEST(RestartFile, ARecordOfAnotherNameIsRefusedNamingBoth) {
   EXPECT_EQ(ids.size(), 3u);
 }
 
-TEST(RestartFile, CommitKeepsThePreviousSetAsBakAndAFailedWriteChangesNothing) {
+TEST(RestartSet, CommitKeepsTheNamedSetAndAFailedWriteChangesNothing) {
   SharedTempDir dir;
-  const std::string path = io::restart_file_name(dir.file(""), "restart", comm_rank());
-  write_example(path, 1.0);
-  write_example(path, 2.0);
-  const std::string second = read_all(path), first = read_all(io::backup_name(path));
+  const std::string d = dir.file("");
+  write_example_set(d, 1, 1.0, 0);
+  write_example_set(d, 2, 2.0, 1);
+  write_example_set(d, 3, 3.0, 2);  // set 1 goes
+  MPI_Barrier(MPI_COMM_WORLD);
+  const io::RestartSetListing listing = io::list_restart_sets(d, "restart");
+  EXPECT_EQ(listing.committed, (std::vector<std::uint64_t>{3, 2}));
+  EXPECT_EQ(listing.highest, 3u);
+  EXPECT_TRUE(listing.unfinished.empty());
+  EXPECT_EQ(io::read_restart_manifest(io::restart_set_manifest(d, "restart", 3)).ranks, testing::comm_size());
   double t = 0;
-  io::RestartReader(path).value("time", t);
+  io::RestartReader(io::restart_set_file(d, "restart", 2, comm_rank())).value("time", t);
   EXPECT_EQ(t, 2.0);
-  io::RestartReader(io::backup_name(path)).value("time", t);
-  EXPECT_EQ(t, 1.0);
+  MPI_Barrier(MPI_COMM_WORLD);
   // A write that fails on one rank (here: the last) is abandoned by all before any rename.
   {
-    io::RestartWriter w(path);
-    w.value("time", 3.0);
+    io::RestartWriter w(io::restart_set_file(d, "restart", 4, comm_rank()));
+    w.value("time", 4.0);
     std::string problem;
     if (comm_rank() == testing::comm_size() - 1) problem = "disk full (simulated)";
     else w.finish();
     EXPECT_THROW(domain::throw_if_any_rank(problem, MPI_COMM_WORLD), Error);
   }
-  EXPECT_EQ(read_all(path), second);
-  EXPECT_EQ(read_all(io::backup_name(path)), first);
   MPI_Barrier(MPI_COMM_WORLD);
+  EXPECT_EQ(io::list_restart_sets(d, "restart").committed, (std::vector<std::uint64_t>{3, 2}));
   for (const std::string& name : dir.listing()) EXPECT_EQ(name.find(".tmp"), std::string::npos) << name;
+  // Files of a set without a manifest (a write cut short) are unfinished, and so are temporaries.
+  MPI_Barrier(MPI_COMM_WORLD);
+  if (comm_rank() == 0) {
+    write_all(io::restart_set_file(d, "restart", 7, 0), "cut short");
+    write_all(io::restart_set_manifest(d, "restart", 8) + ".tmp-99", "cut short");
+    const io::RestartSetListing after = io::list_restart_sets(d, "restart");
+    EXPECT_EQ(after.committed, (std::vector<std::uint64_t>{3, 2}));
+    EXPECT_EQ(after.highest, 8u);
+    std::vector<std::string> names;
+    for (const std::string& p : after.unfinished) names.push_back(std::filesystem::path(p).filename().string());
+    EXPECT_EQ(names, (std::vector<std::string>{"restart-7.0", "restart-8.set.tmp-99"}));
+  }
+  MPI_Barrier(MPI_COMM_WORLD);
 }
 
 TEST(RestartParameters, KeysThatMustNotChangeKeepTheirValueAndWarnOthersChange) {
