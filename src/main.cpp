@@ -20,7 +20,7 @@ namespace {
 constexpr const char* kUsage =
     "usage: mpirun -np N gcturb <file.param> [flag [snapshot-number]]\n"
     "  flag 0 or absent: start from the ICs named by InitCondFile\n"
-    "  flag 1: continue from the restart files OutputDir/RestartFile.<rank>\n"
+    "  flag 1: continue from the newest complete restart set OutputDir/RestartFile-N.set\n"
     "  flag 2: start from snapshot OutputDir/SnapshotFileBase_NNN at its time (NNN: snapshot-number,\n"
     "          or the last one written); the outputs go on from NNN + 1\n"
     "other forms:\n"

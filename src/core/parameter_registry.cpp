@@ -49,7 +49,7 @@ std::vector<KeySpec> engine_keys() {
       key("CpuFile", String, "cpu.txt", "file name", G::Files, "",
           "CPU log (in OutputDir): accumulated time per part of the code"),
       key("RestartFile", String, "restart", "file name", G::Files, "",
-          "base name of the restart files, OutputDir/RestartFile.<rank>"),
+          "base name of the restart sets, OutputDir/RestartFile-N.<rank> and RestartFile-N.set"),
       key("OutputListFilename", String, "", "path", G::Files, "",
           "file of snapshot times, one per line; read when OutputListOn is 1"),
       key("OutputListOn", Integer, "0", "-", G::Files, "0,1",

@@ -572,6 +572,10 @@ std::unique_ptr<Simulation> Simulation::from_snapshot(params::ParameterSet param
   // lies on it (so the steps are those of a run that never stopped); otherwise the run
   // begins at the snapshot's time, as Gadget-2 sets TimeBegin to it.
   std::vector<std::string> notes{"start from snapshot " + path + " at t = " + fmt(t)};
+  if constexpr (config::Driver::present)
+    notes.push_back("note: a snapshot holds no driving state, so the turbulence driving starts its sequence again "
+                    "at injection 0 with the random draws of t = 0, and the turbulence log gets a second sequence; "
+                    "restart files (start flag 1) continue the sequence (docs/formats.md)");
   std::int64_t index = 0;
   const integrate::Timestep steps = integrate::Timestep::from_params(params);
   const double k = steps.fixed() ? std::round((t - steps.time_begin()) / steps.fixed_step()) : -1;

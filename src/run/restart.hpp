@@ -1,5 +1,6 @@
 // Restarts as Gadget-2 users know them (docs/formats.md, "Restart files"):
-//   gcturb run.param 1        continue from OutputDir/RestartFile.<rank>
+//   gcturb run.param 1        continue from the newest complete restart set in OutputDir
+//                             (OutputDir/RestartFile-N.<rank>, io/restart_set.hpp)
 //   gcturb run.param 2 [N]    start from snapshot N in OutputDir (the last one written if N
 //                             is not given), at the snapshot's time, numbering outputs on
 // The state of a run besides its particles is the RunState below; Simulation's

@@ -241,8 +241,9 @@ DRIVING = {"TurbEnergyIn": 0.01, "DensityDepenTurb": 1, "TurbCubeSize": 0.5, "Tu
 # SPH's own state (the entropy set from u, the predicted v and A, the viscosity limiter's
 # step) and the turbulence driver's cadence (sign, injection index, random draws) are in the
 # restart files: a gas sphere run to 0.2 in one go and as 0.1 + a flag-1 restart, on one rank,
-# ends bit for bit the same. driven_cloud: isothermal, self-gravity, driven every 2 steps;
-# hydro: adiabatic SPH (the entropy formulation), no gravity.
+# ends bit for bit the same, and so do energy.txt (with the injected-energy total) and turb.txt.
+# driven_cloud: isothermal, self-gravity, driven every 2 steps; hydro: adiabatic SPH (the
+# entropy formulation), no gravity.
 @pytest.mark.parametrize("setup,extra", [("driven_cloud", DRIVING), ("hydro", {})])
 def test_sph_run_restarts_bit_for_bit(tmp_path, setup, extra):
     from analysis import snapshot
@@ -261,7 +262,15 @@ def test_sph_run_restarts_bit_for_bit(tmp_path, setup, extra):
         snapshot.write_snapshot(str(d / "ics"), {0: gas}, fmt=3, double_precision=True)
         params = write_parameters(d / "run.param", values)
         if name == "restarted":
+            # To 0.1, on to 0.2 and back to the sets of 0.1, as after a crash: the second flag-1
+            # run logs the steps after 0.1 again, and the logs must hold them once.
             run_gcturb(write_parameters(d / "half.param", dict(values, TimeMax=0.1)), setup=setup)
+            saved = {p.name: p.read_bytes() for p in (d / "out").glob("restart-*")}
+            run_gcturb(params, setup=setup, args=(1,))
+            for p in (d / "out").glob("restart-*"):
+                p.unlink()
+            for file_name, data in saved.items():
+                (d / "out" / file_name).write_bytes(data)
             run_gcturb(params, setup=setup, args=(1,))
         else:
             run_gcturb(params, setup=setup)
