@@ -198,9 +198,11 @@ test-deps:
 
 # The setups the tests need besides generic are built one after the other, then every test
 # runs; the last line is "N passed, N failed".
-# The scenes' regression cases (tests/regression/cases.py) need their SETUPs.
+# Every setup of paramfiles/setups is built: the scenes' regression cases
+# (tests/regression/cases.py) run REGRESSION_SETUPS, and every scene parameter file is parsed
+# by its own setup's binary (tests/regression/test_paramfiles.py).
 REGRESSION_SETUPS := cmz ring cnd_lts
-TEST_SETUPS := bar_orbits nsc_orbits hydro isothermal_pext driven driven_cloud $(REGRESSION_SETUPS)
+TEST_SETUPS := $(filter-out defaults generic,$(basename $(notdir $(wildcard paramfiles/setups/*.mk))))
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 test: test-deps
 	@$(MAKE) --no-print-directory -j$(JOBS) SETUP=generic all unit-tests

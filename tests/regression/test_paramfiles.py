@@ -1,7 +1,8 @@
 """Every thesis parameter file (paramfiles/{cmz,ring,cnd}) is accepted by the build its header
 names: the strict parser reads the whole file before the ICs, so a run in an empty directory
-must stop at the missing IC file, not at a key. Checked for the parameter files whose SETUP
-make test builds (the regression setups); scripts/time_full_runs.py starts all of them."""
+must stop at the missing IC file, not at a key. Every file is checked with its own setup's
+binary (make test builds every setup); a missing binary fails the test, so no file goes
+unchecked silently."""
 import re
 import subprocess
 from pathlib import Path
@@ -10,7 +11,6 @@ import pytest
 
 from support import BUILD_ROOT, ROOT
 
-SETUPS_BUILT_BY_MAKE_TEST = ("cmz", "ring", "cnd_lts")
 PARAMS = sorted(p for d in ("cmz", "ring", "cnd") for p in (ROOT / "paramfiles" / d).glob("*.param"))
 
 
@@ -24,8 +24,7 @@ def test_every_run_has_a_quick_sibling():
     assert {p.stem for p in PARAMS} == full | {f + "_quick" for f in full}
 
 
-@pytest.mark.parametrize("param", [p for p in PARAMS if setup_of(p) in SETUPS_BUILT_BY_MAKE_TEST],
-                         ids=lambda p: p.stem)
+@pytest.mark.parametrize("param", PARAMS, ids=lambda p: p.stem)
 def test_parameter_file_parses(param, tmp_path):
     exe = BUILD_ROOT / setup_of(param) / "gcturb"
     if not exe.exists():
