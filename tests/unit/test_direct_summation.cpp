@@ -6,7 +6,6 @@
 #include <mpi.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -274,23 +273,4 @@ TEST(DirectSummation, BadSofteningIsRefusedOnEveryRank) {
   std::vector<double> negative = local.softening;
   if (rank_of(MPI_COMM_WORLD) == size_of(MPI_COMM_WORLD) - 1 && !negative.empty()) negative[0] = -1;
   EXPECT_THROW(direct_summation(local.particles, negative, 1.0, MPI_COMM_WORLD), gcturb::Error);
-}
-
-// Not a timed test: prints the pair-interaction rate for N = 4096 on this run's ranks.
-TEST(DirectSummation, ReportsPairRateForN4096) {
-  const Cluster all = make_cluster(4096, 11);
-  Cluster local = share(all, MPI_COMM_WORLD);
-  double best = 1e30;
-  for (int repeat = 0; repeat < 3; ++repeat) {
-    MPI_Barrier(MPI_COMM_WORLD);
-    const auto start = std::chrono::steady_clock::now();
-    direct_summation(local.particles, local.softening, 1.0, MPI_COMM_WORLD);
-    MPI_Barrier(MPI_COMM_WORLD);
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  }
-  const double pairs = 4096.0 * 4095.0;
-  if (rank_of(MPI_COMM_WORLD) == 0)
-    std::printf("[ rate     ] direct summation, N = 4096, %d rank(s): %.4f s, %.3g pair interactions/s\n",
-                size_of(MPI_COMM_WORLD), best, pairs / best);
-  EXPECT_GT(best, 0.0);
 }
