@@ -2,8 +2,8 @@
 paramfiles/cmz_scan) is accepted by the build its header names: the strict parser reads the
 whole file before the ICs, so a run in an empty directory must stop at the missing IC file, not
 at a key (an output list, OutputListOn 1, is copied there first: it is read before the ICs, and
-must parse too). Checked for the parameter files whose SETUP
-make test builds (the regression setups); scripts/time_full_runs.py starts all of them."""
+must parse too). Every file is checked with its own setup's binary (make test builds every
+setup); a missing binary fails the test, so no file goes unchecked silently."""
 import re
 import subprocess
 from pathlib import Path
@@ -12,7 +12,6 @@ import pytest
 
 from support import BUILD_ROOT, ROOT
 
-SETUPS_BUILT_BY_MAKE_TEST = ("cmz", "ring", "cnd_lts")
 PARAMS = sorted(p for d in ("cmz", "ring", "cnd") for p in (ROOT / "paramfiles" / d).glob("*.param"))
 SCANS = sorted((ROOT / "paramfiles" / "cmz_scan").glob("*.param"))
 # the scans' full files have the keys of their quick siblings and of cmz_fiducial (one
@@ -44,8 +43,7 @@ def test_the_cmz_scans_have_quick_siblings_and_the_thesis_values():
     assert footnote == {0.0, 40.0} and len(runs) == 27
 
 
-@pytest.mark.parametrize("param", [p for p in PARAMS + SCAN_QUICK if setup_of(p) in SETUPS_BUILT_BY_MAKE_TEST],
-                         ids=lambda p: p.stem)
+@pytest.mark.parametrize("param", PARAMS + SCAN_QUICK, ids=lambda p: p.stem)
 def test_parameter_file_parses(param, tmp_path):
     exe = BUILD_ROOT / setup_of(param) / "gcturb"
     if not exe.exists():
