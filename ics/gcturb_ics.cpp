@@ -200,7 +200,11 @@ int run(int argc, char** argv) {
   const char* usage = "usage: gcturb-ics cmz|ring|cnd [--option value ...] -o FILE   (gcturb-ics <scene> --help)";
   if (argc < 2) throw Error(usage);
   const std::string scene = argv[1];
-  Options o(scene_options(scene));
+  // The units the file is written in: the scenes are built in pc, Msun, km/s and converted.
+  Options o(concat(scene_options(scene),
+                   {{"unit-length-cm", kUnitLengthCm, "code unit of length the ICs are written in, cm (1 pc)"},
+                    {"unit-mass-g", kUnitMassG, "code unit of mass the ICs are written in, g (1 Msun)"},
+                    {"unit-velocity-cm-s", kUnitVelocityCmPerS, "code unit of velocity the ICs are written in, cm/s (1 km/s)"}}));
   std::vector<std::string> args(argv + 2, argv + argc);
   if (!args.empty() && (args[0] == "--help" || args[0] == "-h")) {
     std::cout << "gcturb-ics " << scene << ": options (default values are the thesis's)\n" << o.help();
@@ -236,10 +240,24 @@ int run(int argc, char** argv) {
     store.type[i] = kGasType;
     store.internal_energy[i] = cs2;  // isothermal convention: U holds c_s^2 (src/sph/eos.hpp)
   }
+  std::array<double, 3> out_units{o["unit-length-cm"], o["unit-mass-g"], o["unit-velocity-cm-s"]};
+  if (!o.units_from().empty()) out_units = units_from_parameter_file(o.units_from());
+  for (double unit : out_units)
+    if (!(unit > 0) || !std::isfinite(unit)) throw Error("the --unit-* options must be > 0");
+  // From pc, Msun, km/s to the output units; each factor is exactly 1 for the defaults, so
+  // the default ICs are unchanged. U holds c_s^2, a velocity squared.
+  const double to_length = kUnitLengthCm / out_units[0], to_mass = kUnitMassG / out_units[1],
+               to_velocity = kUnitVelocityCmPerS / out_units[2];
+  for (std::size_t i = 0; i < store.size(); ++i) {
+    store.position[i] = store.position[i] * to_length;
+    store.velocity[i] = store.velocity[i] * to_velocity;
+    store.mass[i] *= to_mass;
+    store.internal_energy[i] *= to_velocity * to_velocity;
+  }
   io::SnapshotMeta meta;
-  meta.unit_length_cm = kUnitLengthCm;
-  meta.unit_mass_g = kUnitMassG;
-  meta.unit_velocity_cm_per_s = kUnitVelocityCmPerS;
+  meta.unit_length_cm = out_units[0];
+  meta.unit_mass_g = out_units[1];
+  meta.unit_velocity_cm_per_s = out_units[2];
   meta.double_precision = true;
   meta.code_version = "gcturb-ics " + scene;
   std::string base = o.output();
@@ -247,8 +265,9 @@ int run(int argc, char** argv) {
   io::write_snapshot(base, format, 1, store, meta, MPI_COMM_WORLD);
   double total = 0;
   for (double m : sc.mass) total += m;
-  std::printf("wrote %s: %zu gas particles, %.6g Msun, c_s = %.4g km/s (units: pc, Msun, km/s)\n",
-              io::snapshot_file_name(base, format, 1, 0).c_str(), sc.pos.size(), total, std::sqrt(cs2));
+  std::printf("wrote %s: %zu gas particles, %.6g Msun, c_s = %.4g km/s (units: %.10g cm, %.10g g, %.10g cm/s)\n",
+              io::snapshot_file_name(base, format, 1, 0).c_str(), sc.pos.size(), total, std::sqrt(cs2), out_units[0],
+              out_units[1], out_units[2]);
   return 0;
 }
 

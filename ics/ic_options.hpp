@@ -3,9 +3,11 @@
 // options and values that do not parse are errors naming the option (gcturb::Error).
 #pragma once
 
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
@@ -36,6 +38,10 @@ class Options {
         output_ = v;
         continue;
       }
+      if (a == "--units-from") {
+        units_from_ = v;
+        continue;
+      }
       if (a.rfind("--", 0) != 0) throw Error("unexpected argument '" + a + "' (options are --name value)");
       Option* o = find(a.substr(2));
       if (!o) throw Error("unknown option " + a + " (gcturb-ics <scene> --help lists them)");
@@ -60,11 +66,15 @@ class Options {
     return static_cast<long>(x);
   }
   const std::string& output() const { return output_; }
+  // --units-from FILE: a gcturb (Gadget-2) parameter file whose units the ICs are written in.
+  const std::string& units_from() const { return units_from_; }
 
   std::string help() const {
     std::ostringstream s;
     for (const Option& o : table_) s << "  --" << o.name << " " << o.value << "\n      " << o.help << "\n";
     s << "  -o, --output FILE\n      IC file to write (HDF5: FILE.hdf5 unless FILE ends in .hdf5; format 1: FILE)\n";
+    s << "  --units-from FILE.param\n      write the ICs in the units of this parameter file (its UnitLength_in_cm,\n"
+         "      UnitMass_in_g, UnitVelocity_in_cm_per_s); overrides the three --unit-* options\n";
     return s.str();
   }
 
@@ -75,7 +85,34 @@ class Options {
     return nullptr;
   }
   std::vector<Option> table_;
-  std::string output_;
+  std::string output_, units_from_;
 };
+
+// The three unit keys of a Gadget-2 style parameter file (`Key value % comment`; %, # and ;
+// start a comment, as the run's reader has it, docs/parameters.md), in the order length,
+// mass, velocity. Throws naming the file when one is missing or not a number > 0.
+inline std::array<double, 3> units_from_parameter_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(path + ": cannot read the parameter file (--units-from)");
+  const char* keys[3] = {"UnitLength_in_cm", "UnitMass_in_g", "UnitVelocity_in_cm_per_s"};
+  std::array<double, 3> units{0, 0, 0};
+  std::string line;
+  while (std::getline(in, line)) {
+    line = line.substr(0, line.find_first_of("%#;"));
+    std::istringstream words(line);
+    std::string key, value;
+    if (!(words >> key >> value)) continue;
+    for (int k = 0; k < 3; ++k)
+      if (key == keys[k]) {
+        char* end = nullptr;
+        units[k] = std::strtod(value.c_str(), &end);
+        if (*end != '\0' || !(units[k] > 0) || !std::isfinite(units[k]))
+          throw Error(path + ": " + key + " '" + value + "' is not a number > 0 (--units-from)");
+      }
+  }
+  for (int k = 0; k < 3; ++k)
+    if (units[k] == 0) throw Error(path + ": no " + std::string(keys[k]) + " (--units-from)");
+  return units;
+}
 
 }  // namespace gcturb::ics

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <fstream>
 #include <sstream>
@@ -31,9 +32,12 @@ constexpr const char* kUsage =
 std::string read_text_on_root(const std::string& path, MPI_Comm comm, int rank) {
   std::string text;
   long long size = -1;
+  bool directory = false;
   if (rank == 0) {
+    std::error_code ec;
+    directory = std::filesystem::is_directory(path, ec);
     std::ifstream in(path, std::ios::binary);
-    if (in) {
+    if (in && !directory) {
       std::ostringstream s;
       s << in.rdbuf();
       text = s.str();
@@ -41,6 +45,8 @@ std::string read_text_on_root(const std::string& path, MPI_Comm comm, int rank) 
     }
   }
   MPI_Bcast(&size, 1, MPI_LONG_LONG, 0, comm);
+  MPI_Bcast(&directory, 1, MPI_CXX_BOOL, 0, comm);
+  if (directory) throw gcturb::Error(path + ": is a directory, not a parameter file");
   if (size < 0) throw gcturb::Error(path + ": cannot read the parameter file: " + std::strerror(ENOENT));
   text.resize(static_cast<std::size_t>(size));
   MPI_Bcast(text.data(), static_cast<int>(size), MPI_CHAR, 0, comm);

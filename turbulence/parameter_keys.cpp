@@ -156,7 +156,7 @@ std::vector<KeySpec> turbulence_keys() {
        .module = "DRIVING=1",
        .meaning = "n, lattice points per side of each library cube (even; thesis: 128)",
        .group = Group::Modules,
-       .allowed = ">= 1"},
+       .allowed = ">= 1, <= 1024"},
       {.name = "TurbSpectralIndex",
        .type = ValueType::Real,
        .default_value = "-4",

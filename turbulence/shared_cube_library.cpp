@@ -8,6 +8,7 @@
 #include <type_traits>
 
 #include "core/error.hpp"
+#include "core/memory_budget.hpp"
 #include "turbulence/cube_library_file.hpp"
 
 namespace gcturb::turbulence {
@@ -59,6 +60,12 @@ void SharedCubeLibrary::build(MPI_Comm comm, const std::string* file, const Cube
       params_ = *generate;
       params_.check();
     }
+    // One copy per node, in the memory of its first rank: refused here, naming the keys,
+    // rather than by MPI_Win_allocate_shared below.
+    require_memory(static_cast<double>(params_.float_count()) * sizeof(float),
+                   file ? "the cube library " + *file : std::string("the cube library (TurbLibraryPoints, TurbLibraryCubes)"),
+                   std::to_string(params_.cube_count) + " cubes of " + std::to_string(params_.points_per_side) +
+                       "^3 points x 3 velocity components x 4 bytes");
   });
   MPI_Bcast(&params_, sizeof(params_), MPI_BYTE, 0, comm);
 

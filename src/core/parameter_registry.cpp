@@ -60,9 +60,9 @@ std::vector<KeySpec> engine_keys() {
           "block labels), 3 HDF5"),
       key("SnapFormat", Integer, "3", "-", G::Files, "1,2,3",
           "format of the snapshots: 1 Gadget format 1 (binary), 2 Gadget format 2, 3 HDF5"),
-      key("NumFilesPerSnapshot", Integer, "1", "-", G::Files, ">= 1",
+      key("NumFilesPerSnapshot", Integer, "1", "-", G::Files, ">= 1, <= 65536",
           "number of files each snapshot is split into"),
-      key("NumFilesWrittenInParallel", Integer, "1", "-", G::Files, ">= 1",
+      key("NumFilesWrittenInParallel", Integer, "1", "-", G::Files, ">= 1, <= 65536",
           "number of snapshot files written at the same time"),
       key("OutputAcceleration", Integer, "0", "-", G::Files, "0,1",
           "1: snapshots carry each particle's acceleration (Gadget-2's OUTPUTACCELERATION as a "
@@ -157,7 +157,7 @@ std::vector<KeySpec> engine_keys() {
           "last rebuild exceed this fraction of the particle number (0: every step)"),
 
       // --- SPH ----------------------------------------------------------------------------
-      key("DesNumNgb", Integer, "64", "-", G::Sph, ">= 1",
+      key("DesNumNgb", Integer, "64", "-", G::Sph, ">= 1, <= 10000",
           "desired number of SPH neighbours within the smoothing length h"),
       key("MaxNumNgbDeviation", Real, "2", "-", G::Sph, "> 0",
           "allowed deviation from DesNumNgb of the neighbour number"),
@@ -316,7 +316,10 @@ std::string default_cell(const KeySpec& k) {
 
 std::string allowed_cell(std::string_view allowed) {
   std::string out;
-  for (char c : allowed) out += c == ',' ? std::string(", ") : std::string(1, c);
+  for (std::size_t i = 0; i < allowed.size(); ++i) {
+    out += allowed[i];
+    if (allowed[i] == ',' && (i + 1 == allowed.size() || allowed[i + 1] != ' ')) out += ' ';
+  }
   return cell(out);
 }
 
@@ -343,7 +346,16 @@ std::string parameters_markdown() {
         "file): an unknown key (with the nearest known key: \"did you mean TimeMax?\"), a key given twice, a "
         "key without a value, text after the value that is not a comment, a value that does not parse as "
         "its type or is outside the allowed values below, a missing required key (all of them are "
-        "listed), and a key whose module this build does not contain (with the SETUPs that provide it).\n"
+        "listed), and a key whose module this build does not contain (with the SETUPs that provide it). "
+        "Every problem of the file is reported in one message, one line each, so one run shows them all. "
+        "A UTF-8 byte order mark at the start of the file is skipped.\n"
+        "- Ranges: the Allowed column gives each key's bounds (`>= 1, <= 10000`: both hold) or its only "
+        "values; a key without an entry takes any value of its type. Whatever the column says, an Integer "
+        "must fit a C int (-2147483648 to 2147483647: a larger value is refused, never wrapped), and a "
+        "nonzero Real must be a normal double (`1e-400` or `1e-310` is refused rather than used as 0 or "
+        "without precision). The memory a run needs for its particles, neighbour lists and turbulence cube "
+        "library is estimated from the ICs' header and these keys before anything is written, and a run "
+        "that cannot have it is refused naming the key or file.\n"
         "- Checks across keys: ComovingIntegrationOn must be 0; OutputListOn 1 needs "
         "OutputListFilename; TimeBetSnapshot > 0 when OutputListOn is 0; TimeMax >= TimeBegin; "
         "MinSizeTimestep <= MaxSizeTimestep; PeriodicBoundariesOn 1 needs BoxSize > 0; ResubmitOn 1 "

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -52,11 +53,24 @@ bool parse_integer(const std::string& token, long& value) {
   return errno != ERANGE && end == token.c_str() + token.size();
 }
 
+// Gadget-2 keeps every Integer key in a C int, and so does gcturb's code that uses them:
+// a value outside int is refused rather than wrapped (4294967297 is not 1).
+constexpr long kIntegerMin = std::numeric_limits<int>::min(), kIntegerMax = std::numeric_limits<int>::max();
+
 bool parse_real(const std::string& token, double& value) {
   if (token.empty()) return false;
   char* end = nullptr;
   value = std::strtod(token.c_str(), &end);
   return end == token.c_str() + token.size() && std::isfinite(value);
+}
+
+// A nonzero number that strtod could only give as 0 or as a subnormal double (1e-400,
+// 1e-310) is almost certainly a typing error, and a subnormal softening or unit would lose
+// every digit in the first product: refused rather than used.
+bool underflows(double value) { return value != 0 && std::fpclassify(value) == FP_SUBNORMAL; }
+bool written_nonzero(const std::string& token) {
+  const std::size_t e = token.find_first_of("eE");
+  return token.substr(0, e).find_first_of("123456789") != std::string::npos;
 }
 
 std::vector<std::string> split_words(std::string_view text) {
@@ -80,13 +94,23 @@ std::string join(const std::vector<std::string>& words, std::size_t from, const 
 // --- the per-value check of KeySpec::allowed --------------------------------------------------
 
 // "" when `value` passes `allowed`, else what is wrong ("must be > 0, not -1").
+// Bounds: "> 0", ">= 1", "<= 4096", or several joined by commas (">= 1, <= 4096"): each
+// must hold, and the message names the first that does not.
 std::string check_allowed(std::string_view allowed, double value, const std::string& text) {
   if (allowed.empty()) return "";
-  if (allowed[0] == '>') {
-    const bool inclusive = allowed.size() > 1 && allowed[1] == '=';
-    const double bound = std::strtod(str(allowed.substr(inclusive ? 2 : 1)).c_str(), nullptr);
-    const bool ok = inclusive ? value >= bound : value > bound;
-    return ok ? "" : "must be " + str(allowed) + ", not " + text;
+  if (allowed[0] == '>' || allowed[0] == '<') {
+    std::stringstream bounds{str(allowed)};
+    std::string bound_text;
+    while (std::getline(bounds, bound_text, ',')) {
+      const std::size_t at = bound_text.find_first_of("<>");
+      const std::string_view b = std::string_view(bound_text).substr(at);
+      const bool inclusive = b.size() > 1 && b[1] == '=';
+      const double bound = std::strtod(str(b.substr(inclusive ? 2 : 1)).c_str(), nullptr);
+      const bool ok = b[0] == '>' ? (inclusive ? value >= bound : value > bound)
+                                  : (inclusive ? value <= bound : value < bound);
+      if (!ok) return "must be " + str(b) + ", not " + text;
+    }
+    return "";
   }
   std::string listed;
   std::stringstream items{str(allowed)};
@@ -129,15 +153,32 @@ class Reader {
   Reader(const std::string& path, const BuildInfo& build) : path_(path), build_(build) {}
 
   ParameterSet read(const std::string& text) {
-    std::size_t begin = 0;
+    // A UTF-8 byte order mark (some Windows editors write one) is not part of the first key.
+    std::size_t begin = text.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;
     int number = 0;
+    // Every line is checked, and every problem of the file is reported at once, one per line
+    // of the message: a file with seven unknown keys should not take seven runs.
+    std::vector<std::string> problems;
+    auto collect = [&problems](auto&& check) {
+      try {
+        check();
+      } catch (const Error& e) {
+        problems.emplace_back(e.what());
+      }
+    };
     while (begin <= text.size()) {
       std::size_t end = text.find('\n', begin);
       if (end == std::string::npos) end = text.size();
-      read_line(std::string_view(text).substr(begin, end - begin), ++number);
+      collect([&] { read_line(std::string_view(text).substr(begin, end - begin), ++number); });
       begin = end + 1;
     }
-    check_required();
+    collect([&] { check_required(); });
+    if (!problems.empty()) {
+      std::string all = problems.front();
+      for (std::size_t i = 1; i < problems.size(); ++i) all += "\n" + problems[i];
+      if (problems.size() > 1) all += "\n(" + std::to_string(problems.size()) + " problems in " + path_ + ")";
+      throw Error(all);
+    }
     fill_defaults();
     check_across_keys();
     return std::move(set_);
@@ -203,12 +244,18 @@ class Reader {
       case ValueType::Integer: {
         long v = 0;
         if (!parse_integer(token, v)) fail(number, spec.name, "'" + token + "' is not a whole number");
+        if (v < kIntegerMin || v > kIntegerMax)
+          fail(number, spec.name, "'" + token + "' does not fit an Integer key (a C int: -2147483648 to 2147483647)");
         numeric = static_cast<double>(v);
         break;
       }
       case ValueType::Real:
       case ValueType::Real3:
         if (!parse_real(token, numeric)) fail(number, spec.name, "'" + token + "' is not a finite real number");
+        if (underflows(numeric) || (numeric == 0 && written_nonzero(token)))
+          fail(number, spec.name,
+               "'" + token + "' is below the smallest normal double (2.2e-308): it would be used as 0 or without "
+               "precision; write 0 if 0 is meant");
         break;
     }
     const std::string problem = check_allowed(spec.allowed, numeric, token);

@@ -269,6 +269,7 @@ GadgetHeader read_header_record(RecordReader& in, int format) {
   }
   auto bytes = in.read_record("header", {kHeaderBytes}, "256 (Gadget's io_header)");
   GadgetHeader h = decode_header(bytes.data(), in.swap());
+  check_header_values(h, in.path());
   return h;
 }
 

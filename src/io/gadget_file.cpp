@@ -156,6 +156,27 @@ std::string vec_text(const Vec3& v) {
 }
 }  // namespace
 
+void check_header_values(const GadgetHeader& h, const std::string& path) {
+  auto refuse = [&](const std::string& field, const std::string& value, const std::string& why) {
+    throw Error(path + ": header: " + field + " is " + value + ": " + why +
+                " (a damaged or foreign header; the file is not read)");
+  };
+  auto plausible_real = [](double x) {
+    return std::isfinite(x) && x >= 0 && (x == 0 || std::fpclassify(x) == FP_NORMAL);
+  };
+  for (int t = 0; t < kNumTypes; ++t) {
+    if (h.npart[t] > 0x7fffffffu)
+      refuse("NumPart_ThisFile[" + std::to_string(t) + "]", std::to_string(h.npart[t]),
+             "more than a Gadget int holds (2^31 - 1; as Gadget-2 reads it, negative)");
+    if (!plausible_real(h.mass[t]))
+      refuse("MassTable[" + std::to_string(t) + "] (" + kTypeNames[t] + ")", num(h.mass[t]),
+             "a mass must be 0 (masses in the MASS block) or a positive normal double");
+  }
+  if (!std::isfinite(h.time) || (h.time != 0 && std::fpclassify(h.time) != FP_NORMAL))
+    refuse("Time", num(h.time), "a time must be 0 or a finite normal double");
+  if (!plausible_real(h.box_size)) refuse("BoxSize", num(h.box_size), "a box size must be 0 or a positive normal double");
+}
+
 void check_particle_values(const GadgetFile& f, const std::string& path) {
   const ParticleStore& p = f.particles;
   std::size_t i = 0;
@@ -177,6 +198,9 @@ void check_particle_values(const GadgetFile& f, const std::string& path) {
                     " (a mass must be finite and > 0)");
       if (t == kGasType && !std::isfinite(p.internal_energy[i]))
         throw Error(where("U") + ": non-finite internal energy");
+      if (t == kGasType && p.internal_energy[i] < 0)
+        throw Error(where("U") + ": negative internal energy " + num(p.internal_energy[i]) +
+                    " (u must be >= 0; 0 takes InitGasTemp)");
       if (t == kGasType && f.layout.density && !std::isfinite(p.density[i]))
         throw Error(where("RHO") + ": non-finite density");
       if (t == kGasType && f.layout.smoothing_length && !std::isfinite(p.smoothing_length[i]))

@@ -45,6 +45,14 @@ std::string describe_particle(const GadgetHeader& h, int type, std::uint64_t ind
                               std::uint64_t id);
 std::string describe_particle(const GadgetHeader& h, int type, std::uint64_t index_in_type);
 
+// The checks a header passes as soon as it is read, before any block is: a particle count a
+// Gadget int cannot hold (Gadget-2's io_header has int npart[6]: above 2^31 - 1 it was
+// negative), and a MassTable entry, time or box size that is not finite, is negative, or is
+// a nonzero subnormal double (a flipped byte in a format-1 header turns MassTable[0] = 0 into
+// 1.4e-309, which would silently take the MASS block for the U block). Throws gcturb::Error
+// naming `path`, the field and the value.
+void check_header_values(const GadgetHeader& h, const std::string& path);
+
 // Sets type and the MassTable masses, after the file's particle count has been allocated.
 void assign_types_and_table_masses(GadgetFile& f);
 

@@ -257,6 +257,7 @@ GadgetHeader read_header(hid_t file, const std::string& path) {
   read_optional(g.get(), "Flag_Metals", H5T_NATIVE_INT32, h.flag_metals, path);
   read_optional(g.get(), "Flag_Feedback", H5T_NATIVE_INT32, h.flag_feedback, path);
   read_optional(g.get(), "Flag_Entropy_ICs", H5T_NATIVE_INT32, h.flag_entropy_instead_u, path);
+  check_header_values(h, path);
   return h;
 }
 
@@ -319,6 +320,28 @@ std::size_t read_dataset(hid_t group, const std::string& group_name, const char*
   return size;
 }
 
+// Every type's Coordinates must hold as many rows as NumPart_ThisFile says before memory is
+// allocated for them: a damaged count (2^31 - 1) is then an error naming the file, not
+// std::bad_alloc.
+void check_dataset_lengths(hid_t file, const GadgetHeader& h, const std::string& path) {
+  for (int t = 0; t < kNumTypes; ++t) {
+    if (h.npart[t] == 0) continue;
+    const std::string group_name = "/PartType" + std::to_string(t);
+    const std::string dataset = group_name + "/Coordinates";
+    if (H5Lexists(file, group_name.c_str(), H5P_DEFAULT) <= 0 || H5Lexists(file, dataset.c_str(), H5P_DEFAULT) <= 0)
+      continue;  // reported as missing, with its count, when the type is read
+    Handle d(H5Dopen2(file, dataset.c_str(), H5P_DEFAULT), H5Dclose);
+    if (!d.valid()) continue;
+    Handle space(H5Dget_space(d.get()), H5Sclose);
+    hsize_t dims[2] = {0, 0};
+    const int rank = H5Sget_simple_extent_ndims(space.get());
+    if (rank >= 1 && rank <= 2) H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+    if (dims[0] != h.npart[t])
+      throw Error(path + ": /Header: NumPart_ThisFile[" + std::to_string(t) + "] = " + std::to_string(h.npart[t]) +
+                  " but " + dataset + " holds " + std::to_string(dims[0]) + " rows (a damaged header)");
+  }
+}
+
 }  // namespace
 
 GadgetHeader read_gadget_hdf5_header(const std::string& path) {
@@ -327,11 +350,28 @@ GadgetHeader read_gadget_hdf5_header(const std::string& path) {
   return read_header(f.get(), path);
 }
 
+bool read_gadget_hdf5_units(const std::string& path, double& length_cm, double& mass_g, double& velocity_cm_per_s) {
+  QuietHdf5 quiet;
+  Handle file = open_file(path);
+  if (H5Lexists(file.get(), "Units", H5P_DEFAULT) <= 0) return false;
+  Handle g(H5Gopen2(file.get(), "Units", H5P_DEFAULT), H5Gclose);
+  for (auto [name, out] : {std::pair{"UnitLength_in_cm", &length_cm}, std::pair{"UnitMass_in_g", &mass_g},
+                           std::pair{"UnitVelocity_in_cm_per_s", &velocity_cm_per_s}}) {
+    if (!has_attribute(g.get(), name)) throw Error(path + ": /Units: attribute " + name + " missing");
+    Handle a(H5Aopen(g.get(), name, H5P_DEFAULT), H5Aclose);
+    check(H5Aread(a.get(), H5T_NATIVE_DOUBLE, out), path + ": /Units: attribute " + name);
+    if (!(*out > 0) || !std::isfinite(*out))
+      throw Error(path + ": /Units: " + name + " is " + std::to_string(*out) + ", not a finite value > 0");
+  }
+  return true;
+}
+
 GadgetFile read_gadget_hdf5(const std::string& path) {
   QuietHdf5 quiet;
   Handle file = open_file(path);
   GadgetFile f;
   f.header = read_header(file.get(), path);
+  check_dataset_lengths(file.get(), f.header, path);
   f.particles.resize(particles_in_file(f.header));
   assign_types_and_table_masses(f);
   ParticleStore& p = f.particles;

@@ -14,6 +14,11 @@ namespace gcturb::io {
 
 GadgetHeader read_gadget_hdf5_header(const std::string& path);
 
+// The file's /Units (UnitLength_in_cm, UnitMass_in_g, UnitVelocity_in_cm_per_s, as gcturb
+// writes them), or false when it has no /Units group; a /Units group without all three, or
+// with a value that is not finite and > 0, is an error naming the file.
+bool read_gadget_hdf5_units(const std::string& path, double& length_cm, double& mass_g, double& velocity_cm_per_s);
+
 // Reads and checks one whole file; datasets may be 4- or 8-byte floats and 4- or 8-byte IDs.
 GadgetFile read_gadget_hdf5(const std::string& path);
 

@@ -67,6 +67,11 @@ struct IcInfo {
   double redshift = 0, omega0 = 0, omega_lambda = 0, hubble_param = 0;
   bool double_precision = false;  // 8-byte floats in the files
   bool long_ids = false;          // 8-byte IDs in the files
+  // The /Units an HDF5 file carries (gcturb, Arepo and OWLS write them; format 1 and 2 carry
+  // none): the run compares them with the parameter file's units.
+  bool has_units = false;
+  double unit_length_cm = 0, unit_mass_g = 0, unit_velocity_cm_per_s = 0;
+  std::string first_file;  // the set's first file, for messages
 };
 
 // File names as Gadget-2 makes them: base, base.hdf5, base.K, base.K.hdf5.

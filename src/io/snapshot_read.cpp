@@ -7,9 +7,11 @@
 //      every rank holds its gas first. The caller then decomposes the domain.
 #include <algorithm>
 #include <cstring>
+#include <filesystem>
 #include <numeric>
 
 #include "core/error.hpp"
+#include "core/memory_budget.hpp"
 #include "io/collective.hpp"
 #include "io/file_set.hpp"
 #include "io/gadget_binary.hpp"
@@ -185,8 +187,24 @@ IcInfo read_initial_conditions(const std::string& path, int format, ParticleStor
   FileSet set;
   run_collectively(comm, [&] {
     if (rank == 0) {
-      set = find_file_set(path, format);
+      try {
+        set = find_file_set(path, format);
+      } catch (const Error&) {
+        std::error_code ec;
+        if (std::filesystem::is_directory(path, ec))
+          throw Error(path + ": is a directory, not initial conditions (InitCondFile names the IC file, or for a "
+                             "multi-file set the base name without .0, .1, ...)");
+        throw;
+      }
       check_file_set(set);
+      // While the files are read, a particle exists up to three times over all ranks (as read,
+      // packed for the exchange, and unpacked on its rank): refused now, naming the files,
+      // if the machine cannot hold that.
+      std::uint64_t n = 0;
+      for (const auto& h : set.headers) n += particles_in_file(h);
+      require_memory(3.0 * static_cast<double>(n) * static_cast<double>(ParticleStore{}.bytes_per_particle()),
+                     set.files.front() + (set.files.size() > 1 ? " (and the other files of the set)" : ""),
+                     std::to_string(n) + " particles as the header" + (set.files.size() > 1 ? "s say" : " says"));
     }
   });
   broadcast(set, comm);
@@ -221,6 +239,18 @@ IcInfo read_initial_conditions(const std::string& path, int format, ParticleStor
   info.hubble_param = h.hubble_param;
   info.double_precision = widths[0] != 0;
   info.long_ids = widths[1] != 0;
+  info.first_file = set.files.front();
+  if (format == 3) {
+    double u[3] = {0, 0, 0};
+    int has = 0;
+    run_collectively(comm, [&] {
+      if (rank == 0) has = read_gadget_hdf5_units(info.first_file, u[0], u[1], u[2]);
+    });
+    MPI_Bcast(&has, 1, MPI_INT, 0, comm);
+    MPI_Bcast(u, 3, MPI_DOUBLE, 0, comm);
+    info.has_units = has != 0;
+    info.unit_length_cm = u[0], info.unit_mass_g = u[1], info.unit_velocity_cm_per_s = u[2];
+  }
   return info;
 }
 

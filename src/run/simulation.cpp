@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/memory_budget.hpp"
 #include "domain/decomposition.hpp"
 #include "gravity/direct_summation.hpp"
 #include "gravity/net_force.hpp"
@@ -66,6 +67,7 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
     if (softening_[t] < 0)
       throw Error(params_.where(kSofteningKeys[t]) + ": " + kSofteningKeys[t] + ": must not be negative");
   }
+  check_output_names();
   setup_hydro();
   // TreePM hook: the mesh of PMGRID > 0 builds (periodic boxes need it with self-gravity)
   if constexpr (config::self_gravity) pm_ = gravity::pm_from_parameters(params_, config::pm_grid);
@@ -89,7 +91,17 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
   mass_table_ = ic.mass_table;
   if (total_particles_ == 0) throw Error(params_.string("InitCondFile") + ": the ICs hold no particles");
 
+  check_ic_units(ic);
+
   count_gas();
+  // The density pass keeps every gas particle's neighbours: about 1.2 DesNumNgb 4-byte
+  // entries each (sph/density.hpp), refused now rather than as std::bad_alloc in the first step.
+  if (hydro_.total_gas > 0)
+    require_memory(1.2 * static_cast<double>(params_.integer("DesNumNgb")) * static_cast<double>(hydro_.total_gas) *
+                       sizeof(std::uint32_t),
+                   params_.where("DesNumNgb") + ": DesNumNgb " + std::to_string(params_.integer("DesNumNgb")) +
+                       ": the SPH neighbour lists",
+                   std::to_string(hydro_.total_gas) + " gas particles x 1.2 DesNumNgb x 4 bytes");
   // Adaptive steps divide by the softening: a present type with zero softening would give
   // dt = 0 at the first step, so say it now. Without self-gravity the gas's step is the
   // Courant step (Gadget-2's NOGRAVITY): the softening criterion applies to gas only when
@@ -113,6 +125,53 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
   if (std::abs(ic.time - time_) > 1e-12 * std::max(1.0, std::abs(time_)) && rank_ == 0 && ic.time != 0)
     std::printf("note: the ICs' header time %.10g differs from TimeBegin %.10g; the run starts at TimeBegin\n",
                 ic.time, time_);
+}
+
+// The ICs' units must be the parameter file's: positions, velocities and masses are used as
+// they are, so ICs written in Msun run with a 1e5 Msun mass unit would hold 1e5 times the
+// mass. An HDF5 file says its units (/Units); format 1 and 2 cannot, and the log says what
+// was assumed.
+void Simulation::check_ic_units(const io::IcInfo& ic) {
+  if (!ic.has_units) {
+    start_notes_.push_back("the ICs " + ic.first_file + " carry no units (format " + std::to_string(ic.format) +
+                           "): assumed to be the parameter file's UnitLength_in_cm " + fmt(units_.length_cm) +
+                           ", UnitMass_in_g " + fmt(units_.mass_g) + ", UnitVelocity_in_cm_per_s " +
+                           fmt(units_.velocity_cm_per_s) + " (the snapshots' /Units say so)");
+    return;
+  }
+  const struct {
+    const char* key;
+    double in_file, in_params;
+  } units[] = {{"UnitLength_in_cm", ic.unit_length_cm, units_.length_cm},
+               {"UnitMass_in_g", ic.unit_mass_g, units_.mass_g},
+               {"UnitVelocity_in_cm_per_s", ic.unit_velocity_cm_per_s, units_.velocity_cm_per_s}};
+  const std::string where = params_.where("UnitMass_in_g");  // a required key: "file:line"
+  const std::string parameter_file = where.substr(0, where.rfind(':'));
+  std::string mismatch;
+  for (const auto& u : units)
+    if (std::abs(u.in_file - u.in_params) > 1e-6 * u.in_params)
+      mismatch += std::string(mismatch.empty() ? "" : "; ") + u.key + " " + fmt(u.in_params) + " (" +
+                  params_.where(u.key) + ") but " + fmt(u.in_file) + " in " + ic.first_file + "/Units";
+  if (!mismatch.empty())
+    throw Error(ic.first_file + ": the ICs were written in other units than the parameter file's: " + mismatch +
+                ". Write the ICs in the parameter file's units (gcturb-ics --units-from " + parameter_file +
+                ") or give the parameter file the ICs' units");
+}
+
+// A file name key (SnapshotFileBase, EnergyFile, ...) may name a file in a directory below
+// OutputDir, which gcturb does not create: it must exist now, not at the first output.
+void Simulation::check_output_names() const {
+  const std::filesystem::path out = params_.string("OutputDir");
+  for (const params::KeySpec& spec : params::registry()) {
+    if (spec.type != params::ValueType::String || spec.unit != "file name" || !params_.entries.count(spec.name)) continue;
+    const std::filesystem::path name = params_.string(spec.name);
+    if (!name.has_parent_path()) continue;
+    const std::filesystem::path directory = out / name.parent_path();
+    std::error_code ec;
+    if (!std::filesystem::is_directory(directory, ec))
+      throw Error(params_.where(spec.name) + ": " + std::string(spec.name) + ": the directory '" + directory.string() +
+                  "' does not exist (gcturb creates OutputDir, but not directories below it: create it first)");
+  }
 }
 
 void Simulation::count_gas() {
@@ -342,6 +401,7 @@ void Simulation::run() {
     if (ec || !std::filesystem::is_directory(out))
       throw Error(params_.where("OutputDir") + ": OutputDir: cannot create directory '" + out.string() +
                   "': " + (ec ? ec.message() : "a file of that name exists"));
+    output_lock_ = io::OutputDirLock(out.string());
     params_.write_used_values((out / "parameters-usedvalues").string());
   }
   MPI_Barrier(comm_);

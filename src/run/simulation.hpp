@@ -14,6 +14,11 @@
 #include "core/params.hpp"
 #include "core/particles.hpp"
 #include "core/run_log.hpp"
+#include "io/output_lock.hpp"
+
+namespace gcturb::io {
+struct IcInfo;
+}
 #include "core/units.hpp"
 #include "domain/decomposition.hpp"
 #include "gravity/tree_gravity.hpp"
@@ -44,6 +49,8 @@ class Simulation {
 
  private:
   void count_gas();  // hydro_.total_gas over all ranks
+  void check_ic_units(const io::IcInfo& ic);  // the ICs' /Units against the parameter file's
+  void check_output_names() const;             // file names below OutputDir have their directory
   void decompose();
   void update_domain();
   void compute_forces();
@@ -124,7 +131,8 @@ class Simulation {
     bool isolated_reported = false;
   };
   Hydro hydro_;
-  std::vector<std::string> start_notes_;  // from from_restart()/from_snapshot(), for info.txt
+  std::vector<std::string> start_notes_;
+  io::OutputDirLock output_lock_;  // rank 0: held from the start of run() to the end  // from from_restart()/from_snapshot(), for info.txt
 };
 
 }  // namespace gcturb
