@@ -295,6 +295,13 @@ GadgetFile read_gadget_binary(const std::string& path, int format) {
       if (particles_in_block(b, f.header) > 0) read_block(in, spec(b), f);
     // RHO and HSML follow U in snapshots; ICs may end after U.
     if (n_gas > 0 && !in.at_end()) read_block(in, spec(Block::Rho), f);
+    // Gadget writes RHO and HSML together. One record of the gas's size after U and then
+    // the end is what a gas MassTable entry that should be 0 gives: the MASS block was read
+    // as U and U as RHO. The sizes cannot tell them apart, so the file is refused.
+    if (n_gas > 0 && f.layout.density && in.at_end() && f.header.mass[kGasType] != 0)
+      throw Error(path + ": RHO block without HSML after U, and MassTable[0] = " + std::to_string(f.header.mass[kGasType]) +
+                  " says the gas has no MASS block: with labels missing these records cannot be told apart (a "
+                  "damaged MassTable[0] makes the MASS block read as U); refused");
     if (n_gas > 0 && !in.at_end()) read_block(in, spec(Block::Hsml), f);
     // POT then ACCE (OUTPUTPOTENTIAL, OUTPUTACCELERATION), told apart by length; anything
     // after them (Gadget-2's ENDT, TSTP) is not needed and is not read.
