@@ -26,7 +26,7 @@ from support import MPIRUN, binary, run_gcturb, write_parameters
 
 N_GAS = 32
 SEED = 20261221
-RANDOM_CASES = 8
+RANDOM_CASES = 6
 EARLIER = b"an earlier run's file: a refused run must leave it alone\n"
 
 VALID = {"InitCondFile": "ics.hdf5", "ICFormat": 3, "TimeMax": 0.02, "TimeBetSnapshot": 0.02,

@@ -463,6 +463,30 @@ TEST(GadgetIcRefused, NonPositiveMass) {
   expect_refused(dir.file("no_mass_block_f2"), 2, {"MASS block missing", "MassTable is 0"});
 }
 
+// The header is checked before any block: a subnormal MassTable entry (one flipped byte of
+// a 0), a count a Gadget int cannot hold, a non-finite time; and a negative U by particle.
+TEST(GadgetIcRefused, ImplausibleHeaderValuesAndNegativeU) {
+  SharedTempDir dir;
+  const std::vector<char> good = hand_written(six_type_ic());
+  std::vector<char> bytes = good;
+  bytes[4 + 24 + 6] ^= 0x01;  // MassTable[0] = 0 -> 2^-1026 = 1.39e-309
+  write_file(dir.file("subnormal_mass"), bytes);
+  expect_refused(dir.file("subnormal_mass"), 1, {"subnormal_mass: header: MassTable[0] (gas) is 1.39", "normal double"});
+  bytes = good;
+  bytes[4 + 4 * 2 + 3] ^= 0x80;  // the top byte of npart[2]
+  write_file(dir.file("negative_count"), bytes);
+  expect_refused(dir.file("negative_count"), 1, {"negative_count: header: NumPart_ThisFile[2] is 214748", "2^31 - 1"});
+  bytes = good;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::memcpy(bytes.data() + 4 + 72, &nan, 8);  // Time
+  write_file(dir.file("nan_time"), bytes);
+  expect_refused(dir.file("nan_time"), 1, {"nan_time: header: Time is nan"});
+  HandIc ic = six_type_ic();
+  ic.particles[1].u = -2.5;
+  write_file(dir.file("negative_u"), hand_written(ic));
+  expect_refused(dir.file("negative_u"), 1, {"negative_u: U block: particle type 0 (gas) #1", "negative internal energy -2.5"});
+}
+
 TEST(GadgetIcRefused, NumPartMismatch) {
   SharedTempDir dir;
   HandIc ic = six_type_ic();

@@ -400,6 +400,50 @@ TEST(ParamsErrors, ValueOutsideItsRange) {
                           "run.param:10: DensityDepenTurb: must be one of 0, 1, 2, not 3"));
 }
 
+// Upper bounds ("<= 10000") and the rules every key obeys whatever its Allowed column: an
+// Integer fits a C int (never wrapped), a nonzero Real is a normal double.
+TEST(ParamsErrors, UpperBoundsIntegerWidthAndUnderflow) {
+  EXPECT_EQ(error_of(required_only + "DesNumNgb 10001\n"), "run.param:10: DesNumNgb: must be <= 10000, not 10001");
+  EXPECT_EQ(parse_parameter_text(required_only + "DesNumNgb 10000\n", "x", plain_build()).integer("DesNumNgb"), 10000);
+  EXPECT_EQ(error_of(required_only + "NumFilesPerSnapshot 4294967297\n"),
+            "run.param:10: NumFilesPerSnapshot: '4294967297' does not fit an Integer key (a C int: -2147483648 to "
+            "2147483647)");
+  EXPECT_TRUE(starts_with(error_of(required_only + "BufferSize 2147483648\n"), "run.param:10: BufferSize: '2147483648' does not fit"));
+  EXPECT_EQ(parse_parameter_text(required_only + "BufferSize -2147483648\n", "x", plain_build()).integer("BufferSize"),
+            -2147483648L);
+  for (const char* tiny : {"1e-400", "1e-310", "4.9e-324", "-1e-320"})
+    EXPECT_TRUE(starts_with(error_of(required_only + "SofteningGas " + tiny + "\n"),
+                            "run.param:10: SofteningGas: '" + std::string(tiny) + "' is below the smallest normal double"))
+        << tiny;
+  for (const char* zero : {"0", "0.0", "0e-400", "-0"})
+    EXPECT_EQ(parse_parameter_text(required_only + "SofteningGas " + zero + "\n", "x", plain_build()).real("SofteningGas"), 0.0)
+        << zero;
+  EXPECT_EQ(parse_parameter_text(required_only + "SofteningGas 2.3e-308\n", "x", plain_build()).real("SofteningGas"), 2.3e-308);
+}
+
+// Every problem of a file in one message, one per line, in file order, with their count.
+TEST(ParamsErrors, AllProblemsOfAFileAreReportedAtOnce) {
+  std::string text = required_only;
+  for (int k = 0; k < 7; ++k) text += "NoSuchKey" + std::to_string(k) + " 1\n";
+  text += "DesNumNgb 0\nErrTolTheta x\n";
+  text = replaced(text, "TimeMax             100.0\n", "");
+  std::string expected;
+  for (int k = 0; k < 7; ++k)
+    expected += "run.param:" + std::to_string(9 + k) + ": NoSuchKey" + std::to_string(k) +
+                ": unknown key (docs/parameters.md lists every key gcturb accepts)\n";
+  expected += "run.param:16: DesNumNgb: must be >= 1, not 0\nrun.param:17: ErrTolTheta: 'x' is not a finite real number\n"
+              "run.param: missing required key (no default): TimeMax\n(10 problems in run.param)";
+  EXPECT_EQ(error_of(text), expected);
+}
+
+// A UTF-8 byte order mark is not part of the first key.
+TEST(Params, ByteOrderMarkIsSkipped) {
+  const ParameterSet p = parse_parameter_text("\xEF\xBB\xBF" + required_only, "x", plain_build());
+  EXPECT_EQ(p.string("InitCondFile"), "ics/cmz.dat");
+  EXPECT_EQ(error_of("\xEF\xBB\xBFTimeMaxx 1\n" + required_only),
+            "run.param:1: TimeMaxx: unknown key (did you mean TimeMax?)");
+}
+
 TEST(ParamsErrors, MissingRequiredKeysAreAllListed) {
   std::string text = replaced(required_only, "TimeMax             100.0\n", "");
   text = replaced(text, "UnitMass_in_g            1.989e33\n", "");
