@@ -184,7 +184,22 @@ def not_enough_memory(d):
         {"GCTURB_MEMORY_AVAILABLE": "1000"}
 
 
-NAMED = [seven_unknown_keys, des_num_ngb_huge, des_num_ngb_wraps, num_files_wraps, softening_underflows,
+def library_points_outside_range(d):
+    params, _ = prepare(d, overrides={"TurbLibraryPoints": 4096})
+    return params, [f"run.param:{line_of(params, 'TurbLibraryPoints')}: TurbLibraryPoints: must be <= 1024, not 4096"]
+
+
+def library_larger_than_memory(d):
+    # 10 cubes of 1024^3 points: 120 GiB, inside the range but not on this machine (nor,
+    # with GCTURB_MEMORY_AVAILABLE, on any machine the test runs on).
+    params, _ = prepare(d, overrides={"TurbLibraryPoints": 1024})
+    return params, ["the cube library (TurbLibraryPoints, TurbLibraryCubes) needs about 120 GiB",
+                    "10 cubes of 1024^3 points"], {"GCTURB_MEMORY_AVAILABLE": str(64 * 2**30)}
+
+
+library_points_outside_range.setup = library_larger_than_memory.setup = "driven"
+
+NAMED = [library_points_outside_range, library_larger_than_memory, seven_unknown_keys, des_num_ngb_huge, des_num_ngb_wraps, num_files_wraps, softening_underflows,
          softening_subnormal, bom_and_unknown_key, parameter_file_is_a_directory, ic_file_is_a_directory,
          snapshot_subdirectory_missing, format1_mass_table_flipped, format1_mass_table_normal,
          format1_negative_count, negative_u, hdf5_huge_count, hdf5_units_disagree, not_enough_memory]
@@ -252,10 +267,10 @@ def random_case(index):
 CASES = NAMED + [random_case(k) for k in range(RANDOM_CASES)]
 
 
-def run_case(param_file, ranks, env_extra=None):
+def run_case(param_file, ranks, env_extra=None, setup="generic"):
     import os
 
-    cmd = [str(binary()), str(param_file)]
+    cmd = [str(binary(setup)), str(param_file)]
     if ranks > 1:
         cmd = MPIRUN + ["-np", str(ranks)] + cmd
     env = dict(os.environ, **(env_extra or {}))
@@ -281,7 +296,7 @@ def test_bad_input_is_refused_naming_where_and_writes_nothing(tmp_path, case, ra
     made = case(tmp_path)
     param_file, expect = made[0], made[1]
     env = made[2] if len(made) > 2 else None
-    proc, seconds = run_case(param_file, ranks, env)
+    proc, seconds = run_case(param_file, ranks, env, getattr(case, "setup", "generic"))
     message = proc.stdout + proc.stderr
     assert proc.returncode != 0, f"{case.__name__} ran (exit 0):\n{message[-2000:]}"
     assert "gcturb: error" in proc.stderr, message[-2000:]
@@ -319,3 +334,34 @@ def test_a_second_run_into_the_same_output_dir_is_refused_while_the_first_runs(t
     write_parameters(params, dict(VALID))
     run_gcturb(params, timeout=60)
     assert (tmp_path / "out" / "earlier.txt").read_bytes() == EARLIER
+
+
+def test_gcturb_ics_writes_the_units_of_a_parameter_file(tmp_path):
+    """The thesis fork's galaxy.param (pc, 1e5 Msun, km/s) with gcturb-ics ICs: in its default
+    units (Msun) the run is refused naming both mass units and the file; with --units-from
+    galaxy.param the ICs carry the parameter file's units, positions and masses are converted
+    (masses 1e5 times smaller, to the 1e-12 of a double's rounding), and the run starts."""
+    galaxy = {"UnitLength_in_cm": "3.085678e18", "UnitMass_in_g": "1.989e38", "UnitVelocity_in_cm_per_s": "1e5",
+              "GravityConstantInternal": 0, "TimeMax": 0.0, "SofteningGas": 0.05, "MaxSizeTimestep": 0.001,
+              "MinSizeTimestep": 0.001}
+    ics_tool = binary(name="gcturb-ics")
+    for name, extra in (("msun", []), ("galaxy", ["--units-from", "galaxy.param"])):
+        params = write_parameters(tmp_path / "galaxy.param", dict(galaxy, InitCondFile=f"{name}.hdf5"))
+        subprocess.run([str(ics_tool), "cnd", "--particles", "100", *extra, "-o", name], cwd=tmp_path, check=True,
+                       capture_output=True, timeout=60)
+    with h5py.File(tmp_path / "msun.hdf5") as a, h5py.File(tmp_path / "galaxy.hdf5") as b:
+        assert b["Units"].attrs["UnitMass_in_g"] == 1.989e38 and b["Units"].attrs["UnitLength_in_cm"] == 3.085678e18
+        ratio = a["PartType0/Masses"][:] / b["PartType0/Masses"][:]
+        assert np.allclose(ratio, 1.989e38 / 1.98841e33, rtol=1e-12)
+        assert np.allclose(a["PartType0/Coordinates"][:], b["PartType0/Coordinates"][:] * (3.085678e18 / 3.0856775814913673e18),
+                           rtol=1e-12)
+    params = write_parameters(tmp_path / "galaxy.param", dict(galaxy, InitCondFile="msun.hdf5"))
+    proc = run_gcturb(params, check=False, timeout=60)
+    assert proc.returncode != 0
+    assert "msun.hdf5: the ICs were written in other units" in proc.stderr, proc.stderr
+    assert "UnitMass_in_g 1.989e+38 (" in proc.stderr and "but 1.98841e+33 in msun.hdf5/Units" in proc.stderr
+    assert not (tmp_path / "out").exists()
+    params = write_parameters(tmp_path / "galaxy.param", dict(galaxy, InitCondFile="galaxy.hdf5"))
+    run_gcturb(params, timeout=60)
+    with h5py.File(tmp_path / "out" / "snapshot_000.hdf5") as s:
+        assert s["Units"].attrs["UnitMass_in_g"] == 1.989e38
