@@ -89,7 +89,7 @@ double CubeKicks::drive(ParticleStore& particles, long step, double time, MPI_Co
                          std::span<const std::uint64_t>(particles.id.data(), n_gas)};
   const InjectionRecord rec = inject(step, tick, gas, comm);
   log_->record(time, rec);
-  if (!rec.warning.empty()) info.info("warning: " + rec.warning);
+  if (!rec.warning.empty()) info.warning("turbulence injection", rec.warning);
   return rec.energy_injected;
 }
 

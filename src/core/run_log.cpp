@@ -34,6 +34,8 @@ RunLog::RunLog(const params::ParameterSet& p, int rank, int ranks, bool append)
 }
 
 RunLog::~RunLog() {
+  for (const auto& [kind, seen] : warnings_)
+    if (seen > kWarningsInFull && info_) info("warning: " + kind + ": " + std::to_string(seen) + " times in all");
   for (std::FILE* f : {info_, energy_, timings_, cpu_})
     if (f) std::fclose(f);
 }
@@ -44,6 +46,19 @@ void RunLog::info(const std::string& line) {
   std::fflush(info_);
   std::printf("%s\n", line.c_str());
   std::fflush(stdout);
+}
+
+void RunLog::warning(const std::string& kind, const std::string& line) {
+  const long seen = ++warnings_[kind];
+  if (seen <= kWarningsInFull) {
+    info("warning: " + line);
+    return;
+  }
+  long power = 10;
+  while (power < seen) power *= 10;
+  if (seen == power)
+    info("warning: " + kind + ": " + std::to_string(seen) + " times so far (the first " +
+         std::to_string(kWarningsInFull) + " in full above; the count again at every power of ten)");
 }
 
 void RunLog::begin_step(long step, double time, double dt) {

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdio>
+#include <map>
 #include <string>
 
 #include "core/params.hpp"
@@ -43,6 +44,11 @@ class RunLog {
 
   // info.txt, and stdout
   void info(const std::string& line);
+  // A warning that may repeat every step or injection: "warning: <line>" for the first
+  // kWarningsInFull of its `kind`, then one line with the count at every power of ten, and
+  // the total when the log closes, so a long run's log is not buried in copies.
+  void warning(const std::string& kind, const std::string& line);
+  static constexpr long kWarningsInFull = 3;
   void begin_step(long step, double time, double dt);
   void energy(const EnergyBudget& e);
   void timings(long step, double time, double dt, long long forces_this_step, long long forces_total,
@@ -58,6 +64,7 @@ class RunLog {
   bool append_ = false;
   int rank_, ranks_;
   std::FILE *info_ = nullptr, *energy_ = nullptr, *timings_ = nullptr, *cpu_ = nullptr;
+  std::map<std::string, long> warnings_;  // how often each kind was seen
 };
 
 // "1h 02m", "3m 12s", "42 s"
