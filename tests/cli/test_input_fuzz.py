@@ -321,7 +321,9 @@ def test_a_second_run_into_the_same_output_dir_is_refused_while_the_first_runs(t
             time.sleep(0.05)
         assert (tmp_path / "out" / "info.txt").exists(), "the first run did not start"
         before = {p.name: p.read_bytes() for p in (tmp_path / "out").iterdir() if p.name != "info.txt"}
-        second = run_gcturb(params, check=False, timeout=60)
+        # A short run, so that without the lock it would end at once with exit 0.
+        short = write_parameters(tmp_path / "second.param", dict(VALID))
+        second = run_gcturb(short, check=False, timeout=60)
         assert second.returncode != 0
         assert "OutputDir is in use by another gcturb run" in second.stderr, second.stderr
         assert f"(process {first.pid})" in second.stderr, second.stderr
