@@ -15,6 +15,11 @@
 #include "core/params.hpp"
 #include "core/particles.hpp"
 #include "core/run_log.hpp"
+#include "io/output_lock.hpp"
+
+namespace gcturb::io {
+struct IcInfo;
+}
 #include "core/units.hpp"
 #include "domain/decomposition.hpp"
 #include "gravity/tree_gravity.hpp"
@@ -45,6 +50,8 @@ class Simulation {
 
  private:
   void count_gas();  // hydro_.total_gas over all ranks
+  void check_ic_units(const io::IcInfo& ic);  // the ICs' /Units against the parameter file's
+  void check_output_names() const;             // file names below OutputDir have their directory
   void decompose();
   void update_domain();
   void compute_forces();
@@ -135,6 +142,7 @@ class Simulation {
   std::uint64_t restart_set_ = 0;         // the restart set this run began from or last wrote (0: none)
   // Start flag 1: rank 0's log files and their lengths when the restart set was written.
   std::vector<std::pair<std::string, std::int64_t>> log_lengths_;
+  io::OutputDirLock output_lock_;  // rank 0: held from the start of run() to the end
 };
 
 }  // namespace gcturb
