@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Writes the parameter files of the thesis runs (paramfiles/{cmz,ring,cnd}/*.param), the CMZ
 parameter scans (paramfiles/cmz_scan/*.param: §2.9's 25 N_t x Delta E_in runs and footnote 5's
-axisymmetric-bar runs) and their `quick` siblings from one table, so that the runs share every
+axisymmetric-bar runs), their `quick` siblings and, for the turbulent thesis runs, the quick
+runs' `_thesis` siblings (the thesis code's kick rule) from one table, so that the runs share every
 value they share and each value is written (with its thesis reference) once; also the CND's
 output list (paramfiles/cnd/cnd_output_times.txt). Run it after editing this table:
 
@@ -97,6 +98,19 @@ def write(path, title, how, entries):
     path.write_text("\n".join(lines) + "\n")
 
 
+def write_with_thesis_sibling(path, title, how, entries):
+    """A quick turbulent run and its `_thesis` sibling: the same run with the thesis code's kick
+    rule (TurbAmplitudeMode thesis, turbulence/kick_amplitude.hpp), which injects a A^2 - b A on
+    every other injection as the published runs did, instead of exactly Delta E_in."""
+    write(path, title, how, entries)
+    stem = path.stem + "_thesis"
+    sibling = [(k, f"output/{stem}" if k == "OutputDir" else v, c) for k, v, c in entries]
+    sibling.append(("TurbAmplitudeMode", "thesis",
+                    "the thesis code's rule (§2.8): the root times -1 on every other injection"))
+    write(path.with_name(f"{stem}.param"), ["THESIS KICK RULE: " + title[0]] + title[1:],
+          [h.replace(f"{path.stem}.param", f"{stem}.param") for h in how], sibling)
+
+
 def on_steps(t_yr, dt_yr):
     """A time in years as a whole number of fixed steps dt_yr, in code time (12 digits)."""
     return float(f"{round(t_yr / dt_yr) * yr(dt_yr):.12g}")
@@ -148,7 +162,7 @@ def cmz():
             if driven:
                 extra += driving(1e47, 1, 8, (64, 64, 64), steps=2, points=32 if quick else 128)
             stem = name + ("_quick" if quick else "")
-            write(HERE / "cmz" / f"{stem}.param",
+            (write_with_thesis_sibling if quick and driven else write)(HERE / "cmz" / f"{stem}.param",
                   [("QUICK (2e4 particles, 5 Myr, minutes on 2 cores): " if quick else "") + title],
                   [f"make SETUP={setup}", gen, f"mpirun -np 2 build/{setup}/gcturb paramfiles/cmz/{stem}.param",
                    "Fixed 1000-yr steps (thesis §2.3); 64^3 tiles of 8 pc (§2.3)."],
@@ -209,7 +223,7 @@ def ring():
             if n_t:
                 extra += driving(1e47, 1, 64, (64, 64, 64), steps=n_t, points=32 if quick else 128)
             stem = name + ("_quick" if quick else "")
-            write(HERE / "ring" / f"{stem}.param",
+            (write_with_thesis_sibling if quick and n_t else write)(HERE / "ring" / f"{stem}.param",
                   [("QUICK (3e4 particles, 5 Myr, minutes on 2 cores): " if quick else "") + title],
                   [f"make SETUP={setup}", gen, f"mpirun -np 2 build/{setup}/gcturb paramfiles/ring/{stem}.param",
                    "Fixed 1000-yr steps (§3.2); 200 Myr (§3.4); 64^3 tiles of 64 pc (§3.2); no P_ext (§3.2)."],
@@ -258,7 +272,7 @@ def cnd():
             title = f"{name} (thesis Table 4.1): Delta E_in = {e_in:g} erg every {every:g} yr, {model}"
             epochs = [] if quick else ["Snapshots every 0.1 Myr and at 1.71, 1.83, 2.39 Myr (Figs. 4.4-4.6), from",
                                        f"{CND_OUTPUT_LIST}: start the run in the repository's root."]
-            write(HERE / "cnd" / f"{stem}.param",
+            (write_with_thesis_sibling if quick else write)(HERE / "cnd" / f"{stem}.param",
                   [("QUICK (3e4 particles, 0.2 Myr, minutes on 2 cores): " if quick else "") + title],
                   [f"make SETUP={setup}", gen, f"mpirun -np 2 build/{setup}/gcturb paramfiles/cnd/{stem}.param",
                    "3 Myr (Figs. 4.1-4.3). Fixed 100-yr steps: the thesis gives Delta t = N_t Delta t_s but not",

@@ -34,12 +34,18 @@ def be_nice(niceness=NICENESS):
         os.nice(niceness - current)
 
 
+def is_quick(stem):
+    """A quick run: name ends in _quick, or _quick_thesis (its sibling with the thesis's kick
+    rule, which runs only when named)."""
+    return stem.endswith("_quick") or stem.endswith("_quick_thesis")
+
+
 def scene_params(quick, names=()):
-    """The quick (name ends in _quick) or the full parameter files of the three scenes, sorted;
-    only those whose stem is in `names`, in that order, if any are given (to run the most
-    wanted first when time is short)."""
+    """The quick (is_quick) or the full parameter files of the three scenes, sorted; only those
+    whose stem is in `names`, in that order, if any are given (to run the most wanted first
+    when time is short); without names, the 16 runs of the thesis (no _thesis siblings)."""
     params = sorted((p for d in SCENES for p in (ROOT / "paramfiles" / d).glob("*.param")
-                     if p.stem.endswith("_quick") == quick and (not names or p.stem in names)),
+                     if is_quick(p.stem) == quick and (p.stem in names if names else not p.stem.endswith("_thesis"))),
                     key=lambda p: (list(names).index(p.stem) if names else 0, p))
     missing = set(names) - {p.stem for p in params}
     if missing:

@@ -12,7 +12,9 @@ import pytest
 
 from support import BUILD_ROOT, ROOT
 
-PARAMS = sorted(p for d in ("cmz", "ring", "cnd") for p in (ROOT / "paramfiles" / d).glob("*.param"))
+SCENE_FILES = sorted(p for d in ("cmz", "ring", "cnd") for p in (ROOT / "paramfiles" / d).glob("*.param"))
+PARAMS = [p for p in SCENE_FILES if not p.stem.endswith("_thesis")]
+THESIS_RULE = [p for p in SCENE_FILES if p.stem.endswith("_thesis")]
 SCANS = sorted((ROOT / "paramfiles" / "cmz_scan").glob("*.param"))
 # the scans' full files have the keys of their quick siblings and of cmz_fiducial (one
 # generator); parsing them would build 27 libraries of 128^3 cubes (12 s each), so only the
@@ -30,6 +32,25 @@ def test_every_run_has_a_quick_sibling():
     assert {p.stem for p in PARAMS} == full | {f + "_quick" for f in full}
 
 
+def entries(param):
+    """Key -> value of a parameter file, comments dropped."""
+    return dict(line.split("%")[0].split(None, 1) for line in param.read_text().splitlines()
+                if line.split("%")[0].strip())
+
+
+def test_every_turbulent_quick_run_has_a_thesis_rule_sibling():
+    """The quick runs with driving (3 CMZ, the 4 turbulent rings, 4 CND) each have a `_thesis`
+    sibling that differs only in TurbAmplitudeMode thesis and its OutputDir."""
+    driven = {p.stem for p in PARAMS if p.stem.endswith("_quick") and "TurbEnergyIn" in entries(p)}
+    assert len(driven) == 11
+    assert {p.stem for p in THESIS_RULE} == {s + "_thesis" for s in driven}
+    for sibling in THESIS_RULE:
+        quick, thesis = entries(sibling.with_name(sibling.stem[:-len("_thesis")] + ".param")), entries(sibling)
+        assert thesis.pop("TurbAmplitudeMode").strip() == "thesis"
+        assert thesis.pop("OutputDir").strip() == quick.pop("OutputDir").strip() + "_thesis"
+        assert thesis == quick, sibling.name
+
+
 def test_the_cmz_scans_have_quick_siblings_and_the_thesis_values():
     """§2.9: N_t = 1..5 x Delta E_in = 1e46..1e50 erg (25 runs); footnote 5: b22 = 0 with
     Omega_bar = 40 and 0 km/s/kpc."""
@@ -43,7 +64,7 @@ def test_the_cmz_scans_have_quick_siblings_and_the_thesis_values():
     assert footnote == {0.0, 40.0} and len(runs) == 27
 
 
-@pytest.mark.parametrize("param", PARAMS + SCAN_QUICK, ids=lambda p: p.stem)
+@pytest.mark.parametrize("param", PARAMS + THESIS_RULE + SCAN_QUICK, ids=lambda p: p.stem)
 def test_parameter_file_parses(param, tmp_path):
     exe = BUILD_ROOT / setup_of(param) / "gcturb"
     if not exe.exists():
