@@ -102,8 +102,12 @@ int main(int argc, char** argv) {
   }
 
   // The run: an error may be seen by one rank only, so that rank reports it and ends all.
+  // Exit status: 0 at TimeMax, kExitTimeLimit at the TimeLimitCPU stop (restart files written:
+  // continue with flag 1), 1 for an error (README, "Running").
+  constexpr int kExitTimeLimit = 3;
+  auto end = gcturb::Simulation::End::ReachedTimeMax;
   try {
-    sim->run();
+    end = sim->run();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "gcturb: error (rank %d): %s\n", rank, e.what());
     std::fflush(stderr);
@@ -111,5 +115,5 @@ int main(int argc, char** argv) {
   }
   sim.reset();
   MPI_Finalize();
-  return 0;
+  return end == gcturb::Simulation::End::StoppedAtTimeLimit ? kExitTimeLimit : 0;
 }

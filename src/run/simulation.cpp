@@ -398,7 +398,7 @@ void Simulation::write_statistics_if_due(bool force) {
       ++statistics_count_;
 }
 
-void Simulation::run() {
+Simulation::End Simulation::run() {
   wall_start_ = MPI_Wtime();
   const std::filesystem::path out = params_.string("OutputDir");
   if (rank_ == 0) {
@@ -501,7 +501,7 @@ void Simulation::run() {
         if (std::system(params_.string("ResubmitCommand").c_str()) != 0)
           log_->info("warning: ResubmitCommand did not exit with status 0");
       }
-      break;
+      return End::StoppedAtTimeLimit;
     }
     if (time_ < t_max && elapsed - elapsed_at_last_restart_ >= params_.real("CpuTimeBetRestartFile")) {
       write_restart_files();
@@ -513,6 +513,7 @@ void Simulation::run() {
     log_->info("reached TimeMax " + fmt(t_max) + " after " + std::to_string(step_) + " steps in " +
                format_duration(MPI_Wtime() - wall_start_));
   }
+  return End::ReachedTimeMax;
 }
 
 }  // namespace gcturb

@@ -45,8 +45,11 @@ class Simulation {
   static std::unique_ptr<Simulation> from_restart(params::ParameterSet params, MPI_Comm comm);
   // Start flag 2: from snapshot `number` in OutputDir (-1: the last one written).
   static std::unique_ptr<Simulation> from_snapshot(params::ParameterSet params, MPI_Comm comm, int number);
+  // How run() ended: at TimeMax, or at 85% of TimeLimitCPU with restart files written (main
+  // gives the second its own exit status, so a job script can tell the two apart).
+  enum class End { ReachedTimeMax, StoppedAtTimeLimit };
   // Creates OutputDir, writes the used-values file and the logs, and runs to TimeMax.
-  void run();
+  End run();
 
  private:
   void count_gas();  // hydro_.total_gas over all ranks

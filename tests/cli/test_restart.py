@@ -97,7 +97,8 @@ def test_time_limit_stop_writes_restart_files_and_restart_continues(tmp_path, tm
     script.write_text("#!/bin/sh\ntest -f out/restart-1.set && touch resubmitted\n")
     script.chmod(0o755)
     params = setup_run(tmp_path, TimeLimitCPU=1e-9, ResubmitOn=1, ResubmitCommand="./resubmit.sh", **adaptive)
-    run_gcturb(params)
+    stopped = run_gcturb(params, check=False)
+    assert stopped.returncode == 3, stopped.stderr  # the TimeLimitCPU stop, not a finished run
     out = tmp_path / "out"
     info = (out / "info.txt").read_text()
     assert "85% of TimeLimitCPU" in info and "wrote restart set out/restart-1.set (out/restart-1.0) at step 1," in info
