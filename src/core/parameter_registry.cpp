@@ -163,6 +163,10 @@ std::vector<KeySpec> engine_keys() {
           "allowed deviation from DesNumNgb of the neighbour number"),
       key("ArtBulkViscConst", Real, "0.75", "-", G::Sph, ">= 0",
           "alpha of the Monaghan-Balsara artificial viscosity"),
+      key("BalsaraSwitch", Integer, "1", "-", G::Sph, "0,1",
+          "1: the viscosity of a pair is scaled by the mean of the Balsara (1995) factors "
+          "|div v| / (|div v| + |curl v| + 1e-4 c/h) of its particles, which switch it off in "
+          "shear flows (Gadget-2). 0: plain Monaghan viscosity, the factors set to 1"),
       key("CourantFac", Real, "0.15", "-", G::Sph, "> 0",
           "Courant factor of the SPH timestep dt = 2 CourantFac h / v_signal (Gadget-2)"),
       key("InitGasTemp", Real, "0", "K", G::Sph, ">= 0",

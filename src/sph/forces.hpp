@@ -10,7 +10,7 @@
 // writes it): for approaching pairs (w_ij = v_ij . r_ij / |r_ij| < 0)
 //   Pi_ij = -(alpha/2) v_sig w_ij / rho_ij x (F_i + F_j)/2,  v_sig = c_i + c_j - 3 w_ij,
 //   rho_ij = (rho_i + rho_j)/2, F_i = |div v|_i / (|div v|_i + |curl v|_i + 1e-4 c_i / h_i),
-// and 0 for receding pairs; optionally Gadget-2's limiter, which keeps the viscous
+// and 0 for receding pairs (F_i = 1 with BalsaraSwitch 0: Monaghan 1992); optionally Gadget-2's limiter, which keeps the viscous
 // deceleration of a pair within one step from exceeding its approach speed. The signal
 // velocity max_j [c_i + c_j - 3 min(w_ij, 0)] (at least c_i) sets the Courant step
 // dt = 2 CourantFac h_i / v_sig,max (Gadget-2's timestep.c, with h the kernel support).
@@ -41,6 +41,7 @@ namespace gcturb::sph {
 
 struct ForceConfig {
   double art_bulk_visc_const = 0.75;          // ArtBulkViscConst (alpha)
+  bool balsara_switch = true;                 // BalsaraSwitch: F_i as below; false: F_i = 1
   std::span<const double> timestep = {};      // per particle (local + imported): Gadget-2's
                                               // viscosity limiter uses max(dt_i, dt_j); empty: off
   std::span<const std::uint8_t> active = {};  // local particles to compute (empty: all)
@@ -309,7 +310,7 @@ ForceReport compute_forces(GasSet& gas, NeighbourLists& lists, const Finder& fin
       s.pf = gas.grad_h_factor[p] * (pressure - p_ext) / (rho * rho);
       s.c = c;
       s.rho = rho;
-      s.balsara = bal_den > 0 ? adivv / bal_den : 0.0;
+      s.balsara = !cfg.balsara_switch ? 1.0 : bal_den > 0 ? adivv / bal_den : 0.0;
       s.dt = limiter ? cfg.timestep[p] : 0.0;
     }
   });

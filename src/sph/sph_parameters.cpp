@@ -18,6 +18,7 @@ SphParameters sph_parameters(const params::ParameterSet& p) {
   s.density.min_smoothing_length =
       p.real("MinGasHsmlFractional") * gravity::kSplineSupportPerPlummer * p.real("SofteningGas");
   s.force.art_bulk_visc_const = p.real("ArtBulkViscConst");
+  s.force.balsara_switch = p.integer("BalsaraSwitch") != 0;
   s.courant_fac = p.real("CourantFac");
   return s;
 }

@@ -8,8 +8,7 @@ exact solution is tests/physics/sod_setup.py's Riemann solver; errors are per pa
 
 Not d = 1/32: the right state's h at 64 neighbours, 2.48 x 2/32 = 0.155, exceeds the 0.125 width
 of the box, beyond which no kernel can hold 64 neighbours' images (h is capped there and the
-run says so). Gadget-2's second reference resolution, 1/128 (L1 0.018), costs ~40 s and is in
-bench/hydro (`make bench`)."""
+run says so). The finer lattice 1/128 costs ~40 s and is in bench/hydro (`make bench`)."""
 import numpy as np
 import pytest
 
@@ -36,9 +35,11 @@ def test_reaches_t_end(runs):
         assert r["header"]["Time"] == pytest.approx(0.2, abs=1e-12)
 
 
-def test_density_l1_matches_gadget2(runs):
-    # Gadget-2 (cubic spline, 64 +- 2, alpha 0.75) on these ICs gives 0.016 per particle,
-    # quoted to two digits: gcturb's Gadget-2 scheme must lie within that rounding, 0.016 +- 0.0005.
+def test_density_l1_window(runs):
+    # A regression window, not a comparison with another code (no other code's run on these
+    # ICs is in the repository): gcturb's own 1/64 result, 0.01631 per particle, +- 0.0005
+    # about 0.016. Alpha doubled gives 0.01639, inside: the viscosity's strength is tested by
+    # tests/physics/test_gresho.py.
     l1 = runs[64, 1]["err"]["l1_rho"]
     assert 0.0155 <= l1 <= 0.0165, l1
 
@@ -47,7 +48,7 @@ def test_velocity_and_pressure_errors_converge(runs):
     # A finer lattice must lower the L1 of v and P (the shock and contact widths scale with h).
     # Not that of rho: most of it is the post-rarefaction plateau (rho ~ 0.52 against 0.48),
     # set by the ratio of h to the spacing of the stretched lattice planes, which 64
-    # neighbours fix at every resolution (Gadget-2 too: 0.016 at 1/64, 0.018 at 1/128).
+    # neighbours fix at every resolution.
     coarse, fine = runs[COARSE, 1]["err"], runs[64, 1]["err"]
     for key in ("l1_v", "l1_p"):
         assert fine[key] < coarse[key], (key, coarse[key], fine[key])
