@@ -11,6 +11,9 @@ issue 4 (acceptance 2-4), in code units with G = 1 where gravity matters:
   sphere  uniform sphere of radius R and density rho at rest on a cubic lattice, with U =
           c_s^2 (isothermal gas: the U block holds c_s^2, docs/formats.md), for the
           external-pressure test: P = rho c_s^2.
+  gresho  Gresho-Chan (1990) vortex in a thin periodic slab on a cubic lattice (gresho_ics;
+          a library function only, for tests/physics/test_gresho.py): the shear flow that
+          shows the artificial viscosity's strength and the Balsara switch.
 
     /usr/bin/python3 ics/hydro_tests.py sedov -n 32 -o sedov          # writes sedov.hdf5
     /usr/bin/python3 ics/hydro_tests.py sedov -n 64 --glass -o sedov  # 2^3 copies of the glass tile
@@ -310,6 +313,38 @@ def mass_radius(pos, mass, fraction=0.9, centre=None):
 
 
 # --- writing --------------------------------------------------------------------------------
+
+def gresho_velocity(r):
+    """The azimuthal velocity of the Gresho-Chan (1990) vortex: 5r (r < 0.2), 2 - 5r (r < 0.4),
+    0 beyond; with rho = 1 and the pressure of gresho_pressure it is a stationary solution
+    of the Euler equations (dP/dr = rho v^2 / r) for any gamma."""
+    r = np.asarray(r, dtype=float)
+    return np.where(r < 0.2, 5.0 * r, np.where(r < 0.4, 2.0 - 5.0 * r, 0.0))
+
+
+def gresho_pressure(r):
+    """P(r) of the Gresho vortex (Gresho & Chan 1990; Springel 2010 sec. 8.4): 5 + 12.5 r^2,
+    9 + 12.5 r^2 - 20 r + 4 ln(5 r), 3 + 4 ln 2, the integral of v^2 / r, continuous."""
+    r = np.asarray(r, dtype=float)
+    mid = 9.0 + 12.5 * r**2 - 20.0 * r + 4.0 * np.log(np.maximum(5.0 * r, 1e-300))
+    return np.where(r < 0.2, 5.0 + 12.5 * r**2, np.where(r < 0.4, mid, 3.0 + 4.0 * math.log(2.0)))
+
+
+def gresho_ics(n_side, n_z, gamma=GAMMA):
+    """The Gresho vortex about (0.5, 0.5) in a periodic slab 1 x 1 x n_z/n_side: a cubic lattice
+    of spacing 1/n_side (n_z layers, uniform in z), rho = 1, v_phi and u = P / ((gamma-1) rho)
+    at each particle. Returns pos, vel, mass, u and the box sides."""
+    d = 1.0 / n_side
+    i, j, k = np.meshgrid(np.arange(n_side), np.arange(n_side), np.arange(n_z), indexing="ij")
+    pos = np.stack([(i.ravel() + 0.5) * d, (j.ravel() + 0.5) * d, (k.ravel() + 0.5) * d], axis=1)
+    dx, dy = pos[:, 0] - 0.5, pos[:, 1] - 0.5
+    r = np.hypot(dx, dy)
+    vphi = gresho_velocity(r)
+    rinv = np.where(r > 0, 1.0 / np.maximum(r, 1e-300), 0.0)
+    vel = np.stack([-vphi * dy * rinv, vphi * dx * rinv, np.zeros_like(r)], axis=1)
+    return dict(pos=pos, vel=vel, mass=np.full(len(r), d**3), u=gresho_pressure(r) / (gamma - 1),
+                box=(1.0, 1.0, n_z * d))
+
 
 def write_gas(base, ics, box=0.0, fmt=3):
     """Writes the gas of `ics` (pos, vel, mass, u) as type 0 at `base` (+ .hdf5 for HDF5, the
