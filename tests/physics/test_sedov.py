@@ -37,6 +37,7 @@ SETUP = "hydro"
 TIMES = (0.02, 0.04, 0.06)
 TOLERANCE = 0.03       # issue 4: the shock radius within 3% of the self-similar one
 ENERGY_TOLERANCE = 0.01  # total energy: the same 1% the Evrard test asks of the scheme
+ENERGY_FIT_TOLERANCE = 0.06  # E from the fit of R(t) over the snapshots (test_blast_energy_from_shock_radii)
 ESTIMATORS = ("peak_radius", "half_radius")
 
 
@@ -173,6 +174,26 @@ def test_shock_radius_against_smoothed_exact(blast):
     results, _, _ = blast
     for r in results:
         assert abs(r["half_radius_error"] - r["half_radius_bias"]) < TOLERANCE, r
+
+
+def fitted_energy(results):
+    """The blast energy the shock radii imply: R = xi (E t^2/rho)^(1/5) fitted to R_half less
+    its smoothing bias at every snapshot, with the slope 2/5 fixed (least squares in log R):
+    E = rho (R / xi)^5 / t^2 at the geometric mean of the times."""
+    xi = hydro_tests.sedov_xi()
+    logs = [5 * np.log(r["half_radius"] / (1 + r["half_radius_bias"]) / xi) - 2 * np.log(r["time"]) for r in results]
+    return float(np.exp(np.mean(logs)))
+
+
+def test_blast_energy_from_shock_radii(blast):
+    # R ~ E^(1/5), so the 3% on each radius above lets E be 16% off (the 16% more energy of a
+    # planted bug in the deposit gives R_half less its bias +1.9%, +1.4%, +2.3%: it passes
+    # there); the fit over the three times asks E to 6% (1.2% in R). Measured (32^3 glass,
+    # 2 ranks): E_fit = 0.964 with the code, 1.093 with E 16% too large in the ICs.
+    # test_blast_energy checks the energy the run was given; this, that it drives the shock.
+    results, _, _ = blast
+    assert abs(fitted_energy(results) - 1.0) < ENERGY_FIT_TOLERANCE, [
+        (r["time"], r["half_radius_error"], r["half_radius_bias"]) for r in results]
 
 
 def test_glass_blast_is_spherical(blast):
