@@ -74,6 +74,28 @@ def test_energy_and_momentum_conserved(runs):
     assert np.all(np.abs(p) < 1e-10 * scale), p / scale
 
 
+@pytest.fixture(scope="module")
+def half_step(tmp_path_factory):
+    """The 1/64 tube again with CourantFac halved (0.075): 9 s on the shared machine."""
+    d = tmp_path_factory.mktemp("sod64_half_step")
+    run_gcturb(write_sod(d, 64, extra_parameters={"CourantFac": 0.075}), setup="hydro", timeout=600)
+    return np.loadtxt(d / "out" / "energy.txt")
+
+
+def test_energy_error_falls_with_the_step(runs, half_step):
+    # KDK with the forces at velocities predicted to the force time with the last (gravity
+    # and hydro) accelerations: the energy error falls with the step, 1.17e-4 at CourantFac
+    # 0.15 to 7.1e-5 at 0.075 (x 1/1.65). Velocities predicted without the hydro acceleration
+    # (half a step stale in the viscosity: first order in dt) give 1.63e-4 and 1.58e-4 (x 1/1.03).
+    # Asked: below 1.1e-4 at 0.075 and at least 1.3 x smaller than at 0.15.
+    def change(energy):
+        total = energy[:, 1] + energy[:, 3]
+        return abs(total[-1] - total[0]) / total[0]
+
+    coarse, fine = change(np.loadtxt(runs[64, 1]["dir"] / "out" / "energy.txt")), change(half_step)
+    assert fine < 1.1e-4 and fine * 1.3 < coarse, (coarse, fine)
+
+
 def test_snapshot_carries_the_sph_blocks(runs):
     gas = runs[64, 1]["gas"]
     for block in ("InternalEnergy", "Density", "SmoothingLength"):
