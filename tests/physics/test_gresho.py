@@ -12,8 +12,8 @@ angular-momentum transport.
 
 A cubic lattice of spacing 1/32 in the periodic slab 1 x 1 x 6/32 (6144 particles; h = 2.5
 spacings, below the slab's 6), 64 +- 2 neighbours, alpha 0.75, CourantFac 0.15, to t = 0.3 (a
-quarter turn of the peak at r = 0.2, 100 steps), 2 ranks. Measured (the run is deterministic,
-to round-off between rank counts):
+quarter turn of the peak at r = 0.2, 96 steps), 2 ranks. Measured (each run is deterministic;
+other rank counts change round-off only, as in tests/physics/test_sod.py):
 
                               Q / E_kin(0)   E_kin lost   L1(v_phi)
     the code, BalsaraSwitch 1     0.1037       0.1427       0.0886
