@@ -8,8 +8,7 @@ exact solution is tests/physics/sod_setup.py's Riemann solver; errors are per pa
 
 Not d = 1/32: the right state's h at 64 neighbours, 2.48 x 2/32 = 0.155, exceeds the 0.125 width
 of the box, beyond which no kernel can hold 64 neighbours' images (h is capped there and the
-run says so). Gadget-2's second reference resolution, 1/128 (L1 0.018), costs ~40 s and is in
-bench/hydro (`make bench`)."""
+run says so). The finer lattice 1/128 costs ~40 s and is in bench/hydro (`make bench`)."""
 import numpy as np
 import pytest
 
@@ -36,9 +35,11 @@ def test_reaches_t_end(runs):
         assert r["header"]["Time"] == pytest.approx(0.2, abs=1e-12)
 
 
-def test_density_l1_matches_gadget2(runs):
-    # Gadget-2 (cubic spline, 64 +- 2, alpha 0.75) on these ICs gives 0.016 per particle,
-    # quoted to two digits: gcturb's Gadget-2 scheme must lie within that rounding, 0.016 +- 0.0005.
+def test_density_l1_window(runs):
+    # A regression window, not a comparison with another code (no other code's run on these
+    # ICs is in the repository): gcturb's own 1/64 result, 0.01631 per particle, +- 0.0005
+    # about 0.016. Alpha doubled gives 0.01639, inside: the viscosity's strength is tested by
+    # tests/physics/test_gresho.py.
     l1 = runs[64, 1]["err"]["l1_rho"]
     assert 0.0155 <= l1 <= 0.0165, l1
 
@@ -47,7 +48,7 @@ def test_velocity_and_pressure_errors_converge(runs):
     # A finer lattice must lower the L1 of v and P (the shock and contact widths scale with h).
     # Not that of rho: most of it is the post-rarefaction plateau (rho ~ 0.52 against 0.48),
     # set by the ratio of h to the spacing of the stretched lattice planes, which 64
-    # neighbours fix at every resolution (Gadget-2 too: 0.016 at 1/64, 0.018 at 1/128).
+    # neighbours fix at every resolution.
     coarse, fine = runs[COARSE, 1]["err"], runs[64, 1]["err"]
     for key in ("l1_v", "l1_p"):
         assert fine[key] < coarse[key], (key, coarse[key], fine[key])
@@ -71,6 +72,28 @@ def test_energy_and_momentum_conserved(runs):
     p = (gas["Masses"][:, None] * gas["Velocities"]).sum(axis=0)
     scale = (gas["Masses"] * np.linalg.norm(gas["Velocities"], axis=1)).sum()
     assert np.all(np.abs(p) < 1e-10 * scale), p / scale
+
+
+@pytest.fixture(scope="module")
+def half_step(tmp_path_factory):
+    """The 1/64 tube again with CourantFac halved (0.075): 9 s on the shared machine."""
+    d = tmp_path_factory.mktemp("sod64_half_step")
+    run_gcturb(write_sod(d, 64, extra_parameters={"CourantFac": 0.075}), setup="hydro", timeout=600)
+    return np.loadtxt(d / "out" / "energy.txt")
+
+
+def test_energy_error_falls_with_the_step(runs, half_step):
+    # KDK with the forces at velocities predicted to the force time with the last (gravity
+    # and hydro) accelerations: the energy error falls with the step, 1.17e-4 at CourantFac
+    # 0.15 to 7.1e-5 at 0.075 (x 1/1.65). Velocities predicted without the hydro acceleration
+    # (half a step stale in the viscosity: first order in dt) give 1.63e-4 and 1.58e-4 (x 1/1.03).
+    # Asked: below 1.1e-4 at 0.075 and at least 1.3 x smaller than at 0.15.
+    def change(energy):
+        total = energy[:, 1] + energy[:, 3]
+        return abs(total[-1] - total[0]) / total[0]
+
+    coarse, fine = change(np.loadtxt(runs[64, 1]["dir"] / "out" / "energy.txt")), change(half_step)
+    assert fine < 1.1e-4 and fine * 1.3 < coarse, (coarse, fine)
 
 
 def test_snapshot_carries_the_sph_blocks(runs):
