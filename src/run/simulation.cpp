@@ -17,6 +17,7 @@
 #include "gravity/net_force.hpp"
 #include "gravity/softening.hpp"
 #include "gravity/tree_gravity_mpi.hpp"
+#include "io/file_set.hpp"
 #include "io/snapshot.hpp"
 #include "sph/forces.hpp"
 
@@ -49,9 +50,20 @@ std::string fmt(double x) {
 
 }  // namespace
 
+namespace {
+// The ICs are looked for before the modules are built: the turbulence driver builds its cube
+// library at construction (minutes at 128^3), and a mistyped InitCondFile should not wait for
+// it. Every rank looks, so that every rank throws the same error.
+const params::ParameterSet& with_ics_found(const params::ParameterSet& p, Simulation::Start start) {
+  if (start == Simulation::Start::InitialConditions)
+    io::find_file_set(p.string("InitCondFile"), static_cast<int>(p.integer("ICFormat")));
+  return p;
+}
+}  // namespace
+
 Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
     : params_(std::move(params)),
-      units_(Units::from_params(params_)),
+      units_(Units::from_params(with_ics_found(params_, start))),
       comm_(comm),
       potential_(config::Potential::from_params(params_, units_)),
       frame_(config::Frame::from_params(params_, units_)),

@@ -25,6 +25,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -80,27 +81,61 @@ def build(tree, setups, log):
     return None
 
 
-def run_test(tree, test, log, timeout):
-    """True when the test passes. `test` is a pytest node id, or unit:binary[:filter][@ranks]."""
-    if test.startswith("unit:"):
-        spec, _, ranks = test[5:].partition("@")
-        binary, _, pattern = spec.partition(":")
-        cmd = [str(tree / "build/generic/tests" / binary)]
-        if pattern:
-            cmd.append(f"--gtest_filter={pattern}")
-        if ranks and int(ranks) > 1:
-            cmd = MPIRUN + ["-np", ranks] + cmd
-        env = dict(os.environ)
-    else:
-        cmd = [PYTHON, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", test]
-        env = dict(os.environ, GCTURB_BUILD_ROOT=str(tree / "build"), PYTHONDONTWRITEBYTECODE="1")
+def run_unit_test(tree, test, log, timeout):
+    """True when unit:binary[:filter][@ranks] passes."""
+    spec, _, ranks = test[5:].partition("@")
+    binary, _, pattern = spec.partition(":")
+    cmd = [str(tree / "build/generic/tests" / binary)]
+    if pattern:
+        cmd.append(f"--gtest_filter={pattern}")
+    if ranks and int(ranks) > 1:
+        cmd = MPIRUN + ["-np", ranks] + cmd
     try:
-        proc = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True, timeout=timeout)
+        proc = subprocess.run(cmd, cwd=tree, capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
         log.write(f"$ {' '.join(cmd)}\n(timed out after {timeout} s)\n")
         return False
     log.write(f"$ {' '.join(cmd)}\n{proc.stdout[-6000:]}{proc.stderr[-3000:]}\n")
     return proc.returncode == 0
+
+
+def run_pytest(tree, nodes, log, timeout):
+    """{node: passed} for pytest node ids, run in one pytest process (so that the tests share
+    their fixtures' runs); a node id without parameters stands for all its parameter sets."""
+    report = tree.parent / "junit.xml"
+    report.unlink(missing_ok=True)
+    cmd = [PYTHON, "-m", "pytest", "-q", "-p", "no:cacheprovider", f"--junitxml={report}", *nodes]
+    env = dict(os.environ, GCTURB_BUILD_ROOT=str(tree / "build"), PYTHONDONTWRITEBYTECODE="1")
+    try:
+        proc = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True, timeout=timeout)
+        log.write(f"$ {' '.join(cmd)}\n{proc.stdout[-8000:]}{proc.stderr[-3000:]}\n")
+    except subprocess.TimeoutExpired:
+        log.write(f"$ {' '.join(cmd)}\n(timed out after {timeout} s)\n")
+        return {n: False for n in nodes}
+    failed, ran = set(), set()
+    if report.exists():
+        for case in ET.parse(report).getroot().iter("testcase"):
+            path = case.get("classname", "").replace(".", "/") + ".py"
+            name = f"{path}::{case.get('name')}"
+            ran.add(name)
+            if case.find("failure") is not None or case.find("error") is not None:
+                failed.add(name)
+    result = {}
+    for n in nodes:
+        mine = [r for r in ran if r == n or r.startswith(n + "[")]
+        # A node that did not run at all (a collection error) counts as failing.
+        result[n] = bool(mine) and not any(r in failed for r in mine)
+    return result
+
+
+def run_tests(tree, tests, log, timeout):
+    """{test: passed} for pytest node ids and unit:... tests."""
+    result = run_pytest(tree, [t for t in tests if not t.startswith("unit:")], log, timeout) \
+        if any(not t.startswith("unit:") for t in tests) else {}
+    for t in tests:
+        if t.startswith("unit:"):
+            result[t] = run_unit_test(tree, t, log, timeout)
+    return result
 
 
 def source_state():
@@ -135,9 +170,9 @@ def main():
     ap.add_argument("--report", help="write the markdown report here (e.g. docs/mutation_report.md)")
     ap.add_argument("--keep", action="store_true", help="keep the scratch copy and its logs")
     ap.add_argument("--no-baseline", action="store_true", help="skip the run on the unmutated copy")
-    ap.add_argument("--first", action="store_true",
-                    help="stop at the first test that catches a mutation (default: run every named test)")
     ap.add_argument("--timeout", type=int, default=900, help="seconds one test may take")
+    ap.add_argument("--required", action="store_true",
+                    help="only the mutations marked required (the bugs the suite was first shown to miss)")
     args = ap.parse_args()
 
     by_id = {m["id"]: m for m in MUTATIONS}
@@ -150,6 +185,8 @@ def main():
         print(f"run.py: no mutation named {', '.join(unknown)} (see --list)", file=sys.stderr)
         return 2
     chosen = [by_id[i] for i in args.ids] if args.ids else MUTATIONS
+    if args.required:
+        chosen = [m for m in chosen if m.get("required")]
     problems = [p for m in chosen for p in check_mutation(m)]
     if problems:
         print("\n".join(problems), file=sys.stderr)
@@ -171,7 +208,8 @@ def main():
             print(error, file=sys.stderr)
             return 1
         if not args.no_baseline:
-            failing = [t for t in tests if not run_test(tree, t, log, args.timeout)]
+            baseline = run_tests(tree, tests, log, args.timeout * len(tests))
+            failing = [t for t in tests if not baseline[t]]
             if failing:
                 print("these tests fail on the unmutated copy (fix them first):\n  " + "\n  ".join(failing),
                       file=sys.stderr)
@@ -188,10 +226,9 @@ def main():
             if error:
                 error = "does not build"
             else:
+                passed = run_tests(tree, m["tests"], log, args.timeout * len(m["tests"]))
                 for t in m["tests"]:
-                    (missed if run_test(tree, t, log, args.timeout) else caught).append(t)
-                    if caught and args.first:
-                        break
+                    (missed if passed[t] else caught).append(t)
             path.write_text(original)  # a new mtime: the next build recompiles the restored file
             results.append((m, caught, missed, error))
             verdict = error or ("caught by " + ", ".join(caught) if caught else "NOT CAUGHT")

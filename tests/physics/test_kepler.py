@@ -77,7 +77,7 @@ def fine_run(tmp_path_factory):
 def test_energy_kept_to_1e5(fine_run):
     _, _, energy, _ = fine_run
     total = energy[:, 2] + energy[:, 3]
-    assert energy.shape[1] == 32, "energy.txt: Gadget-2's 28 columns + gcturb's 4"
+    assert energy.shape[1] == 34, "energy.txt: Gadget-2's 28 columns + gcturb's 6 (docs/formats.md)"
     assert energy.shape[0] >= 50 * ORBITS
     drift = np.abs(total / total[0] - 1).max()
     print(f"max relative energy error over {ORBITS} orbits: {drift:.3g}")
