@@ -79,6 +79,10 @@ FileSet find_file_set(const std::string& path, int format) {
     if (h.num_files <= 1) return FileSet{{first}, {h}};
     return multi_file_set(path, format, h.num_files, first);
   }
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw Error(path + ": is a directory, not initial conditions (InitCondFile names the IC file, or for a "
+                       "multi-file set the base name without .0, .1, ...)");
   throw Error(path + ": cannot find the initial conditions: neither " +
               (format == 3 ? path + ".hdf5 nor " + path : path) + " nor " + first + " exists");
 }

@@ -7,7 +7,6 @@
 //      every rank holds its gas first. The caller then decomposes the domain.
 #include <algorithm>
 #include <cstring>
-#include <filesystem>
 #include <numeric>
 
 #include "core/error.hpp"
@@ -187,15 +186,7 @@ IcInfo read_initial_conditions(const std::string& path, int format, ParticleStor
   FileSet set;
   run_collectively(comm, [&] {
     if (rank == 0) {
-      try {
-        set = find_file_set(path, format);
-      } catch (const Error&) {
-        std::error_code ec;
-        if (std::filesystem::is_directory(path, ec))
-          throw Error(path + ": is a directory, not initial conditions (InitCondFile names the IC file, or for a "
-                             "multi-file set the base name without .0, .1, ...)");
-        throw;
-      }
+      set = find_file_set(path, format);
       check_file_set(set);
       // While the files are read, a particle exists up to three times over all ranks (as read,
       // packed for the exchange, and unpacked on its rank): refused now, naming the files,
