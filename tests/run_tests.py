@@ -85,7 +85,12 @@ def run_pytest(build_root, pattern):
             return 0, 1, [f"pytest: exit {proc.returncode}, no report"]
         passed = failed = 0
         failures = []
-        for case in ET.parse(report).getroot().iter("testcase"):
+        cases = list(ET.parse(report).getroot().iter("testcase"))
+        # The slowest tests, so that the suite's time stays visible (the budget: make test well
+        # under 20 minutes on 2 cores).
+        slowest = sorted(cases, key=lambda c: -float(c.get("time") or 0))[:10]
+        print("slowest: " + ", ".join(f"{c.get('name')} {float(c.get('time') or 0):.0f} s" for c in slowest))
+        for case in cases:
             name = f"{case.get('classname')}.{case.get('name')}"
             if case.find("skipped") is not None:
                 continue
