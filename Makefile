@@ -104,7 +104,7 @@ endif
 # compiled once into $(COMMON) and shared by all setups, since the flags cannot change it.
 COMMON := build/common$(if $(filter 1,$(DEBUG)),-debug)
 ENGINE_SRC := $(filter-out src/main.cpp,$(wildcard src/*.cpp src/*/*.cpp potentials/*.cpp turbulence/*.cpp))
-SETUP_SRC := $(filter $(shell sh scripts/config_dependents.sh src potentials turbulence),$(ENGINE_SRC))
+SETUP_SRC := $(filter $(shell sh scripts/config_dependents.sh "$(FLAGS)" src potentials turbulence),$(ENGINE_SRC))
 COMMON_SRC := $(filter-out $(SETUP_SRC),$(ENGINE_SRC))
 ENGINE_OBJ := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(SETUP_SRC)) $(patsubst %.cpp,$(COMMON)/obj/%.o,$(COMMON_SRC))
 UNIT_SRC := $(filter-out tests/unit/gtest_mpi_main.cpp,$(wildcard tests/unit/*.cpp))
@@ -157,13 +157,14 @@ $(BUILD)/gcturb: $(BUILD)/obj/src/main.o $(BUILD)/libgcturb.a
 	$(Q)$(CXX) $(LDFLAGS) $^ $(LDLIBS) -o $@
 	@echo "built $@ ($(FLAG_LINE))"
 
-# Tools: one program per turbulence/tools/*.cpp (not part of the engine library's glob).
-$(BUILD)/gcturb-cubes: $(BUILD)/obj/turbulence/tools/gcturb_cubes.o $(BUILD)/libgcturb.a
+# Tools: one program per turbulence/tools/*.cpp (not part of the engine library's glob). Their
+# own sources see no module flag, so they are compiled once for all setups.
+$(BUILD)/gcturb-cubes: $(COMMON)/obj/turbulence/tools/gcturb_cubes.o $(BUILD)/libgcturb.a
 	@echo "LD $@"
 	$(Q)$(CXX) $(LDFLAGS) $^ $(LDLIBS) -o $@
 
 # The scenes' initial conditions (ics/gcturb_ics.cpp; `gcturb-ics cmz|ring|cnd --help`).
-$(BUILD)/gcturb-ics: $(BUILD)/obj/ics/gcturb_ics.o $(BUILD)/libgcturb.a
+$(BUILD)/gcturb-ics: $(COMMON)/obj/ics/gcturb_ics.o $(BUILD)/libgcturb.a
 	@echo "LD $@"
 	$(Q)$(CXX) $(LDFLAGS) $^ $(LDLIBS) -o $@
 
@@ -233,5 +234,5 @@ mutate: test-deps
 clean:
 	rm -rf build
 
--include $(ENGINE_OBJ:.o=.d) $(BUILD)/obj/src/main.d $(BUILD)/obj/turbulence/tools/gcturb_cubes.d $(BUILD)/obj/ics/gcturb_ics.d \
+-include $(ENGINE_OBJ:.o=.d) $(BUILD)/obj/src/main.d $(COMMON)/obj/turbulence/tools/gcturb_cubes.d $(COMMON)/obj/ics/gcturb_ics.d \
   $(BENCH_SRC:%.cpp=$(BUILD)/obj/%.d) $(UNIT_SRC:tests/unit/%.cpp=$(BUILD)/obj/tests/unit/%.d)
