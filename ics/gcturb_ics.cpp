@@ -200,6 +200,10 @@ int run(int argc, char** argv) {
   const char* usage = "usage: gcturb-ics cmz|ring|cnd [--option value ...] -o FILE   (gcturb-ics <scene> --help)";
   if (argc < 2) throw Error(usage);
   const std::string scene = argv[1];
+  if (scene == "--help" || scene == "-h") {
+    std::cout << usage << "\n";
+    return 0;
+  }
   // The units the file is written in: the scenes are built in pc, Msun, km/s and converted.
   Options o(concat(scene_options(scene),
                    {{"unit-length-cm", kUnitLengthCm, "code unit of length the ICs are written in, cm (1 pc)"},
