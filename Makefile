@@ -27,7 +27,7 @@ EXISTS_SELFGRAVITY      := 0 1
 # 1: gas softening tied to the smoothing length (Gadget-2 ADAPTIVE_GRAVSOFT_FORGAS)
 EXISTS_ADAPTIVE_GRAVSOFT := 0 1
 EXISTS_EOS              := adiabatic isothermal
-# SPH is in the time loop (issue 4): every kernel and P_ext exist.
+# SPH is in the time loop: every kernel and P_ext exist.
 EXISTS_EXTERNALPRESSURE := 0 1
 # DRIVING=1: F(rho) = sqrt(G rho) and rho^-1/4 use the gas densities: SPH's, or with no SPH
 # force in the loop the ICs' Density block.
@@ -177,7 +177,7 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/unit/%.o $(BUILD)/obj/tests/unit/gtest_mpi_
 unit-tests: $(UNIT_BIN)
 
 # --- benchmarks: one binary per bench/<area>/<name>.cpp, each prints its table and a
-# machine-readable line (design.md, "Tests and benchmarks"); `make bench` builds and runs all.
+# machine-readable line (README.md, "Benchmarks"); `make bench` builds and runs all.
 BENCH_SRC := $(wildcard bench/*/*.cpp)
 BENCH_BIN := $(patsubst bench/%.cpp,$(BUILD)/bench/%,$(BENCH_SRC))
 $(BUILD)/bench/%: $(BUILD)/obj/bench/%.o $(BUILD)/libgcturb.a

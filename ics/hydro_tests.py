@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Initial conditions, exact solutions and measures of the SPH validation problems of
-issue 4 (acceptance 2-4), in code units with G = 1 where gravity matters:
+"""Initial conditions, exact solutions and measures of the SPH validation problems
+(Sedov, Evrard, external pressure), in code units with G = 1 where gravity matters:
 
   sedov   Sedov-Taylor blast: rho = 1 on a cubic lattice (or a glass, --glass: ics/glass.py)
           in a periodic unit box, cold (u = --u-background), energy E in the particles

@@ -1,5 +1,5 @@
 // The absent external potential: every call inlines to nothing, so a build without an
-// external potential pays nothing for the interface (design.md, "Compile-time modules").
+// external potential pays nothing for the interface (README.md, "Build options").
 //
 // The interface every potential fills (SWIFT's src/potential/<name>/potential.h is the model):
 //   static constexpr bool present;                  false only here

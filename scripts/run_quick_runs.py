@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue 7, acceptance 2 (first half): run each quick scene run (paramfiles/{cmz,ring,cnd}/
+"""Run each quick scene run (paramfiles/{cmz,ring,cnd}/
 *_quick.param) to completion on 2 ranks and check that it completed.
 
     /usr/bin/python3 scripts/run_quick_runs.py [--work /tmp/gcturb-quick-runs] [RUN ...]

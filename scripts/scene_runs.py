@@ -139,7 +139,7 @@ def write_section(markdown, title, body):
     """Replaces (or appends) the section `## title` of the markdown file with body, leaving
     the other sections as they are."""
     markdown = Path(markdown)
-    text = markdown.read_text() if markdown.exists() else "# Scene runs (issue 7, acceptance 2)\n"
+    text = markdown.read_text() if markdown.exists() else "# Scene runs\n"
     section = f"## {title}\n\n{body.rstrip()}\n"
     pattern = re.compile(rf"^## {re.escape(title)}\n.*?(?=^## |\Z)", re.M | re.S)
     if pattern.search(text):

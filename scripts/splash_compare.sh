@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 7, acceptance 5 (format 1 in SPLASH): continue a run from one of its HDF5 snapshots for
+# Format 1 in SPLASH: continue a run from one of its HDF5 snapshots for
 # a few steps with SnapFormat 1, so that gcturb itself writes a Gadget format-1 snapshot,
 # render it with SPLASH (`splash -f gadget`, column 9 = density: projected, i.e. the column
 # density in code units, Msun/pc^2 for the scene units) and with gcturb's own map

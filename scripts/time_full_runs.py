@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue 7, acceptance 2: start each full thesis run (paramfiles/{cmz,ring,cnd}/*.param, not the
+"""Start each full thesis run (paramfiles/{cmz,ring,cnd}/*.param, not the
 quick ones) for a few steps on 2 ranks, and extrapolate its step time to the thesis's run length.
 
     /usr/bin/python3 scripts/time_full_runs.py [--steps 3] [--work /tmp/gcturb-full] [RUN ...]

@@ -1,4 +1,4 @@
-// The compile-time modules of this build (design.md, "Compile-time modules").
+// The compile-time modules of this build (README.md, "Build options").
 // The Makefile turns the SETUP file's flags into the GCTURB_* macros below; this is the one
 // place they become types, and the engine is written against these aliases only.
 #pragma once

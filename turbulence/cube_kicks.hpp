@@ -1,4 +1,4 @@
-// The turbulence-driving module (DRIVING=1, config::Driver; design.md "Compile-time modules"):
+// The turbulence-driving module (DRIVING=1, config::Driver; README.md "Build options"):
 // the cube library, the tiling, the kick and its cadence together.
 //
 // In the time loop (src/run/simulation.cpp): built by from_params(), then drive() after the

@@ -3,7 +3,7 @@
 // so that the sum over its points of 1/2 |v|^2 is 1 (the kick amplitude A absorbs the scale,
 // thesis eq. 2.11).
 //
-// Conventions (docs: the report of issue 6; state them wherever a user sees a cube):
+// Conventions (turbulence/README.md; state them wherever a user sees a cube):
 // - Spectrum: the shell-integrated power E(k) = sum over modes with |k| in a shell of
 //   |v(k)|^2 goes as k^n_s, i.e. each Fourier mode carries |v(k)|^2 ~ k^(n_s - 2). This is the
 //   thesis generator's convention (amplitude sqrt(k^n / 4 pi k^2)): its "P(k) ~ k^-4" is

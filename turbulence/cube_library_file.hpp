@@ -5,7 +5,7 @@
 //   (double), seed (uint64), amplitudes ("fixed" | "rayleigh"), format_version (int, 1), and
 //   the descriptive strings spectrum, normalisation, layout, generator.
 // 10 x 128^3 x 3 float32 is 252 MB. A file is written under a temporary name and renamed
-// when complete (design.md, "Files"), so a crash never leaves a truncated library.
+// when complete (docs/formats.md, "Temporary names"), so a crash never leaves a truncated library.
 #pragma once
 
 #include <string>

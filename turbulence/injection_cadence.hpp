@@ -2,7 +2,7 @@
 // every dt of simulated time (thesis Table 4.1: 100 yr, 500 yr, 1e5 yr), on integers only so
 // the cadence never slips. The thesis code compared an accumulated floating-point time
 // against TimeBetStatistics, skipped an injection at step 19, and injected at once when a
-// run began at TimeBegin > 0 (design.md).
+// run began at TimeBegin > 0 (turbulence/README.md, "Cadence").
 //
 // - Step mode: injections at steps start + N_t, start + 2 N_t, ... of the integer step count.
 // - Time mode: injections at ticks start + T, start + 2 T, ... of the engine's integer time

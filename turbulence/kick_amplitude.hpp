@@ -7,7 +7,7 @@
 // dE_in > 0. The alternating sign is applied to the field before solving (u -> -u flips b),
 // not to the root as thesis §2.8 did: multiplying the root by -1 injects a A^2 - b A, which is
 // not dE_in whenever b != 0 (the thesis code injected 6e51 erg over 127 injections against
-// 1.3e49 intended, design.md).
+// 1.3e49 intended; turbulence/README.md, "Amplitude modes").
 //
 // Thesis mode (thesis §2.8, the rule of the thesis's own code, which made its published runs):
 // A is the larger root for the unsigned field u_i = F_i I_i, and then A is multiplied by -1 on

@@ -6,7 +6,7 @@
 // The sign of injection j is +1 for even j, -1 for odd j, applied to the field before the
 // amplitude is solved (so the exact mode adds exactly dE_in both ways).
 //
-// Optional bulk-motion removal (issue 6): before the solve, the mass-weighted mean of
+// Optional bulk-motion removal: before the solve, the mass-weighted mean of
 // u_i = F_i I_i over the particles of each cell (over all ranks) is subtracted from u_i, so
 // sum m dv vanishes cell by cell (with F = sqrt(G rho) or rho^-1/4 the kicks otherwise carry
 // net momentum) and the amplitude couples to the orbital flow only through its shear inside a

@@ -2,8 +2,8 @@
 // random numbers: as easy as 1, 2, 3", SC'11). A draw is a pure function of (key, counter):
 // every rank computes the same number for the same counter without communication and without
 // drawing the numbers it does not need, which is what makes the turbulence driving
-// independent of the rank count (issue 6: "all random draws come from one stream that does
-// not depend on the number of ranks"). Checked against the Random123 known-answer vectors in
+// independent of the rank count (all random draws come from one stream that does not depend
+// on the number of ranks). Checked against the Random123 known-answer vectors in
 // tests/unit/test_turbulence_random.cpp.
 #pragma once
 

@@ -1,4 +1,4 @@
-// The cube library held once per node (issue 6, "Memory"): 10 cubes of 128^3 x 3 floats are
+// The cube library held once per node (turbulence/README.md, "Memory"): 10 cubes of 128^3 x 3 floats are
 // 252 MB, and a 64-rank node would otherwise hold 16 GB of copies (the thesis code held 515 MB
 // per rank). The first rank of each node allocates an MPI-3 shared-memory window
 // (MPI_Comm_split_type SHARED + MPI_Win_allocate_shared); the others map it. From a file:

@@ -1,4 +1,4 @@
-// bench/gravity: tree forces against direct summation (issue 3, acceptance 1 and 4).
+// bench/gravity: tree forces against direct summation.
 // For a Plummer sphere of 10^5 particles and the clumpy galactic-centre set (100 clouds of
 // 1000), the exact force on a random subset of targets is summed directly (double
 // precision, same spline softening); then for Barnes-Hut (ErrTolTheta 0.3, 0.5, 0.7) and the
@@ -251,7 +251,7 @@ int main(int argc, char** argv) {
                 exact.target.size(), omp_get_wtime() - t0);
     print_header();
     // quadrupoles, and on the clumpy sets also monopoles (Gadget-2's choice) for the
-    // accuracy-per-cost comparison of issue 3, item 1
+    // accuracy-per-cost comparison
     std::vector<std::pair<bool, std::pair<int, int>>> variants = {{!set.monopole, {set.group, set.leaf}}};
     if (!set.monopole && c.name != "plummer") variants.push_back({false, {set.group, set.leaf}});
     if (set.sweep) {
@@ -266,7 +266,7 @@ int main(int argc, char** argv) {
         print_row(r);
         rows.push_back(r);
       }
-    // Issue 3, item 1 counts interactions per particle: a group shares one list among up to
+    // Interactions are counted per particle: a group shares one list among up to
     // `group` targets, so its count is that of the group's most demanding target. Per-particle
     // walks (group 1, leaf 1: every target walks alone, as in Gadget-2) give the count to
     // set beside the reference fork's (281 at 0.005, 356 at 0.0025, clumpy20k), and the time.

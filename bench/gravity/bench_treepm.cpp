@@ -1,5 +1,5 @@
 // bench/gravity, TreePM in an isolated box: where a TreePM force evaluation's time goes,
-// beside the plain tree, on a Plummer sphere (issue 3: 0.27 s per step at 4000 particles with
+// beside the plain tree, on a Plummer sphere (the reference fork: 0.27 s per step at 4000 particles with
 // TreePM against 0.05 s with the tree). For each PMGRID it prints the wall and CPU seconds of
 // the plain tree_gravity_mpi, and of treepm_gravity_mpi split into the short-range tree walk
 // and the mesh's phases (PmStats: assignment, the rank-sum of the density, the padded FFTs

@@ -1,4 +1,4 @@
-// Deterministic particle sets for the gravity benchmarks and tests (issue 3, acceptance 1):
+// Deterministic particle sets for the gravity benchmarks and tests:
 // a Plummer sphere, and the clumpy galactic-centre set (100 clouds of radius 4 pc, 1000
 // equal-mass particles each, in an annulus 30-200 pc with scale height 30 pc). The random
 // numbers come from std::mt19937_64 (its sequence is fixed by the standard) through our own

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue 3, acceptance 6, through the program: seconds per step of self-gravity (the gravity
+"""Through the program: seconds per step of self-gravity (the gravity
 column of cpu.txt: tree build, essential-tree exchange, walk, net-force removal; the Zhao
 potential is in the potential column) on the clumpy CMZ-like set of 1e5 gas particles
 (bench/hydro/cmz_set: 100 clouds of 1000, radius 4 pc, annulus 30-200 pc, scale height 30 pc)
@@ -10,7 +10,7 @@ is balanced by counts rather than cost). Driving is on in the cmz build but inje
 after the timed steps. cpu.txt holds wall seconds: on a loaded machine they overstate the
 cost (the load average is printed).
 
-Compare with bench_gravity_mpi (the same set, forces alone) and the issue's numbers: the
+Compare with bench_gravity_mpi (the same set, forces alone) and the reference numbers: the
 reference Gadget-2 fork 0.31 s per step on 2 cores, the target 5x less (0.062 s), SWIFT 0.067 s.
 
     /usr/bin/python3 bench/gravity/gravity_speed.py [--setup cmz] [--steps 6] [--keep DIR]

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue 3, acceptance 5: a Plummer sphere of 10^5 particles (Henon units) for 10 crossing
+"""A Plummer sphere of 10^5 particles (Henon units) for 10 crossing
 times with fixed steps and Gadget-2's relative opening criterion; prints the largest relative
 change of the total energy (target 0.5%) and the total linear momentum relative to
 sum m |v| (target: round-off). The tree's forces are not pairwise antisymmetric, so their net

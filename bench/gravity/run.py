@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
-"""bench/gravity for `make bench` (issue 3, acceptance 1, 4 and 6):
+"""bench/gravity for `make bench`:
   1. bench_gravity: the table of the opening criteria (ErrTolForceAcc 0.0025/0.005/0.01/0.02,
      ErrTolTheta 0.3/0.5/0.7; median and p99 force error against direct summation,
      interactions per particle, seconds per force) on the 1e5 Plummer sphere and the 1e5
      clumpy galactic-centre set, and the particle-force evaluations per second per core;
   2. bench_gravity_mpi: one gravity step of the 1e5 CMZ-like clumpy set on 2 cores, as
      2 ranks x 1 thread and 1 rank x 2 threads, beside the reference fork's 0.31 s and
-     SWIFT's 0.067 s (the numbers of issue 3).
+     SWIFT's 0.067 s.
 Runs one program at a time (the machine is shared).
 
     python3 bench/gravity/run.py [--quick] [--build build/generic]

@@ -1,5 +1,5 @@
 // Seconds per particle-step of the SPH density (h iteration) + force passes at N = 1e5 on one
-// core or more threads (issue 4, acceptance 6-7).
+// core or more threads.
 //   bench_sph_throughput [N=100000] [steps=3] [threads=1] [particles per grid cell=2] [all kernels: any 5th arg]
 //   bench_sph_throughput cmz [steps=3] [threads=1] [grid: any 4th arg]
 // The neighbour tree (the finder of the time loop) and the uniform grid side by side.

@@ -1,6 +1,6 @@
 // The clumpy CMZ-like set of the gravity benchmarks (bench/gravity/distributions.hpp: 100
 // clouds of 1000 particles, radius 4 pc, in the annulus 30-200 pc, scale height 30 pc; pc and
-// Msun) for the SPH speed run of issue 4, acceptance 7 (bench/hydro/sph_speed.py):
+// Msun) for the SPH speed run (bench/hydro/sph_speed.py):
 //   cmz_set FILE    writes x y z of every particle as raw little-endian doubles to FILE
 //   cmz_set         prints the set's size and extent (what `make bench` runs)
 #include <cstdio>

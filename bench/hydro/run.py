@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""SPH through the time loop (issue 4, acceptance 6): the gcturb program itself, SETUP=hydro.
+"""SPH through the time loop: the gcturb program itself, SETUP=hydro.
 
 1. Seconds per particle-step of the SPH stage (density with the h solve, ghost exchange and
    forces: cpu.txt's hydro column) at N ~ 1e5: a perturbed lattice in a periodic unit box,

@@ -1,4 +1,4 @@
-// The Sod shock tube of issue 4, acceptance 1 (bench/hydro/sod_problem.hpp): per-particle L1
+// The Sod shock tube (bench/hydro/sod_problem.hpp): per-particle L1
 // errors of density, velocity and pressure over 0.6 < x < 1.4 at t = 0.2 against the exact
 // Riemann solution, shock and contact positions, and the run time, at the resolutions given.
 //   sod [cells_per_unit ...] [--kernel cubic|wendland_c2|wendland_c4] [--ngb N] [--profile file]

@@ -1,4 +1,4 @@
-// The Sod shock tube of issue 4, acceptance 1, on the SPH kernels alone (no time loop):
+// The Sod shock tube on the SPH kernels alone (no time loop):
 // rho 1 / 0.125, P 1 / 0.1, gamma 5/3, at rest, in a periodic 2 x 0.125 x 0.125 box with
 // cubic lattices of spacing d (x < 1) and 2d (x > 1) (equal masses), integrated to t = 0.2
 // with Gadget-2's KDK leapfrog at one global step dt = min_i 2 CourantFac h_i / v_sig,i (and

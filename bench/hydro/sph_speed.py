@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue 4, acceptance 7: seconds per step of the SPH part (density with the h iteration,
+"""Seconds per step of the SPH part (density with the h iteration,
 and forces) on the clumpy CMZ-like set of 1e5 gas particles (bench/hydro/cmz_set, the set of
 the gravity benchmarks: 100 clouds of 1000 particles, radius 4 pc, annulus 30-200 pc, scale
 height 30 pc), through the program: the hydro column of cpu.txt over STEPS fixed steps after
@@ -10,7 +10,7 @@ all ranks and threads) per step of the whole program, from a second run of 3 ste
 subtracted from the first: on a shared machine a steadier measure of the work (it counts
 MPI's busy waiting too, and SMT siblings slow each other).
 
-Compared with the issue's numbers on this machine: the reference Gadget-2 fork 0.57 s per
+Compared with the reference numbers on this machine: the reference Gadget-2 fork 0.57 s per
 step on 2 cores, the target 5x less (0.114 s), SWIFT's Gadget-2 scheme 0.066 s.
 
     /usr/bin/python3 bench/hydro/sph_speed.py [--setup hydro] [--steps 10] [--keep DIR] [--cpu]

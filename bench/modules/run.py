@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""What the compile-time modules cost (issue 5, acceptance 6).
+"""What the compile-time modules cost.
 
 A build without a module contains none of its code (checked with nm, as the test
 tests/physics/test_module_cost.py does), so the test problems run as before. This bench

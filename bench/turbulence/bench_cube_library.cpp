@@ -1,4 +1,4 @@
-// Benchmark: generating, writing and loading the cube library (issue 6 acceptance 6:
+// Benchmark: generating, writing and loading the cube library (the target:
 // 10 x 128^3 generated in under a minute on 2 cores, loaded in under 5 s).
 //   mpirun -np R build/generic/bench/turbulence/bench_cube_library [points] [cubes] [threads] [file]
 // Rank 0 generates (threads) and writes; then every rank loads the file into the node-shared

@@ -1,4 +1,4 @@
-// Benchmark: the time of one turbulence injection (issue 6 acceptance 6: the thesis fork
+// Benchmark: the time of one turbulence injection (the thesis fork
 // spends ~0.2 s per injection whatever N; gcturb must cost < 5% of a step at 1e5 particles).
 //   mpirun -np R build/generic/bench/turbulence/bench_injection [library.hdf5] [N ...]
 // CMZ-like set-up (thesis §2.3-2.4): 64^3 cubes of 8 pc (code units pc, km/s, Msun), N gas

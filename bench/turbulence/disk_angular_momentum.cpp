@@ -1,4 +1,4 @@
-// Experiment (issue 6 acceptance 5): the angular momentum that turbulence kicks add to a
+// Experiment: the angular momentum that turbulence kicks add to a
 // rotating disk, with every other force off, for the exact and the unbiased amplitude modes,
 // with and without per-cube mean removal. Only the kicks change v; positions stay fixed.
 //

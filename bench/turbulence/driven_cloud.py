@@ -1,4 +1,4 @@
-"""Issue 6 acceptance 4: a uniform isothermal self-gravitating cloud collapses without driving
+"""A uniform isothermal self-gravitating cloud collapses without driving
 and is held near its initial density with driving, F = sqrt(G rho) (thesis eq. 2.10; the
 thesis's Figs. 2.11-2.15 show the same kind of balance for the CMZ).
 

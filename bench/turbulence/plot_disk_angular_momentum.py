@@ -1,5 +1,5 @@
-"""The cumulative angular momentum that turbulence kicks add to the rotating disk (issue 6
-acceptance 5), from the CSV of bench/turbulence/disk_angular_momentum:
+"""The cumulative angular momentum that turbulence kicks add to the rotating disk,
+from the CSV of bench/turbulence/disk_angular_momentum:
 
     build/generic/bench/turbulence/disk_angular_momentum 200 disk.csv
     /usr/bin/python3 bench/turbulence/plot_disk_angular_momentum.py disk.csv disk.png

@@ -1,13 +1,13 @@
-// The rotating-disk experiment of issue 6 acceptance 5, shared by
+// The rotating-disk experiment, shared by
 // bench/turbulence/disk_angular_momentum.cpp (the table and the cumulative curves) and
 // tests/unit/test_turbulence_disk.cpp (the unbiased mode's mean dL_z is consistent with zero).
 // It calls KickInjector::inject, the code CubeKicks::drive runs in the time loop; only the
 // kicks change v, positions stay fixed (every other force off).
 //
-// Disk (as the issue's numpy experiment): particles on circular orbits at v_c = 100 km/s,
-// uniform surface density between R = 30 and 200 pc, Gaussian thickness sigma_z = 10 pc,
-// masses varying by a factor 3 (total 1e7 Msun); 8-pc cubes tiled 64^3 (the CMZ tiling);
-// dE_in = 1e-8 of the disk's kinetic energy per injection. Units pc, km/s, Msun.
+// Disk: particles on circular orbits at v_c = 100 km/s, uniform surface density between
+// R = 30 and 200 pc, Gaussian thickness sigma_z = 10 pc, masses varying by a factor 3 (total
+// 1e7 Msun); 8-pc cubes tiled 64^3 (the CMZ tiling); dE_in = 1e-8 of the disk's kinetic
+// energy per injection. Units pc, km/s, Msun.
 #pragma once
 
 #include <mpi.h>

@@ -1,4 +1,4 @@
-"""Issue 6 acceptance 6 through the program: the share of a step that the turbulence
+"""Through the program: the share of a step that the turbulence
 injection takes at 1e5 gas particles (SETUP=driven_cloud: SPH + tree self-gravity + driving).
 
     make SETUP=driven_cloud

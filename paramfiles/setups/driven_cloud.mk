@@ -1,5 +1,5 @@
 # driven_cloud: self-gravitating isothermal SPH gas with the turbulence driving: the
-# driven-cloud experiment of issue 6 acceptance 4 (bench/turbulence/driven_cloud.py).
+# driven-cloud experiment (bench/turbulence/driven_cloud.py).
 POTENTIAL   = none
 FRAME       = inertial
 SELFGRAVITY = 1

@@ -1,5 +1,5 @@
 # hydro: adiabatic SPH without self-gravity (Gadget-2's NOGRAVITY) and no external potential:
-# the shock-tube family of tests (Sod, issue 4), periodic boxes included.
+# the shock-tube family of tests (Sod), periodic boxes included.
 POTENTIAL   = none
 FRAME       = inertial
 SELFGRAVITY = 0

@@ -1,5 +1,5 @@
 # isothermal_pext: isothermal SPH with the external pressure and no self-gravity: the
-# external-pressure test of issue 4 (a uniform sphere held by P_ext).
+# external-pressure test (a uniform sphere held by P_ext).
 POTENTIAL        = none
 FRAME            = inertial
 SELFGRAVITY      = 0

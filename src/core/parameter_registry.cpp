@@ -1,7 +1,7 @@
 // The engine's keys of the parameter file, and registry(): engine, potential and turbulence
 // keys in one table. Gadget-2's keys keep Gadget-2's names, types and meaning (Springel 2005;
 // Gadget-2 user guide §6); the keys Gadget-2 requires but gcturb can default get Gadget-2's
-// usual values, so a thesis-era parameter file runs unchanged (issue 2).
+// usual values, so a thesis-era parameter file runs unchanged (docs/parameters.md).
 #include <set>
 #include <sstream>
 #include <string>

@@ -1,4 +1,4 @@
-// The parameter-file reader (design.md, "Parameter file"): Gadget-2's `Key value % comment`
+// The parameter-file reader (docs/parameters.md): Gadget-2's `Key value % comment`
 // lines, checked strictly against the registry before any work is done, and the accessors of
 // the resulting ParameterSet.
 #include "core/params.hpp"

@@ -1,5 +1,5 @@
 // Gadget-2 style parameter file: `Key  value  % comment`, one key per line.
-// Strict as Gadget-2 (design.md, "Parameter file"): an unknown key, a duplicate, a missing
+// Strict as Gadget-2 (docs/parameters.md): an unknown key, a duplicate, a missing
 // required key, a value that does not parse, or a key whose module this build does not
 // contain is an error naming the file, the line and the key; nothing is done before the
 // whole file has been checked.

@@ -5,7 +5,7 @@
 // together, after it. The depth is capped at 21 levels (the key resolution): particles that
 // share a finest cell end in one leaf, however many.
 //
-// Towards MPI (issue 3): when every rank builds with the same root cube (the global box of
+// Towards MPI: when every rank builds with the same root cube (the global box of
 // domain::global_bounding_box), the nodes of all ranks are cells of one global octree, so a
 // top-level tree shared by all ranks is a set of these cells, and a remote cell's multipole
 // is a TreeNode record that can be sent as it is.

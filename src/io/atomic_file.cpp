@@ -1,4 +1,4 @@
-// Temporary name + rename for snapshot files (design.md, "Files").
+// Temporary name + rename for snapshot files (docs/formats.md, "Temporary names").
 #include "io/atomic_file.hpp"
 
 #include <fcntl.h>

@@ -1,6 +1,6 @@
-"""Issue 2: how a run starts, stops and what it writes (acceptance 3 and 4, and the Files and
-time-integration items): parameter errors, start flags, IC errors, TimeMax = TimeBegin,
-fixed steps taken exactly, output times, the log files."""
+"""How a run starts, stops and what it writes (files and time integration): parameter errors,
+start flags, IC errors, TimeMax = TimeBegin, fixed steps taken exactly, output times, the log
+files."""
 import math
 import time
 

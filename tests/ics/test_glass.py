@@ -1,4 +1,4 @@
-"""The glass of ics/glass.py (issue 4, the Sedov test's initial particles): the relaxation
+"""The glass of ics/glass.py (the Sedov test's initial particles): the relaxation
 turns Poisson noise into uniform SPH density without pairing, reproducibly from its seed, and
 the committed 32^3 tile is such a glass.
 

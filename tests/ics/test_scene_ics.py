@@ -1,4 +1,4 @@
-"""The scenes' ICs reproduce their specification (issue 7, acceptance 3): gcturb-ics cmz, ring
+"""The scenes' ICs reproduce their specification (thesis chapters 2-4): gcturb-ics cmz, ring
 and cnd at small --scale, checked for particle number and mass, total mass, radial and
 vertical distributions, each cloud's virial ratio, and circular speeds against potentials
 written here from the thesis's equations (not from the C++ modules).

@@ -1,4 +1,4 @@
-"""The Sod shock tube of issue 4 (acceptance 1) through the program: ICs, parameters, the
+"""The Sod shock tube through the program: ICs, parameters, the
 exact Riemann solution (Toro 2009, chapter 4) and the per-particle errors. Shared by
 tests/physics/test_sod.py and bench/hydro/run.py."""
 import math

@@ -1,4 +1,4 @@
-"""Issue 4, acceptance 3: the Evrard (1988) collapse, adiabatic gamma = 5/3 gas with
+"""The Evrard (1988) collapse, adiabatic gamma = 5/3 gas with
 self-gravity, M = R = G = 1, rho = 1/(2 pi r), u = 0.05, at rest (ics/hydro_tests.py evrard),
 with the example parameter file paramfiles/examples/evrard.param.
 
@@ -7,8 +7,8 @@ of its initial value: the entropy-conserving grad-h SPH with symmetric forces co
 energy up to the time integration, the viscous heating returning what viscosity takes.
 make test runs a small version (N_TEST particles, direct-summation gravity so the force
 errors are not the tree's, to T_TEST through the maximum compression at t ~ 1); the
-acceptance run (2e4 particles, the tree, to t = 3, with the energy plot) is
-`bench/hydro/acceptance.py evrard`.
+full-size run (2e4 particles, the tree, to t = 3, with the energy plot) is
+`bench/hydro/full_size.py evrard`.
 """
 import numpy as np
 import pytest
@@ -18,7 +18,7 @@ from ics import hydro_tests
 
 N_TEST = 2000
 T_TEST = 1.3
-TOLERANCE = 0.01  # issue 4: total energy conserved to 1%
+TOLERANCE = 0.01  # total energy conserved to 1%
 
 
 def run_evrard(workdir, n, t_max=3.0, ranks=1, solver="tree", setup="generic"):

@@ -1,4 +1,4 @@
-"""Issue 4, acceptance 4: a uniform isothermal sphere (R = 1, rho = 1, c_s = 1, so P = 1; no
+"""A uniform isothermal sphere (R = 1, rho = 1, c_s = 1, so P = 1; no
 self-gravity; setup isothermal_pext) with ExternalPressure equal to its pressure keeps its
 radius within 2% for 10 sound-crossing times R/c_s; with P_ext = 0 it expands and with
 P_ext = 10 P it contracts. The radius is R90, the radius that encloses 90% of the mass
@@ -10,8 +10,8 @@ P_i - P_ext < 0 and the outer layer, about h thick, is pushed inward until its S
 reaches rho: the sphere settles within the first crossing time at a radius smaller by a part
 of h/R (R90 -2.5% to -3.3% at 8000 particles, h/R ~ 0.2; -1.4% at 20000), and then stays.
 make test checks that it stays (R90 within 2% of its value after one crossing time, up to 10
-crossings); the issue's criterion, from the initial radius, needs h/R smaller and is checked
-at 20000 particles by `bench/hydro/acceptance.py pressure`.
+crossings); the criterion from the initial radius (within 2%) needs h/R smaller and is
+checked at 20000 particles by `bench/hydro/full_size.py pressure`.
 
 With P_ext = 10 P the sphere implodes and overshoots (rho ~ 30 at t ~ 0.5), then re-expands
 as a shell of rho ~ 10 (P = P_ext: force-free in the P - P_ext formulation, which gives an
@@ -28,7 +28,7 @@ from analysis import snapshot
 SETUP = "isothermal_pext"
 N_TEST = 8000
 CROSSINGS = 10          # sound-crossing times R / c_s of the equilibrium run
-TOLERANCE = 0.02        # issue 4: within 2% of the initial radius
+TOLERANCE = 0.02        # R90 within 2% (of the initial radius at full size)
 SETTLED = 1.0           # crossing times after which the surface layer has settled
 SHORT = 0.25            # crossing times of the P_ext = 0 and 10 P runs (the implosion bounces at ~0.4)
 CHANGE = 0.05           # the least change of R90 that counts as expanding / contracting
@@ -66,7 +66,7 @@ def test_held_by_equal_pressure(equilibrium):
     r0 = radii[0][1]
     print(f"\nP_ext = P, {N_TEST} particles: R90/R90(0) at t = {describe(radii)}")
     print(f"largest change from the initial radius: {max(abs(r / r0 - 1) for _, r in radii):.2%} "
-          f"(the issue's criterion, {TOLERANCE:.0%}: acceptance size)")
+          f"(the criterion, {TOLERANCE:.0%}: at full size)")
     assert radii[-1][0] == pytest.approx(CROSSINGS)
     assert len(radii) == 2 * CROSSINGS + 1
     settled = [r for t, r in radii if t >= SETTLED - 1e-9]

@@ -1,4 +1,4 @@
-"""Issue 2, acceptance 2: a two-body Kepler orbit (e = 0.5) for 100 orbits with fixed steps.
+"""A two-body Kepler orbit (e = 0.5) for 100 orbits with fixed steps.
 
 Energy is kept to 1e-5, and the orbit precesses at the rate of the kick-drift-kick leapfrog
 itself: the same integration done independently here in Python (the scheme written out

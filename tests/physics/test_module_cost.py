@@ -1,4 +1,4 @@
-"""Issue 5, acceptance 6: a build without the galactic-centre modules contains none of their
+"""A build without the galactic-centre modules contains none of their
 code, so it runs the test problems exactly as before (bench/modules/run.py times it)."""
 import subprocess
 

@@ -1,4 +1,4 @@
-"""Issue 4, acceptance 2: the Sedov-Taylor blast (E = 1, rho = 1, gamma = 5/3) in a periodic
+"""The Sedov-Taylor blast (E = 1, rho = 1, gamma = 5/3) in a periodic
 unit box, on a glass (ics/glass.py) or a cubic lattice, the energy in the central particles by
 kernel weighting (ics/hydro_tests.py sedov), the example parameter file
 paramfiles/examples/sedov.param, snapshots at t = 0.02, 0.04, 0.06: R = 0.24-0.37, so the
@@ -13,11 +13,11 @@ is also applied to the exact solution smoothed as SPH smooths it (the kernel at 
 h of eq. 2.4, ics.hydro_tests.smoothed_sedov_shock), which gives the estimator's own bias at
 this resolution: the swept-up mass sits in a shell a few percent of R thick behind the
 shock, so the peak lies inside R (-3.3% to -2.6% at 64^3) and R_half outside (+1.7% to
-+0.8%); both biases fall with h/R. The issue's criterion (shock radius within 3% of
++0.8%); both biases fall with h/R. The criterion (shock radius within 3% of
 R(t) = xi (E t^2/rho)^(1/5), xi = 1.1517) uses R_half: its bias is the smaller, shrinks the
 faster with resolution, and the definition is the Sod test's. At 64^3 it holds on the glass
 (+2.0%, +1.8%, +2.5%) and fails on the lattice at t = 0.06 (+1.6%, +1.6%, +3.1%), checked by
-`bench/hydro/acceptance.py sedov [--ics lattice]` (13-14 minutes each on the shared machine).
+`bench/hydro/full_size.py sedov [--ics lattice]` (13-14 minutes each on the shared machine).
 
 make test runs the 32^3 glass (30 s of CPU), where R/h = 4-6.5 and R_half's bias alone is
 +5.6% at t = 0.02: there the 3% applies to what the solver controls, R_half minus the
@@ -35,7 +35,7 @@ from analysis import snapshot
 
 SETUP = "hydro"
 TIMES = (0.02, 0.04, 0.06)
-TOLERANCE = 0.03       # issue 4: the shock radius within 3% of the self-similar one
+TOLERANCE = 0.03       # the shock radius within 3% of the self-similar one
 ENERGY_TOLERANCE = 0.01  # total energy: the same 1% the Evrard test asks of the scheme
 ENERGY_FIT_TOLERANCE = 0.06  # E from the fit of R(t) over the snapshots (test_blast_energy_from_shock_radii)
 ESTIMATORS = ("peak_radius", "half_radius")
@@ -76,7 +76,7 @@ def run_sedov(workdir, n_side, ranks=1, times=TIMES, setup=SETUP, glass=False, e
 
 
 def passes(results, times=TIMES):
-    """Issue 4's criterion: the shock radius (R_half) within TOLERANCE of R(t) at the times."""
+    """The criterion: the shock radius (R_half) within TOLERANCE of R(t) at the times."""
     return ([round(r["time"], 6) for r in results] == list(times)
             and all(abs(r["half_radius_error"]) < TOLERANCE for r in results))
 
@@ -87,7 +87,7 @@ def energy_change(energy):
 
 
 def report(results, energy):
-    """The table of the issue: per snapshot R(t), both estimators with their errors and the
+    """The table: per snapshot R(t), both estimators with their errors and the
     bias each has on the kernel-smoothed exact solution, the peak density (SPH and smoothed
     exact), h at the peak; then the total energy."""
     lines = [f"{'t':>5} {'R(t)':>6} {'R_peak':>6} {'error':>7} {'(bias)':>7} {'R_half':>6} {'error':>7} "
@@ -169,7 +169,7 @@ def test_shock_moves_out(blast):
 
 
 def test_shock_radius_against_smoothed_exact(blast):
-    # issue 4's 3%, on R_half less the bias a perfect solver would have at 32^3 (measured:
+    # the 3%, on R_half less the bias a perfect solver would have at 32^3 (measured:
     # -0.1%, -0.9%, -0.7%); a blast energy off by 16% moves R by 3%
     results, _, _ = blast
     for r in results:

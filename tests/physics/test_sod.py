@@ -1,4 +1,4 @@
-"""Issue 4, acceptance 1 and 5: the Sod shock tube through the program (SETUP=hydro).
+"""The Sod shock tube through the program (SETUP=hydro).
 
 rho 1 / 0.125, P 1 / 0.1, gamma 5/3, at rest, in the periodic 2 x 0.125 x 0.125 box with cubic
 lattices of spacing d (x < 1) and 2d (x > 1), d = 1/48 and 1/64, to t = 0.2 with the adaptive

@@ -1,4 +1,4 @@
-"""Issue 4, acceptance 5: a gas particle with no neighbours in reach, and all gas at one point,
+"""A gas particle with no neighbours in reach, and all gas at one point,
 give a clear error or a handled case through the program, never NaN (SETUP=hydro)."""
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Issue 6 acceptance 4, small version (the full one: bench/turbulence/driven_cloud.py, whose
+"""The driven cloud, small version (the full one: bench/turbulence/driven_cloud.py, whose
 code this runs): a uniform isothermal self-gravitating cloud (G = M = R = 1, c_s^2 = 0.04,
 500 particles) collapses without driving, and is held near its initial density with driving
 at F = sqrt(G rho), dE_in = 0.01 every 0.01 (SETUP=driven_cloud). Measured to 0.9 t_ff: the

@@ -1,5 +1,5 @@
-"""Issue 6, acceptance 2 and 3, through the whole program (SETUP=driven: DRIVING=1, no
-gravity): the unit tests check the injector alone. SPH runs (it computes the densities F(rho)
+"""The turbulence driving (the energy of each injection, the cube assignment) through the
+whole program (SETUP=driven: DRIVING=1, no gravity): the unit tests check the injector alone. SPH runs (it computes the densities F(rho)
 uses) but exerts no force: pressureless gas (u = 0, so P = A rho^gamma = 0) without
 artificial viscosity (ArtBulkViscConst 0), so velocities change only at injections.
 

@@ -7,7 +7,7 @@ decomposition), made from the scene's quick parameter file with the overrides be
     /usr/bin/python3 tests/regression/cases.py --check [names]  (run and compare, as make test)
 
 `--reference` rewrites tests/regression/reference/<case>.hdf5 and manifest.txt (the commit it
-was made from). Regenerating the references is a deliberate, reviewed act (design.md): it
+was made from). Regenerating the references is a deliberate, reviewed act: it
 refuses a working tree with uncommitted changes unless --allow-dirty is given.
 """
 import argparse

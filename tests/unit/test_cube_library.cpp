@@ -1,4 +1,4 @@
-// The cube library (thesis §2.3; issue 6 acceptance 1): spectrum, normalisation, reality,
+// The cube library (thesis §2.3): spectrum, normalisation, reality,
 // determinism, the Helmholtz projection, the HDF5 file and the node-shared copy.
 // The spectrum is measured with this file's own FFT of the real-space cube, not with the
 // generator's Fourier arrays.
@@ -109,7 +109,7 @@ std::string temp_path(const char* tag) {
 
 }  // namespace
 
-// Acceptance 1: slope n_s within 0.1 over 4 <= k <= 32, for -4 and -11/3 (64^3: k = 32 needs
+// The slope n_s within 0.1 over 4 <= k <= 32, for -4 and -11/3 (64^3: k = 32 needs
 // a grid whose Nyquist is at least 32), with fixed and with Rayleigh amplitudes.
 TEST(CubeLibrary, ShellSpectrumHasTheRequestedSlope) {
   for (double ns : {-4.0, -11.0 / 3.0}) {

@@ -1,5 +1,4 @@
-// The tiling of the driving domain and the trilinear lookup (thesis §2.3, §4.2.2-4.2.3;
-// issue 6 acceptance 3).
+// The tiling of the driving domain and the trilinear lookup (thesis §2.3, §4.2.2-4.2.3).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -89,7 +88,7 @@ TEST(CubeTiling, TrilinearInterpolationWithPeriodicWrap) {
   EXPECT_NEAR(one.x, zero.x, 1e-12);
 }
 
-// Acceptance 3: the assignment changes at every injection, uniformly over the library, and
+// The assignment changes at every injection, uniformly over the library, and
 // is a pure function of (seed, injection, cell), the same on every rank.
 TEST(CubeTiling, MembersAreRedrawnAtEveryInjection) {
   TilingParams p;

@@ -65,7 +65,7 @@ TEST(AdaptiveGasSoftening, UnequalSupportsConserveMomentum) {
   std::sort(e.begin(), e.end());
   std::printf("tree (ErrTolForceAcc 0.005): p99 %.2e, |sum m a| / sum |m a| = %.2e\n", e[e.size() * 99 / 100],
               norm(tree_total) / scale);
-  EXPECT_LT(e[e.size() * 99 / 100], 0.01);  // acceptance 1's bound, as for equal supports
+  EXPECT_LT(e[e.size() * 99 / 100], 0.01);  // p99 < 1%, as for equal supports
 }
 
 TEST(AdaptiveGasSoftening, TreePairWithUnequalSupportsIsAntisymmetric) {

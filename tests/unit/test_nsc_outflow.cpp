@@ -41,7 +41,7 @@ struct FakeParameters {
 
 }  // namespace
 
-// Acceptance 5: eq. 4.7 at given (r, n), against values computed by hand (python, the same
+// Eq. 4.7 at given (r, n), against values computed by hand (python, the same
 // CGS constants: G = 4.300917549715533e-3 pc (km/s)^2/Msun, M(<r) = 4e6 (r^2/(r^2+eps^2))^1.5
 // + 98.6^2 r^3 / (G (4 + r^2)), v = 0.15 sqrt(10/n) sqrt(2 G M(<r) / r)).
 TEST(NscOutflow, SpeedForHandComputedCases) {

@@ -325,7 +325,7 @@ TEST(ParamsErrors, UnknownKeyWithSuggestion) {
             "run.param:10: Frobnicate: unknown key (docs/parameters.md lists every key gcturb accepts)");
 }
 
-// Acceptance 4 of issue 2: a typo fails with file:line:key in well under a second, and the
+// A typo fails with file:line:key in well under a second, and the
 // reader writes nothing (into OutputDir or anywhere).
 TEST(ParamsErrors, TypoInAFileFailsFastAndWritesNothing) {
   int rank = 0;

@@ -1,4 +1,4 @@
-// TreePM (issue 3, acceptance 3): in a periodic box the PM + short-range tree force against an
+// TreePM: in a periodic box the PM + short-range tree force against an
 // Ewald-summed direct force (ewald.hpp, Hernquist, Bouchet & Suto 1991), better than 1% at the
 // 99th percentile (TSC mesh), both for a clustered set (cubic and non-cubic box) and for
 // probes of one source at separations 0.1 .. 4.5 r_s (across the split scale; beyond RCUT the
@@ -47,7 +47,7 @@ std::vector<Vec3> clustered_box(const Vec3& L, std::uint64_t seed) {
   return gcturb::bench::clustered_periodic_box(L, 4, 200, 400, seed);
 }
 
-// Acceptance 3: 1% at the 99th percentile. Met with the TSC mesh (the default; measured p99
+// The bound: 1% at the 99th percentile. Met with the TSC mesh (the default; measured p99
 // 0.52% / 0.57% for the two boxes); Gadget-2's CIC leaves 1.0% / 0.9% (its window's aliases
 // are ~2% of the deconvolved amplitude at k ~ 1 / r_s).
 constexpr double kPeriodicP99 = 0.01;

@@ -1,4 +1,5 @@
-// TreePM across ranks and threads (issue 3, acceptance 2 with the mesh): the periodic
+// TreePM across ranks and threads (the forces independent of the rank count, with the
+// mesh): the periodic
 // clustered set of test_pm and an isolated clumpy set, on this job's ranks (1, 2, 4) with the
 // particles decomposed and scattered, and on one rank with 1 and 2 OpenMP threads. The forces
 // of different rank and thread counts must differ from the single-rank ones by less than the

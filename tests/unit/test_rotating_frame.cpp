@@ -366,7 +366,7 @@ TEST(RotatingFrame, StepIsSymplecticUpToAChangeOfVariables) {
   EXPECT_GT(exact_angle, 1e-5);
 }
 
-// Acceptance 3a: b22 = 0, Omega = 0: a circular orbit at 100 pc keeps its radius to 1e-4 for
+// b22 = 0, Omega = 0: a circular orbit at 100 pc keeps its radius to 1e-4 for
 // 100 orbits with fixed 1000-yr steps (in the inertial frame and in a "rotating" one at rest).
 TEST(RotatingFrame, CircularOrbitInAxisymmetricBar) {
   const ZhaoBar potential = bar(0.0);
@@ -417,7 +417,7 @@ TEST(RotatingFrame, CircularOrbitSeenFromRotatingFrame) {
   EXPECT_NEAR(angle, expected, 1e-3);
 }
 
-// Acceptance 3b (unit-test size): particles on x1-like orbits (and x2-like ones inside the
+// Unit-test size: particles on x1-like orbits (and x2-like ones inside the
 // ILR) in the rotating bar (b22 = 0.1, Omega = 40 km/s/kpc) keep E_J to 1e-5 over 5 bar
 // rotations (768 Myr) with 1000-yr steps. The 1000-particle check is
 // DISABLED_JacobiIntegralThousandParticles below.
@@ -441,7 +441,7 @@ TEST(RotatingFrame, JacobiIntegralInRotatingBar) {
   EXPECT_GT(naive.worst_relative, 1e-5);
 }
 
-// Acceptance 3b in full: 1000 particles, E_J checked every 4th step (its error oscillates on
+// The same in full: 1000 particles, E_J checked every 4th step (its error oscillates on
 // orbital times of >= 1000 steps); about 90 s on one core, shared out under mpirun. Run with
 //   build/generic/tests/test_rotating_frame --gtest_also_run_disabled_tests --gtest_filter='*Thousand*'
 TEST(RotatingFrame, DISABLED_JacobiIntegralThousandParticles) {

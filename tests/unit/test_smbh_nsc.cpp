@@ -61,7 +61,7 @@ FakeParameters thesis_keys() {
 
 }  // namespace
 
-// Acceptance 1: a = -grad Phi to 1e-6 at 1000 random points, 0.05 pc < r < 20 pc.
+// a = -grad Phi to 1e-6 at 1000 random points, 0.05 pc < r < 20 pc.
 TEST(SmbhNsc, AccelerationIsMinusGradientOfPotential) {
   const SmbhNsc model(SmbhNsc::thesis_parameters(kUnits));
   std::mt19937_64 rng(99);
@@ -81,7 +81,7 @@ TEST(SmbhNsc, AccelerationIsMinusGradientOfPotential) {
   EXPECT_LT(worst, 1e-6);
 }
 
-// Acceptance 4 (speed): the circular speed at 1.5, 3, 4.5 pc, from the module's force and from
+// The circular speed at 1.5, 3, 4.5 pc, from the module's force and from
 // circular_speed(), equals eqs. 4.2-4.3 with the documented softening, to 1e-6.
 TEST(SmbhNsc, CircularSpeedIsAnalytic) {
   const SmbhNsc model(SmbhNsc::thesis_parameters(kUnits));
@@ -138,7 +138,7 @@ TEST(SmbhNsc, PotentialZeroPointAndSoftening) {
   EXPECT_EQ(norm(model.acceleration({})), 0.0);
 }
 
-// Acceptance 4 (orbits): circular orbits at 1.5, 3 and 4.5 pc stay circular for 100 orbits,
+// Circular orbits at 1.5, 3 and 4.5 pc stay circular for 100 orbits,
 // integrated with the engine's KDK: once with 1000 steps per orbit, once with the module's
 // own step limit.
 TEST(SmbhNsc, CircularOrbitsStayCircular) {

@@ -7,7 +7,7 @@
 // isothermal sphere at its surface; viscosity only for approaching pairs; the signal
 // velocity and Courant step; isothermal gas; isolated and coincident particles.
 //
-// Not here: results independent of the MPI rank count (issue 4, acceptance 5) need the
+// Not here: results independent of the MPI rank count need the
 // domain layer's ghost import; the kernels are rank-independent by construction (every
 // particle gathers from its own neighbour list; imported particles enter as ordinary
 // entries of the GasSet), to be tested with the MPI layer.
@@ -206,7 +206,7 @@ TEST(SphForces, NoPressureForceInsideUniformGas) {
 TEST(SphForces, ExternalPressureEqualToTheGasPressureHoldsAUniformSphere) {
   // An isothermal uniform sphere (lattice points within R): with P_ext = 0 the surface layer
   // is pushed outwards at ~P/(rho h); with P_ext equal to its pressure the net outward push
-  // nearly vanishes (the force-level part of issue 4's acceptance 4).
+  // nearly vanishes (the force-level part of tests/physics/test_external_pressure.py).
   using Eos = Isothermal;
   const double a = 1.0 / 24, radius = 0.5, rho0 = 1.0, cs2 = 0.8;
   GasSet g;

@@ -2,7 +2,7 @@
 // (src/sph/neighbour_tree.*), against brute force: every particle image within the radius
 // is returned exactly once with the right separation, in open boxes, periodic cubes, and a
 // thin periodic box where the radius exceeds half the box width (the 2 x 0.125 x 0.125 Sod
-// box of issue 4), so one neighbour appears in several images; the tree's group searches
+// box), so one neighbour appears in several images; the tree's group searches
 // return a superset of every member's neighbours, on clustered gas too.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// The Sod shock tube of issue 4, acceptance 1, on the SPH kernels with a KDK loop of their
+// The Sod shock tube on the SPH kernels with a KDK loop of their
 // own (bench/hydro/sod_problem.hpp): rho 1 / 0.125, P 1 / 0.1, gamma 5/3, periodic
 // 2 x 0.125 x 0.125 box, lattices of spacing 1/64 and 2/64, t = 0.2. Gadget-2 (cubic spline,
 // 64 +- 2 neighbours, alpha 0.75) gives a per-particle density L1 of 0.016 over 0.6 < x < 1.4

@@ -167,7 +167,7 @@ TEST_F(TreeGravityVsDirect, RelativeCriterionOnClumpyGalacticCentre) {
     report(("clumpy ErrTolForceAcc " + std::to_string(alpha)).c_str(), e, f);
     EXPECT_LT(e.p99, alpha) << "alpha " << alpha;
   }
-  // issue 3, acceptance 1: below 1% at the thesis's 0.005, with monopoles alone too
+  // below 1% at the thesis's 0.005, with monopoles alone too
   const Errors mono = force_errors(relative_force(t, s, relative(0.005, false)), *clumpy_exact_);
   EXPECT_LT(mono.p99, 0.01);
 }

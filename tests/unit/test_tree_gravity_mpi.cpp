@@ -1,8 +1,8 @@
 // The MPI tree against MPI direct summation, on 1, 2 and 4 ranks (run under mpirun -np 4;
 // the smaller rank counts run on sub-communicators of the same job, so one run compares
 // them): median and 99th-percentile relative force errors as small as the single-rank
-// tree's (issue 3, acceptance 1: p99 < 1% at ErrTolForceAcc 0.005), the forces of different
-// rank counts closer to each other than to the exact ones (acceptance 2), momentum
+// tree's (p99 < 1% at ErrTolForceAcc 0.005), the forces of different rank counts closer to
+// each other than to the exact ones, momentum
 // conservation, and the degenerate placements: all particles on one rank (the others
 // empty), and particles scattered over ranks at random (every domain overlaps every other).
 #include <gtest/gtest.h>
@@ -181,7 +181,8 @@ std::vector<int> rank_counts() {
   return k;
 }
 
-// Acceptances 1 and 2 on one set at the thesis's ErrTolForceAcc 0.005.
+// Both bounds (the error, and the forces across rank counts) on one set at the thesis's
+// ErrTolForceAcc 0.005.
 void check_set(const char* name, const Set& s) {
   TreeGravityOptions options;  // relative criterion, alpha 0.005, quadrupoles
   std::vector<Outcome> runs;
@@ -191,7 +192,7 @@ void check_set(const char* name, const Set& s) {
     errs.push_back(compare(runs.back().tree, runs.back().exact, runs.back().exact));
     print(name, k, errs.back(), runs.back());
     const Errors& e = errs.back();
-    EXPECT_LT(e.p99, 0.01) << name << " on " << k << " ranks";  // acceptance 1
+    EXPECT_LT(e.p99, 0.01) << name << " on " << k << " ranks";  // p99 < 1%
     EXPECT_LT(e.median, 0.003) << name << " on " << k << " ranks";
     EXPECT_LT(e.potential_p99, 0.01) << name << " on " << k << " ranks";
     EXPECT_LT(e.potential_p99, 1.1 * errs.front().potential_p99) << name << " on " << k << " ranks";
@@ -200,7 +201,7 @@ void check_set(const char* name, const Set& s) {
     EXPECT_LT(e.median, 1.1 * errs.front().median) << name << " on " << k << " ranks";
     EXPECT_LT(e.momentum, 2e-3) << name << " on " << k << " ranks";
   }
-  // acceptance 2: between rank counts, the forces differ by less than their error
+  // between rank counts, the forces differ by less than their error
   for (std::size_t i = 0; i < runs.size(); ++i)
     for (std::size_t j = i + 1; j < runs.size(); ++j) {
       const Errors d = compare(runs[i].tree, runs[j].tree, runs[0].exact);

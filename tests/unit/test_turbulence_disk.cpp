@@ -1,4 +1,4 @@
-// Issue 6 acceptance 5 as a test: 200 injections into a rotating disk with every other force
+// The rotating-disk experiment as a test: 200 injections into a rotating disk with every other force
 // off (bench/turbulence/rotating_disk.hpp, the injector the time loop runs). The unbiased
 // mode's mean dL_z per injection is consistent with zero (within 3 standard errors over the
 // injections); the exact mode, which adds exactly dE_in each time, drags the disk (its mean

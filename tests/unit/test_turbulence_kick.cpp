@@ -1,4 +1,4 @@
-// The turbulence kick over MPI (thesis eqs. 2.10-2.16, 4.4; issue 6 acceptance 2 and 3).
+// The turbulence kick over MPI (thesis eqs. 2.10-2.16, 4.4).
 // Run on 1, 2 and 4 ranks: `mpirun -np 4 build/generic/tests/test_turbulence_kick`.
 //
 // Every rank builds the same global particle set (unequal masses, densities over two
@@ -112,7 +112,7 @@ constexpr std::size_t kParticles = 3000;
 
 }  // namespace
 
-// Acceptance 2: every injection adds exactly dE_in (1e-9 relative), for each F and both
+// Every injection adds exactly dE_in (1e-9 relative), for each F and both
 // signs, with unequal masses, on this rank count; and the kicks equal the 1-rank kicks.
 TEST(TurbulenceKick, ExactModeAddsExactlyDeltaEAndMatchesOneRank) {
   const Gas global = global_gas(kParticles);

@@ -178,7 +178,7 @@ FakeParameters thesis_keys() {
 
 }  // namespace
 
-// Acceptance 1: a = -grad Phi to 1e-6 (relative to |a|) at 1000 random points, 1 pc < r < 2 kpc.
+// a = -grad Phi to 1e-6 (relative to |a|) at 1000 random points, 1 pc < r < 2 kpc.
 TEST(ZhaoBar, AccelerationIsMinusGradientOfPotential) {
   for (bool black_hole : {false, true}) {
     const ZhaoBar bar(thesis_bar(black_hole));
@@ -244,7 +244,7 @@ TEST(ZhaoBar, MatchesThesisEquationsAwayFromTheCore) {
   }
 }
 
-// Acceptance 2: M(<200 pc) ~ 1e9 Msun and M(<1 kpc) ~ 7e9 Msun within 5%, from the density.
+// M(<200 pc) ~ 1e9 Msun and M(<1 kpc) ~ 7e9 Msun within 5%, from the density.
 TEST(ZhaoBar, EnclosedMassesOfThesis) {
   const ZhaoBar bar(thesis_bar(false));
   const auto& p = bar.parameters();
@@ -262,7 +262,7 @@ TEST(ZhaoBar, EnclosedMassesOfThesis) {
   }
 }
 
-// Acceptance 2: the isodensity surface through (0, +-200 pc, 0) has axis ratios 1 : 0.74 : 0.65.
+// The isodensity surface through (0, +-200 pc, 0) has axis ratios 1 : 0.74 : 0.65.
 TEST(ZhaoBar, IsodensityAxisRatios) {
   const ZhaoBar bar(thesis_bar(false));
   const double target = bar.density({0, 200, 0});

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""The acceptance-size runs of issue 4, items 2-4, too long for make test; each runs the
+"""The full-size runs of the Sedov, Evrard and external-pressure tests, too long for make test; each runs the
 problem of its test module (tests/physics/test_{sedov,evrard,external_pressure}.py) at full
-size through the program and prints its numbers and PASS/FAIL against the issue's criterion:
+size through the program and prints its numbers and PASS/FAIL against the criterion:
 
   sedov     64^3 particles (--n) on a glass (--ics glass, ics/glass.py) or the cubic lattice
             (--ics lattice), 2 ranks: shock radius (outer half-jump of the shell-averaged
@@ -14,7 +14,7 @@ size through the program and prints its numbers and PASS/FAIL against the issue'
             sound-crossing times with P_ext = P; expanding with 0, contracting with 10 P
             (over the first quarter crossing time).
 
-    /usr/bin/python3 bench/hydro/acceptance.py sedov|evrard|pressure [--n N] [--dir DIR] [--ranks 2]
+    /usr/bin/python3 bench/hydro/full_size.py sedov|evrard|pressure [--n N] [--dir DIR] [--ranks 2]
                                                [--ics glass|lattice]  (sedov)
 
 Needs the builds: hydro (sedov), generic (evrard), isothermal_pext (pressure).
@@ -91,7 +91,7 @@ def main(argv=None):
     ap.add_argument("--ics", choices=("glass", "lattice"), default="glass", help="sedov: particle arrangement")
     ap.add_argument("--dir", help="run directory, kept (default: a new temporary one, kept)")
     a = ap.parse_args(argv)
-    d = Path(a.dir or tempfile.mkdtemp(prefix=f"acceptance_{a.problem}_"))
+    d = Path(a.dir or tempfile.mkdtemp(prefix=f"full_size_{a.problem}_"))
     d.mkdir(parents=True, exist_ok=True)
     print(f"run directory: {d}")
     if a.problem == "sedov":
