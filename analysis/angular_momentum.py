@@ -140,9 +140,7 @@ def plot(rows, edges, fractions, args, png):
     a2.set_xlabel(r"$j_%s$ [km s$^{-1}$ pc]" % ("z" if args.component == "z" else "{|j|}"))
     a2.set_ylabel("mass fraction per %g km s$^{-1}$ pc" % args.bin_width)
     a2.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, png)
 
 
 if __name__ == "__main__":

@@ -309,6 +309,20 @@ def pyplot():
     return plt
 
 
+def save_figure(fig, png):
+    """Lays out the figure, writes it as png and closes it (the commands make one per run)."""
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    pyplot().close(fig)
+
+
+def in_window(times, window):
+    """The mask of times inside window = (T0, T1), ends included; all of them when window is
+    None (the commands' --window)."""
+    times = np.asarray(times, dtype=float)
+    return np.ones(len(times), bool) if not window else (times >= window[0]) & (times <= window[1])
+
+
 def run_command(main, argv=None):
     """Runs main(argv); bad input ends with one line on stderr and exit code 2."""
     try:

@@ -74,7 +74,7 @@ def main(argv=None):
         times.append(s.time * s.units.myr)
         rates.append(inflow_rates(s, args.radius, shell, args.center, args.cylindrical))
     t, rates = np.array(times), np.array(rates)
-    sel = np.ones(len(t), bool) if not args.window else (t >= args.window[0]) & (t <= args.window[1])
+    sel = common.in_window(t, args.window)
     common.write_csv(stem + ".csv", [t] + [rates[:, j] for j in range(len(args.radius))],
                      ["time_myr"] + ["mdot_in_msun_per_yr_R%g" % R for R in args.radius],
                      "mass inflow rate through %s of radius R (shell %g pc); positive inwards"
@@ -91,9 +91,7 @@ def main(argv=None):
     ax.set_xlabel("t [Myr]")
     ax.set_ylabel(r"$\dot M_{\rm in}$ [M$_\odot$ yr$^{-1}$]")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, png)
     print("wrote %s, %s.csv, %s.json" % (png, stem, stem))
     return 0
 

@@ -166,9 +166,7 @@ def plot(panels, args, snap, png):
         fig.colorbar(im, ax=ax, label=r"$N$ [cm$^{-3}$ pc]")
         for c in found:   # Fig. 4.5's yellow circles
             ax.add_patch(Circle((c["x_pc"], c["y_pc"]), 0.5 * c["size_pc"], fill=False, color="yellow", lw=1))
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, png)
 
 
 if __name__ == "__main__":

@@ -121,7 +121,7 @@ def main(argv=None):
     common.write_csv(stem + "_pdf.csv", cols, names, "x = ln(n/n0) bin centres and mass fraction per bin; "
                      "column pair k is snapshot k of %s.csv" % os.path.basename(stem))
     times = np.array([r["time_myr"] for r in rows])
-    sel = np.ones(len(rows), bool) if not args.window else (times >= args.window[0]) & (times <= args.window[1])
+    sel = common.in_window(times, args.window)
     series = {}
     if sel.any():
         nm = np.array([r["n_mean_cm3"] for r in rows])[sel]
@@ -160,9 +160,7 @@ def plot(rows, png):
         ax.set_xlabel("t [Myr]")
         ax.set_ylabel(r"$n$ [cm$^{-3}$]")
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, png)
 
 
 if __name__ == "__main__":

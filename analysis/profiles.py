@@ -76,8 +76,7 @@ def mdot_fits(t_myr, menc_msun, radii_pc, window_myr=None):
     snapshots with t in window_myr (None: all): (selection mask, one fit dict per radius).
     menc_msun[k, j] is M(<radii_pc[j]) at t_myr[k]; Mdot is in Msun/yr, positive inwards."""
     t_myr = np.asarray(t_myr, dtype=float)
-    sel = (np.ones(len(t_myr), bool) if not window_myr
-           else (t_myr >= window_myr[0]) & (t_myr <= window_myr[1]))
+    sel = common.in_window(t_myr, window_myr)
     fits = []
     for j, R in enumerate(radii_pc):
         slope, icpt, err = fit_line(t_myr[sel], np.asarray(menc_msun, dtype=float)[sel, j])   # Msun/Myr
@@ -165,9 +164,7 @@ def plot(edges, cols, per_snap, series, args, png):
         axes[2].set_xlabel("t [Myr]")
         axes[2].set_ylabel(r"$M(<R)$ [M$_\odot$]")
         axes[2].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, png)
 
 
 if __name__ == "__main__":

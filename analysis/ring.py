@@ -241,9 +241,7 @@ def plot_runs(runs, png):
     a1.legend(fontsize=7, ncol=2)
     a2.set_xlabel("t [Myr]")
     a2.set_ylabel(r"$M_{\rm ring}$ [M$_\odot$]")
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, png)
 
 
 def plot(rows, png):
@@ -271,9 +269,7 @@ def plot(rows, png):
         ax.plot(t, [r["ring_mass_msun"] for r in rows], "o-")
         ax.set_xlabel("t [Myr]")
         ax.set_ylabel(r"$M_{\rm ring}$ [M$_\odot$]")
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, png)
 
 
 if __name__ == "__main__":

@@ -129,9 +129,7 @@ def plot(R, z, rows, edges, t_myr, png):
     ax.set_ylabel("z [pc]")
     ax.set_title("t = %.4g Myr" % t_myr, fontsize=9)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, png)
 
 
 if __name__ == "__main__":

@@ -210,9 +210,7 @@ def plot(t, table, names, shown, command, png):
         axes[0][0].text(0.5, 0.5, "no scalar of %s changes over the series" % command, ha="center",
                         transform=axes[0][0].transAxes)
     fig.suptitle("analysis.%s over time" % command, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, png)
 
 
 if __name__ == "__main__":

@@ -159,9 +159,7 @@ def plot(rel, obs, labels, pa_sky, v_los, args, png):
     a2.set_xlabel("position angle [deg]")
     a2.set_ylabel(r"$v_{\rm los}$ [km s$^{-1}$]")
     a2.set_xlim(0, 360)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, png)
 
 
 if __name__ == "__main__":

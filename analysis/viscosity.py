@@ -294,9 +294,7 @@ def plot(t, sel, menc, get, fits, table, png):
     for ax in axes:
         ax.set_xlabel("t [Myr]")
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, png)
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-#include "bench/gravity/cpu_time.hpp"
+#include "bench/common/timing.hpp"
 #include "bench/gravity/distributions.hpp"
 #include "gravity/octree.hpp"
 #include "gravity/softening.hpp"

@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "bench/gravity/cpu_time.hpp"
+#include "bench/common/timing.hpp"
 #include "bench/gravity/distributions.hpp"
 #include "domain/decomposition.hpp"
 #include "gravity/softening.hpp"

@@ -11,17 +11,14 @@
 #include <cstdlib>
 #include <string>
 
+#include "bench/common/timing.hpp"
 #include "turbulence/cube_library.hpp"
 #include "turbulence/cube_library_file.hpp"
 #include "turbulence/shared_cube_library.hpp"
 
 using namespace gcturb::turbulence;
 
-namespace {
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
+using gcturb::bench::seconds_since;
 
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);

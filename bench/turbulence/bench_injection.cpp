@@ -8,7 +8,6 @@
 #include <mpi.h>
 
 #include <sys/resource.h>
-#include <time.h>
 
 #include <chrono>
 #include <cmath>
@@ -19,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/common/timing.hpp"
 #include "turbulence/cube_library.hpp"
 #include "turbulence/kick_injector.hpp"
 #include "turbulence/philox.hpp"
@@ -29,11 +29,8 @@ using namespace gcturb::turbulence;
 
 namespace {
 
-double cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
+using bench::process_cpu_seconds;
+using bench::seconds_since;
 
 long minor_faults() {
   rusage r{};
@@ -111,18 +108,18 @@ int main(int argc, char** argv) {
         // The first injection of a case (cold caches and TLB for the cubes it touches) is timed
         // apart from the steady state.
         MPI_Barrier(MPI_COMM_WORLD);
-        const double c_first = cpu_seconds();
+        const double c_first = process_cpu_seconds();
         const long f0 = minor_faults();
         for (int j = 0; j < 5; ++j) injector.inject(1000 + static_cast<std::uint64_t>(j), view, MPI_COMM_WORLD);
-        const double first = (cpu_seconds() - c_first) / 5;
+        const double first = (process_cpu_seconds() - c_first) / 5;
         const long first_faults = minor_faults() - f0;
         MPI_Barrier(MPI_COMM_WORLD);
         const auto t0 = std::chrono::steady_clock::now();
-        const double c0 = cpu_seconds();
+        const double c0 = process_cpu_seconds();
         InjectionRecord rec;
         for (int j = 1; j <= repeats; ++j) rec = injector.inject(static_cast<std::uint64_t>(j), view, MPI_COMM_WORLD);
-        const double per = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats;
-        const double cpu = (cpu_seconds() - c0) / repeats;
+        const double per = seconds_since(t0) / repeats;
+        const double cpu = (process_cpu_seconds() - c0) / repeats;
         if (rank == 0) {
           std::printf("  N = %7zu  mean removal %-3s  %8.2f ms wall, %8.2f ms CPU (rank 0) per injection, "
                       "first five %.2f ms CPU each (%ld page faults)  (%llu kicked, dE/dE_in - 1 = %.1e)\n",

@@ -1,6 +1,6 @@
-"""The Sod shock tube through the program: ICs, parameters, the
-exact Riemann solution (Toro 2009, chapter 4) and the per-particle errors. Shared by
-tests/physics/test_sod.py and bench/hydro/run.py."""
+"""The Sod shock tube through the program: ICs, parameters, the exact Riemann solution (Toro
+2009, chapter 4) and the per-particle errors. Shared by tests/physics/test_sod.py and
+bench/hydro/run.py; its periodic-box SPH parameters also by tests/physics/test_gresho.py."""
 import math
 from pathlib import Path
 
@@ -11,6 +11,18 @@ LEFT = (1.0, 0.0, 1.0)     # rho, u, P
 RIGHT = (0.125, 0.0, 0.1)
 BOX = (2.0, 0.125, 0.125)  # periodic; second interface at x = 0 = 2, far from 0.6 < x < 1.4
 T_END = 0.2
+# The SPH of the periodic-box runs without gravity (this tube, the Gresho vortex): the adaptive
+# Courant step, 64 +- 2 neighbours, alpha 0.75, no gas softening.
+PERIODIC_SPH_PARAMETERS = {
+    "PeriodicBoundariesOn": 1,
+    "MaxSizeTimestep": 0.01,
+    "MinSizeTimestep": 1e-7,
+    "DesNumNgb": 64,
+    "MaxNumNgbDeviation": 2,
+    "ArtBulkViscConst": 0.75,
+    "CourantFac": 0.15,
+    "SofteningGas": 0,
+}
 
 
 class ExactRiemann:
@@ -104,18 +116,11 @@ def write_sod(directory, cells_per_unit, ranks_hint=None, extra_parameters=None)
     snapshot.write_snapshot(str(directory / "ics"), parts, header={"BoxSize": BOX[0]}, fmt=3, double_precision=True)
     values = {
         "InitCondFile": "ics.hdf5",
-        "PeriodicBoundariesOn": 1,
         "BoxSize": "%g %g %g" % BOX,
         "TimeMax": T_END,
         "TimeBetSnapshot": T_END,
         "TimeOfFirstSnapshot": T_END,
-        "MaxSizeTimestep": 0.01,
-        "MinSizeTimestep": 1e-7,
-        "DesNumNgb": 64,
-        "MaxNumNgbDeviation": 2,
-        "ArtBulkViscConst": 0.75,
-        "CourantFac": 0.15,
-        "SofteningGas": 0,
+        **PERIODIC_SPH_PARAMETERS,
     }
     values.update(extra_parameters or {})
     return write_parameters(directory / "sod.param", values)

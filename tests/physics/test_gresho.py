@@ -30,6 +30,7 @@ import pytest
 
 from support import run_gcturb, write_parameters
 from ics import hydro_tests
+from sod_setup import PERIODIC_SPH_PARAMETERS
 from analysis import snapshot
 
 N_SIDE, N_Z = 32, 6
@@ -73,18 +74,11 @@ def run_vortex(directory, ranks=2, extra=None):
     hydro_tests.write_gas(directory / "ics", ics, box=1.0)
     values = {
         "InitCondFile": "ics.hdf5",
-        "PeriodicBoundariesOn": 1,
         "BoxSize": "%g %g %g" % ics["box"],
         "TimeMax": T_END,
         "TimeOfFirstSnapshot": 0.0,
         "TimeBetSnapshot": T_END,
-        "MaxSizeTimestep": 0.01,
-        "MinSizeTimestep": 1e-7,
-        "DesNumNgb": 64,
-        "MaxNumNgbDeviation": 2,
-        "ArtBulkViscConst": 0.75,
-        "CourantFac": 0.15,
-        "SofteningGas": 0,
+        **PERIODIC_SPH_PARAMETERS,
     }
     values.update(extra or {})
     run_gcturb(write_parameters(directory / "gresho.param", values), ranks=ranks, setup="hydro")

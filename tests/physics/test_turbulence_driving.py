@@ -1,7 +1,8 @@
 """The turbulence driving (the energy of each injection, the cube assignment) through the
-whole program (SETUP=driven: DRIVING=1, no gravity): the unit tests check the injector alone. SPH runs (it computes the densities F(rho)
-uses) but exerts no force: pressureless gas (u = 0, so P = A rho^gamma = 0) without
-artificial viscosity (ArtBulkViscConst 0), so velocities change only at injections.
+whole program (SETUP=driven: DRIVING=1, no gravity): the unit tests check the injector alone.
+SPH runs (it computes the densities F(rho) uses) but exerts no force: pressureless gas (u = 0,
+so P = A rho^gamma = 0) without artificial viscosity (ArtBulkViscConst 0), so velocities
+change only at injections.
 
 A 2x2x2 tiling of unit cubes centred on the origin, 300 gas particles inside it and 40
 outside, unequal masses, random velocities with a kinetic energy comparable to TurbEnergyIn
@@ -25,10 +26,9 @@ import h5py
 import numpy as np
 import pytest
 
-from support import binary, run_gcturb, write_parameters
-from analysis import snapshot
+from support import run_gcturb, write_parameters
+from driven_setup import write_gas, write_library
 
-N_IN, N_OUT = 300, 40
 CUBES = 2            # per axis
 LIBRARY_CUBES, POINTS = 4, 16
 STEP, STEPS, EVERY = 0.01, 8, 2
@@ -36,31 +36,12 @@ ENERGY = 1.0         # TurbEnergyIn, erg = code energy (cgs units)
 G = 1.0              # GravityConstantInternal (F = sqrt(G rho))
 
 
-def make_ics(path):
-    rng = np.random.default_rng(6)
-    inside = rng.uniform(-0.999, 0.999, (N_IN, 3))
-    outside = rng.uniform(-2, 2, (N_OUT, 3))
-    axis = rng.integers(0, 3, N_OUT)
-    outside[np.arange(N_OUT), axis] = rng.choice([-1, 1], N_OUT) * rng.uniform(1.1, 2, N_OUT)
-    pos = np.vstack([inside, outside])
-    n = len(pos)
-    gas = dict(Coordinates=pos, Velocities=rng.normal(0, 0.05, (n, 3)),
-               Masses=rng.uniform(0.5, 1.5, n), ParticleIDs=np.arange(1, n + 1, dtype=np.uint32),
-               InternalEnergy=np.zeros(n))
-    snapshot.write_snapshot(str(path / "ics"), {0: gas}, fmt=3, double_precision=True)
-    return gas
-
-
 @pytest.fixture(scope="module")
 def scene(tmp_path_factory):
     d = tmp_path_factory.mktemp("driven")
-    gas = make_ics(d)
-    library = d / "cubes.hdf5"
-    import subprocess
-    subprocess.run([str(binary("driven", "gcturb-cubes")), "-o", str(library), "--cubes", str(LIBRARY_CUBES),
-                    "--points", str(POINTS), "--seed", "7"], check=True, capture_output=True)
-    with h5py.File(library) as f:
-        cubes = f["Velocity"][:].astype(np.float64)
+    # the tiling is [-1, 1)^3; outside particles 1.1-2 from the centre along one axis
+    gas = write_gas(d, seed=6, half=np.ones(3), beyond=(1.1, 2), speed=0.05)
+    cubes = write_library(d / "cubes.hdf5", LIBRARY_CUBES, POINTS, seed=7)
     return d, gas, cubes
 
 

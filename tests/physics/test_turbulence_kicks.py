@@ -19,46 +19,26 @@ the origin (an odd count, so tile edges are not at the origin), read from the fi
 layout in docs/formats.md; 40 of the 340 particles lie outside it."""
 import math
 
-import h5py
 import numpy as np
 import pytest
 
-from support import binary, run_gcturb, write_parameters
+from support import run_gcturb, write_parameters
 from analysis import snapshot
+from driven_setup import write_gas, write_library
 
 TILES = (3, 2, 2)    # TurbCubesX, Y, Z
 SIDE = 0.5           # TurbCubeSize
 POINTS = 8           # lattice points per side of the library cube
-N_IN, N_OUT = 300, 40
 STEP = 1e-3
 ENERGY = 1.0         # TurbEnergyIn (cgs units: erg = code energy)
 HALF = 0.5 * SIDE * np.array(TILES)
 
 
-def make_ics(path):
-    rng = np.random.default_rng(61)
-    inside = rng.uniform(-0.999, 0.999, (N_IN, 3)) * HALF
-    outside = rng.uniform(-1, 1, (N_OUT, 3)) * 2 * HALF
-    axis = rng.integers(0, 3, N_OUT)
-    outside[np.arange(N_OUT), axis] = rng.choice([-1, 1], N_OUT) * rng.uniform(1.05, 1.5, N_OUT) * HALF[axis]
-    pos = np.vstack([inside, outside])
-    n = len(pos)
-    gas = dict(Coordinates=pos, Velocities=rng.normal(0, 0.01, (n, 3)), Masses=rng.uniform(0.5, 1.5, n),
-               ParticleIDs=np.arange(1, n + 1, dtype=np.uint32), InternalEnergy=np.zeros(n))
-    snapshot.write_snapshot(str(path / "ics"), {0: gas}, fmt=3, double_precision=True)
-    return gas
-
-
 @pytest.fixture(scope="module")
 def scene(tmp_path_factory):
     d = tmp_path_factory.mktemp("kicks")
-    gas = make_ics(d)
-    library = d / "cube.hdf5"
-    import subprocess
-    subprocess.run([str(binary("driven", "gcturb-cubes")), "-o", str(library), "--cubes", "1",
-                    "--points", str(POINTS), "--seed", "3"], check=True, capture_output=True)
-    with h5py.File(library) as f:
-        cube = f["Velocity"][0].astype(np.float64)  # (n, n, n, 3), point (ix, iy, iz)
+    gas = write_gas(d, seed=61, half=HALF, beyond=(1.05, 1.5), speed=0.01)
+    cube = write_library(d / "cube.hdf5", 1, POINTS, seed=3)[0]  # (n, n, n, 3), point (ix, iy, iz)
     assert cube.shape == (POINTS, POINTS, POINTS, 3)
     return d, gas, cube
 

@@ -110,6 +110,29 @@ Scene make_setup(DensityFactor f, AmplitudeMode mode = AmplitudeMode::Exact) {
 
 constexpr std::size_t kParticles = 3000;
 
+// The coefficients of dE = a A^2 + b A (thesis eq. 2.16) for the field u = sign F(rho) I(x),
+// F = sqrt(G rho), summed over all ranks from the particles, independently of the injector:
+// a = 1/2 sum m |u|^2, b = sum m u.v.
+struct Coefficients {
+  double a, b;
+};
+
+Coefficients free_fall_coefficients(const KickInjector& injector, const Scene& s, const Gas& gas,
+                                    std::uint64_t injection, double sign) {
+  double ab[2] = {0, 0};
+  for (std::size_t k = 0; k < gas.size(); ++k) {
+    const auto at = injector.tiling().locate(gas.x[k]);
+    if (!at) continue;
+    const Vec3 u = interpolate_cube(s.library.view(), injector.tiling().member(at->cell, injection), at->fx, at->fy,
+                                    at->fz) *
+                   (sign * std::sqrt(s.kick.gravity_constant * gas.rho[k]));
+    ab[0] += 0.5 * gas.m[k] * norm2(u);
+    ab[1] += gas.m[k] * dot(u, gas.v[k]);
+  }
+  MPI_Allreduce(MPI_IN_PLACE, ab, 2, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  return {ab[0], ab[1]};
+}
+
 }  // namespace
 
 // Every injection adds exactly dE_in (1e-9 relative), for each F and both
@@ -233,18 +256,9 @@ TEST(TurbulenceKick, UnbiasedModeAmplitude) {
   const Gas before = mine;
   const InjectionRecord rec = injector.inject(3, mine.view(), MPI_COMM_WORLD);
   ASSERT_TRUE(rec.applied);
-  double ab[2] = {0, 0};
-  for (std::size_t k = 0; k < before.size(); ++k) {
-    const auto at = injector.tiling().locate(before.x[k]);
-    if (!at) continue;
-    const Vec3 u = interpolate_cube(s.library.view(), injector.tiling().member(at->cell, 3), at->fx, at->fy, at->fz) *
-                   (-std::sqrt(s.kick.gravity_constant * before.rho[k]));  // injection 3: sign -1
-    ab[0] += 0.5 * before.m[k] * norm2(u);
-    ab[1] += before.m[k] * dot(u, before.v[k]);
-  }
-  MPI_Allreduce(MPI_IN_PLACE, ab, 2, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
-  EXPECT_NEAR(rec.amplitude, std::sqrt(s.kick.energy_per_injection / ab[0]), 1e-12 * rec.amplitude);
-  const double expected = s.kick.energy_per_injection + ab[1] * rec.amplitude;
+  const Coefficients c = free_fall_coefficients(injector, s, before, 3, -1.0);  // injection 3: sign -1
+  EXPECT_NEAR(rec.amplitude, std::sqrt(s.kick.energy_per_injection / c.a), 1e-12 * rec.amplitude);
+  const double expected = s.kick.energy_per_injection + c.b * rec.amplitude;
   EXPECT_NEAR(energy_added(before, mine, MPI_COMM_WORLD), expected, 1e-9 * std::abs(expected));
 }
 
@@ -262,18 +276,8 @@ TEST(TurbulenceKick, ThesisModeFlipsTheRootAndAddsAA2MinusBA) {
     const Gas before = mine;
     const InjectionRecord rec = injector.inject(injection, mine.view(), MPI_COMM_WORLD);
     ASSERT_TRUE(rec.applied);
-    double ab[2] = {0, 0};
-    for (std::size_t k = 0; k < before.size(); ++k) {
-      const auto at = injector.tiling().locate(before.x[k]);
-      if (!at) continue;
-      const Vec3 u = interpolate_cube(s.library.view(), injector.tiling().member(at->cell, injection), at->fx, at->fy,
-                                      at->fz) *
-                     std::sqrt(s.kick.gravity_constant * before.rho[k]);
-      ab[0] += 0.5 * before.m[k] * norm2(u);
-      ab[1] += before.m[k] * dot(u, before.v[k]);
-    }
-    MPI_Allreduce(MPI_IN_PLACE, ab, 2, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
-    const double a = ab[0], b = ab[1], e = s.kick.energy_per_injection;
+    const Coefficients c = free_fall_coefficients(injector, s, before, injection, +1.0);  // the unsigned field
+    const double a = c.a, b = c.b, e = s.kick.energy_per_injection;
     const double larger_root = (-b + std::sqrt(b * b + 4 * a * e)) / (2 * a);
     EXPECT_NEAR(rec.amplitude, larger_root, 1e-10 * larger_root);
     EXPECT_GT(std::abs(b * larger_root), 0.1 * e);  // the test does tell the two energies apart
