@@ -19,7 +19,8 @@
 // of O((Omega dt)^2) (derivation, and the test that checks the symplectic condition: docs/
 // physics.md and tests/unit/test_rotating_frame.cpp). Omega = 0 gives exactly v += a h.
 //
-// How the engine must call it, per particle and per step dt (KDK leapfrog, docs/physics.md "The rotating frame"):
+// How the engine must call it, per particle and per step dt (KDK leapfrog; docs/physics.md,
+// "The rotating frame"):
 //   kick(v, x_n, a(x_n), dt/2);          opening half-kick
 //   x_{n+1} = x_n + v dt;                drift with the velocity in the rotating frame
 //   compute a(x_{n+1});                  gravity (self + external) + hydro, no frame terms

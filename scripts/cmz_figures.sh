@@ -1,8 +1,8 @@
 #!/bin/sh
 # The thesis's ch. 2 measurements on a CMZ run's snapshots, one analysis command each
-# (docs/figures/cmz_quick/README.md): maps (Figs. 2.2-2.4), density PDF (2.11-2.15), angular momentum
-# (2.6-2.7), Sigma(r) and M(<r) with Mdot (2.8-2.9), inflow, turbulent viscosity (eq. 2.12),
-# the ring/disk edges along +x, dense streams, and a time series. The stream parameters
+# (docs/figures/cmz_quick/README.md): maps (Figs. 2.2-2.4), density PDF (2.11-2.15), angular
+# momentum (2.6-2.7), Sigma(r) and M(<r) with Mdot (2.8-2.9), inflow, turbulent viscosity
+# (eq. 2.12), the ring/disk edges along +x, dense streams, and a time series. The stream parameters
 # (n >= 300 cm^-3, eps 5 pc) suit a quick run of 200 particles per cloud; thesis §4.4.4 has
 # n >= 1e5 cm^-3, eps 0.05 pc for the CND.
 #   sh scripts/cmz_figures.sh SNAPSHOT_DIR OUT_DIR

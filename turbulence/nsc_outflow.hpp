@@ -7,9 +7,10 @@
 // with M(<r) the black hole plus the cluster mass inside r, i.e. the mass that the radial
 // force of the SMBH + NSC potential implies (potentials::SmbhNsc::enclosed_mass: the Plummer-
 // softened black hole's mass inside r plus v_c^2 r^3 / (G (R_c^2 + r^2))). With this choice
-// (docs/physics.md, "The artificial NSC outflow") v_esc = sqrt(2) v_circ, not the escape speed to infinity of the potential (which
-// is infinite for the logarithmic cluster). Particles with n_i < n_0, at r >= R_out or at r = 0
-// (no outward direction) get nothing. n_i is the particle's number density rho / (mu m_p).
+// (docs/physics.md, "The artificial NSC outflow") v_esc = sqrt(2) v_circ, not the escape speed
+// to infinity of the potential (which is infinite for the logarithmic cluster). Particles with
+// n_i < n_0, at r >= R_out or at r = 0 (no outward direction) get nothing. n_i is the
+// particle's number density rho / (mu m_p).
 //
 // The speed is added once per particle step, at the synchronisation point (after the closing
 // half-kick, before the next opening half-kick), as in the thesis code: the push per unit time

@@ -1,11 +1,11 @@
-// The cube library held once per node (turbulence/README.md, "Memory"): 10 cubes of 128^3 x 3 floats are
-// 252 MB, and a 64-rank node would otherwise hold 16 GB of copies (the thesis code held 515 MB
-// per rank). The first rank of each node allocates an MPI-3 shared-memory window
-// (MPI_Comm_split_type SHARED + MPI_Win_allocate_shared); the others map it. From a file:
-// rank 0 of the communicator reads it into its node's window and the values are broadcast to
-// the first rank of every other node, so one rank touches the file system and nodes need not
-// share one. Generated: every node fills its own window, its ranks generating one cube each
-// in turn (the generation is deterministic, so every node holds the same bits).
+// The cube library held once per node (turbulence/README.md, "Memory"): 10 cubes of 128^3 x 3
+// floats are 252 MB, and a 64-rank node would otherwise hold 16 GB of copies (the thesis code
+// held 515 MB per rank). The first rank of each node allocates an MPI-3 shared-memory window
+// (MPI_Comm_split_type SHARED + MPI_Win_allocate_shared); the others map it. From a file: rank
+// 0 of the communicator reads it into its node's window and the values are broadcast to the
+// first rank of every other node, so one rank touches the file system and nodes need not share
+// one. Generated: every node fills its own window, its ranks generating one cube each in turn
+// (the generation is deterministic, so every node holds the same bits).
 //
 // Construction and destruction are collective over the communicator; destroy the object
 // before MPI_Finalize. The values are read-only once constructed.

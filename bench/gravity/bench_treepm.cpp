@@ -1,11 +1,11 @@
 // bench/gravity, TreePM in an isolated box: where a TreePM force evaluation's time goes,
-// beside the plain tree, on a Plummer sphere (the reference fork: 0.27 s per step at 4000 particles with
-// TreePM against 0.05 s with the tree). For each PMGRID it prints the wall and CPU seconds of
-// the plain tree_gravity_mpi, and of treepm_gravity_mpi split into the short-range tree walk
-// and the mesh's phases (PmStats: assignment, the rank-sum of the density, the padded FFTs
-// with the Green's function, interpolation; the kernel setup, an FFT of the doubled mesh,
-// happens once while the region stays). Run under mpirun for several ranks: every rank
-// holds and transforms the whole mesh.
+// beside the plain tree, on a Plummer sphere (the reference fork: 0.27 s per step at 4000
+// particles with TreePM against 0.05 s with the tree). For each PMGRID it prints the wall and
+// CPU seconds of the plain tree_gravity_mpi, and of treepm_gravity_mpi split into the
+// short-range tree walk and the mesh's phases (PmStats: assignment, the rank-sum of the
+// density, the padded FFTs with the Green's function, interpolation; the kernel setup, an FFT
+// of the doubled mesh, happens once while the region stays). Run under mpirun for several
+// ranks: every rank holds and transforms the whole mesh.
 //
 // usage: bench_treepm [--n N] [--grids 32,64,128] [--reps N]
 #include <mpi.h>

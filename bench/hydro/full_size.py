@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""The full-size runs of the Sedov, Evrard and external-pressure tests, too long for make test; each runs the
-problem of its test module (tests/physics/test_{sedov,evrard,external_pressure}.py) at full
-size through the program and prints its numbers and PASS/FAIL against the criterion:
+"""The full-size runs of the Sedov, Evrard and external-pressure tests, too long for make
+test; each runs the problem of its test module
+(tests/physics/test_{sedov,evrard,external_pressure}.py) at full size through the program and
+prints its numbers and PASS/FAIL against the criterion:
 
   sedov     64^3 particles (--n) on a glass (--ics glass, ics/glass.py) or the cubic lattice
             (--ics lattice), 2 ranks: shock radius (outer half-jump of the shell-averaged

@@ -53,8 +53,8 @@ struct PmOptions {
   // true: triangular-shaped-cloud assignment and interpolation (27 nodes, window sinc^3);
   // false: Gadget-2's cloud-in-cell (8 nodes, sinc^2). Measured (test_pm, PMGRID 32):
   // TreePM vs Ewald p99 0.52% (TSC) vs 1.03% (CIC) on the clustered periodic set, 0.54% vs
-  // 1.7% for probes at 1-4.5 r_s: only TSC meets the 1% at the 99th percentile, for ~3x the (small) cost of
-  // assignment and interpolation.
+  // 1.7% for probes at 1-4.5 r_s: only TSC meets the 1% at the 99th percentile, for ~3x the
+  // (small) cost of assignment and interpolation.
   bool tsc = true;
   bool periodic() const { return period.x > 0; }
 };

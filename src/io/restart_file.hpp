@@ -4,8 +4,8 @@
 // the whole file before it hands out a single record, so a truncated, corrupt or foreign
 // file is refused with a message naming it, never half-read.
 //
-// Modules with state (the turbulence driver, docs/formats.md "Restart files": RNG states, sign, cube
-// assignment) write and read their own records through RestartWriter / RestartReader:
+// Modules with state (the turbulence driver, docs/formats.md "Restart files": RNG states,
+// sign, cube assignment) write and read their own records through RestartWriter / RestartReader:
 //   void save(io::RestartWriter&) const;   void load(io::RestartReader&);
 // Records are read back in the order they were written, each by its name.
 //

@@ -1,8 +1,8 @@
-// The rotating-disk experiment as a test: 200 injections into a rotating disk with every other force
-// off (bench/turbulence/rotating_disk.hpp, the injector the time loop runs). The unbiased
-// mode's mean dL_z per injection is consistent with zero (within 3 standard errors over the
-// injections); the exact mode, which adds exactly dE_in each time, drags the disk (its mean
-// is more than 3 standard errors below zero: measured -6 at 1.3 to 6.5 particles per cube,
+// The rotating-disk experiment as a test: 200 injections into a rotating disk with every
+// other force off (bench/turbulence/rotating_disk.hpp, the injector the time loop runs). The
+// unbiased mode's mean dL_z per injection is consistent with zero (within 3 standard errors
+// over the injections); the exact mode, which adds exactly dE_in each time, drags the disk (its
+// mean is more than 3 standard errors below zero: measured -6 at 1.3 to 6.5 particles per cube,
 // bench/turbulence/disk_angular_momentum), the reason the unbiased mode exists.
 #include <gtest/gtest.h>
 
