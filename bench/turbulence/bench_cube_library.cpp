@@ -1,4 +1,4 @@
-// Benchmark: generating, writing and loading the cube library (issue 6 acceptance 6:
+// Benchmark: generating, writing and loading the cube library (the target:
 // 10 x 128^3 generated in under a minute on 2 cores, loaded in under 5 s).
 //   mpirun -np R build/generic/bench/turbulence/bench_cube_library [points] [cubes] [threads] [file]
 // Rank 0 generates (threads) and writes; then every rank loads the file into the node-shared
@@ -11,17 +11,14 @@
 #include <cstdlib>
 #include <string>
 
+#include "bench/common/timing.hpp"
 #include "turbulence/cube_library.hpp"
 #include "turbulence/cube_library_file.hpp"
 #include "turbulence/shared_cube_library.hpp"
 
 using namespace gcturb::turbulence;
 
-namespace {
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
+using gcturb::bench::seconds_since;
 
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);
