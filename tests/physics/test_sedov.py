@@ -169,8 +169,9 @@ def test_shock_moves_out(blast):
 
 
 def test_shock_radius_against_smoothed_exact(blast):
-    # the 3%, on R_half less the bias a perfect solver would have at 32^3 (measured:
-    # -0.1%, -0.9%, -0.7%); a blast energy off by 16% moves R by 3%
+    # the 3%, on R_half less the bias a perfect solver would have at 32^3 (measured at the three
+    # times: -0.2%, -1.1%, -0.9%); a blast energy off by 16% moves R by 3%, which the energy
+    # fit below catches
     results, _, _ = blast
     for r in results:
         assert abs(r["half_radius_error"] - r["half_radius_bias"]) < TOLERANCE, r
