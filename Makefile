@@ -197,18 +197,23 @@ deps:
 test-deps:
 	@sh scripts/install-deps.sh test
 
-# The setups the tests need besides generic are built one after the other, then every test
-# runs; the last line is "N passed, N failed".
+# make test builds generic with the unit tests, then every other setup, then runs every test;
+# the last line is "N passed, N failed".
 # Every setup of paramfiles/setups is built: the scenes' regression cases
 # (tests/regression/cases.py) run REGRESSION_SETUPS, and every scene parameter file is parsed
-# by its own setup's binary (tests/regression/test_paramfiles.py).
+# by its own setup's binary (tests/regression/test_paramfiles.py). The generic build makes
+# every shared object of build/common first; the other setups then only compile their own
+# few sources, all setups at once under one job limit (a setup alone cannot keep the cores
+# busy: it has six sources, one of them much longer than the rest).
 REGRESSION_SETUPS := cmz ring cnd_lts
 TEST_SETUPS := $(filter-out defaults generic,$(basename $(notdir $(wildcard paramfiles/setups/*.mk))))
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 test: test-deps
 	@$(MAKE) --no-print-directory -j$(JOBS) SETUP=generic all unit-tests
-	@for s in $(TEST_SETUPS); do $(MAKE) --no-print-directory -j$(JOBS) SETUP=$$s all || exit 1; done
+	@$(MAKE) --no-print-directory -j$(JOBS) $(addprefix setup-build-,$(TEST_SETUPS))
 	@$(PYTHON) tests/run_tests.py --build build/generic
+setup-build-%:
+	@$(MAKE) --no-print-directory SETUP=$* all
 
 docs: $(BUILD)/gcturb
 	$(BUILD)/gcturb --parameters-markdown > docs/parameters.md

@@ -31,9 +31,11 @@ OMEGA_BAR = 40.0 * 1e-3                              # 40 km/s/kpc in km/s/pc = 
 # central point mass (BarBlackHoleMass, BarBlackHoleSoftening: 4e6 Msun, Plummer 0.05 pc).
 # The runs set BarCoreRadius 0, so that the program's bar is eq. 2.7 itself.
 ZHAO_BAR = dict(alpha=0.25, b20=0.3, b22=0.1, rho0=40.0, r0=100.0, m_bh=4e6, eps_bh=0.05)
-# 1000 test particles over 5 bar rotations (768k steps) take under a minute here;
-# GCTURB_JACOBI_PARTICLES overrides.
-JACOBI_PARTICLES = int(os.environ.get("GCTURB_JACOBI_PARTICLES", "1000"))
+# 250 test particles over 5 bar rotations in 2000-yr steps (384k steps, ~15 s); the orbits at
+# 60-400 pc have periods of 2.5-16 Myr, so 1250 steps or more per orbit. GCTURB_JACOBI_PARTICLES
+# overrides the count.
+JACOBI_PARTICLES = int(os.environ.get("GCTURB_JACOBI_PARTICLES", "250"))
+JACOBI_STEP = 2 * STEP
 
 
 def accelerations(tmp_path, setup, pos, extra):
@@ -242,7 +244,8 @@ def test_orbits_in_the_rotating_bar_follow_an_independent_integrator(tmp_path):
 
 def test_jacobi_integral_in_the_rotating_bar(tmp_path):
     """E_J = v^2/2 + Phi - Omega^2 R^2 / 2, with the program's own Phi (its Potential block) and
-    Omega = 40 km/s/kpc from here, conserved to 1e-5 over 5 bar rotations.
+    Omega = 40 km/s/kpc from here, conserved to 1e-5 over 5 bar rotations (measured: 7.1e-7 with
+    the 2000-yr step, 2.2e-7 with 1000 yr and 1000 particles: the leapfrog's second order).
 
     It catches a force that is not -grad of the program's potential, a centrifugal term that is
     missing (9e-4 with 20 particles) or does not match Omega_bar (2.9% off: 5e-5), and secular
@@ -264,7 +267,7 @@ def test_jacobi_integral_in_the_rotating_bar(tmp_path):
     tangent = np.stack([-np.sin(phi), np.cos(phi), np.zeros(n)], axis=1)
     vel = v_circ[:, None] * tangent - omega_bar * np.stack([-pos[:, 1], pos[:, 0], np.zeros(n)], axis=1)
     rotation = 2 * math.pi / omega_bar
-    snaps = run_orbits(tmp_path / "run", "bar_orbits", pos, vel, extra, 5 * rotation, rotation / 4)
+    snaps = run_orbits(tmp_path / "run", "bar_orbits", pos, vel, extra, 5 * rotation, rotation / 4, step=JACOBI_STEP)
 
     def jacobi(p, v, potential):
         return 0.5 * (v**2).sum(axis=1) + potential - 0.5 * omega_bar**2 * (p[:, 0] ** 2 + p[:, 1] ** 2)
