@@ -117,7 +117,8 @@ std::vector<KeySpec> engine_keys() {
       // --- accuracy of time integration and gravity ---------------------------------------
       key("TypeOfTimestepCriterion", Integer, "0", "-", G::Accuracy, "0",
           "timestep criterion: 0 dt = sqrt(2 ErrTolIntAccuracy eps / |a|) with eps the "
-          "softening (Gadget-2's only one)"),
+          "softening (Plummer-equivalent; with ADAPTIVE_GRAVSOFT=1 the gas's max(h, 2.8 SofteningGas) / 2.8) "
+          "(Gadget-2's only one)"),
       key("ErrTolIntAccuracy", Real, "0.025", "-", G::Accuracy, "> 0",
           "eta of the timestep criterion dt = sqrt(2 eta eps / |a|)"),
       key("MaxSizeTimestep", Real, "0.01", "code time", G::Accuracy, "> 0",

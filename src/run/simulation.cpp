@@ -292,11 +292,17 @@ double Simulation::adaptive_step() const {
   std::size_t limiting = particles_.size();
   const std::size_t n_gas = particles_.count_gas();
   for (std::size_t i = 0; i < particles_.size(); ++i) {
-    const double eps = softening_[particles_.type[i]];
-    double dt = i < n_gas && eps == 0  // gas without self-gravity: the Courant step alone
-                    ? std::numeric_limits<double>::infinity()
-                    : timestep_.acceleration_criterion(
-                          eps, norm(particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i]));
+    double eps = softening_[particles_.type[i]];
+    const bool courant_only = i < n_gas && eps == 0;  // gas without self-gravity: the Courant step alone
+    // ADAPTIVE_GRAVSOFT: the gas's softening is its spline support max(h, 2.8 SofteningGas)
+    // (gravity/softening.hpp), Plummer-equivalent support / 2.8, as Gadget-2's timestep.c
+    // with ADAPTIVE_GRAVSOFT_FORGAS.
+    if constexpr (config::adaptive_gravsoft)
+      if (i < n_gas)
+        eps = gravity::adaptive_gas_support(particles_.smoothing_length[i], eps) / gravity::kSplineSupportPerPlummer;
+    double dt = courant_only ? std::numeric_limits<double>::infinity()
+                             : timestep_.acceleration_criterion(
+                                   eps, norm(particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i]));
     if (i < n_gas)  // Gadget-2's Courant criterion from the signal velocity
       dt = std::min(dt, sph::courant_timestep(hydro_.parameters.courant_fac, particles_.smoothing_length[i],
                                               particles_.max_signal_velocity[i]));
