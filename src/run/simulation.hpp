@@ -1,5 +1,5 @@
 // One run: the parameter set, the particle store, the modules of this build and the time
-// loop (design.md, "One step, as data flows"). main() builds it and calls run().
+// loop (docs/architecture.md says which file does what). main() builds it and calls run().
 #pragma once
 
 #include <array>
@@ -55,6 +55,8 @@ class Simulation {
   void count_gas();  // hydro_.total_gas over all ranks
   void check_ic_units(const io::IcInfo& ic);  // the ICs' /Units against the parameter file's
   void check_output_names() const;             // file names below OutputDir have their directory
+  void open_outputs();                          // OutputDir, the used values, the logs
+  // The domain and the forces (src/run/forces.cpp).
   void decompose();
   void update_domain();
   void compute_forces();
@@ -63,9 +65,14 @@ class Simulation {
   void compute_hydro();
   void sync_internal_energy();
   std::string hydro_progress() const;
+  // The time loop (src/run/time_loop.cpp).
+  double next_step_end();
+  void global_step(double t_next);
+  void apply_sources();
   void kick(double dt);
   void drift(double dt);
   double adaptive_step() const;
+  // Outputs (src/run/outputs.cpp).
   EnergyBudget energy_budget() const;
   void write_snapshot();
   void write_outputs_due(double dt);
@@ -119,7 +126,7 @@ class Simulation {
   // kicks that apply the forces they come from (docs/physics.md, "Energy budget").
   double sph_heating_ = 0, external_work_ = 0;
 
-  // SPH (design.md, "Physics: SPH"): the gas of this rank plus its imported neighbours, the
+  // SPH (docs/physics.md): the gas of this rank plus its imported neighbours, the
   // one neighbour list of the density and force passes, and the MPI halo.
   struct Hydro {
     sph::SphParameters parameters;

@@ -1,4 +1,4 @@
-// The SPH stage of the time loop (issue 4; design.md, "Physics: SPH"; thesis section 2.2):
+// The SPH stage of the time loop (docs/physics.md; thesis section 2.2):
 // Gadget-2's entropy formulation on the library in src/sph, under MPI through the halo of
 // sph::GhostExchange. Called from Simulation::compute_forces() before gravity, so that the
 // velocities and entropies it predicts to the force time use the previous accelerations.

@@ -1,0 +1,93 @@
+// The forces of one step (Springel 2005 section 3-5): the domain update, SPH and gravity
+// (self-gravity by the tree, TreePM or direct summation, and the external potential).
+#include <algorithm>
+#include <limits>
+#include <vector>
+
+#include "domain/decomposition.hpp"
+#include "gravity/direct_summation.hpp"
+#include "gravity/net_force.hpp"
+#include "gravity/softening.hpp"
+#include "gravity/tree_gravity_mpi.hpp"
+#include "run/run_helpers.hpp"
+#include "run/simulation.hpp"
+
+namespace gcturb {
+
+using run_detail::ScopedTimer;
+
+void Simulation::decompose() {
+  ScopedTimer timer(timers_.domain);
+  // Balance the tree's cost (interactions per particle) once it is known, counts before.
+  const bool costed = tree_gravity_ && have_old_acceleration_;
+  decomposition_ = domain::decompose(particles_, costed ? particles_.gravity_cost : std::vector<double>{}, comm_);
+  forces_since_decomposition_ = 0;
+}
+
+// Gadget-2 re-decomposes once forces for TreeDomainUpdateFrequency x N particles have been
+// computed since the last decomposition (with a global step: every
+// ceil(TreeDomainUpdateFrequency) steps); in between, drifted particles only move to the
+// owner of their new key.
+void Simulation::update_domain() {
+  if (ranks_ == 1 && !decomposition_.first_key.empty()) {
+    // One rank owns everything: the first decomposition ordered the particles (gas first);
+    // re-keying them every step would only cost time.
+  } else if (static_cast<double>(forces_since_decomposition_) >=
+      domain_update_frequency_ * static_cast<double>(total_particles_)) {
+    decompose();
+  } else {
+    ScopedTimer timer(timers_.domain);
+    domain::exchange(particles_, decomposition_, comm_);
+  }
+  spline_support_.resize(particles_.size());
+  for (std::size_t i = 0; i < particles_.size(); ++i)
+    spline_support_[i] = gravity::kSplineSupportPerPlummer * softening_[particles_.type[i]];
+  if constexpr (config::adaptive_gravsoft)  // ADAPTIVE_GRAVSOFT hook
+    for (std::size_t i = 0; i < particles_.size(); ++i)
+      if (particles_.type[i] == kGasType)
+        spline_support_[i] = gravity::adaptive_gas_support(particles_.smoothing_length[i], softening_[kGasType]);
+}
+
+void Simulation::compute_forces() {
+  update_domain();
+  {
+    ScopedTimer timer(timers_.hydro);
+    compute_hydro();
+  }
+  {
+    ScopedTimer timer(timers_.gravity);
+    if constexpr (config::self_gravity) {
+      if (tree_gravity_) {
+        // Gadget-2's relative criterion needs |a_old|; the first computation uses Barnes-Hut.
+        static const std::vector<double> none;
+        const auto& old = have_old_acceleration_ ? particles_.old_self_gravity : none;
+        const auto cost = pm_ ? gravity::treepm_gravity_mpi(particles_, spline_support_, old, units_.G, tree_options_,
+                                                            *pm_, comm_)  // TreePM hook
+                              : gravity::tree_gravity_mpi(particles_, spline_support_, old, units_.G, tree_options_,
+                                                          comm_);
+        for (std::size_t i = 0; i < particles_.size(); ++i) particles_.gravity_cost[i] = cost[i];
+        // TreeRemoveNetForce hook: the tree's net self-force is pure error (net_force.hpp)
+        if (remove_net_force_) gravity::remove_net_force(particles_.mass, particles_.gravity_acceleration, comm_);
+      } else {
+        gravity::direct_summation(particles_, spline_support_, units_.G, comm_);
+      }
+      for (std::size_t i = 0; i < particles_.size(); ++i)
+        particles_.old_self_gravity[i] = norm(particles_.gravity_acceleration[i]);
+      have_old_acceleration_ = true;
+    } else {
+      std::fill(particles_.gravity_acceleration.begin(), particles_.gravity_acceleration.end(), Vec3{});
+      std::fill(particles_.potential.begin(), particles_.potential.end(), 0.0);
+    }
+  }
+  if constexpr (config::Potential::present) {
+    ScopedTimer timer(timers_.potential);
+    for (std::size_t i = 0; i < particles_.size(); ++i) {
+      particles_.gravity_acceleration[i] += potential_.acceleration(particles_.position[i]);
+      particles_.potential[i] += potential_.potential(particles_.position[i]);
+    }
+  }
+  forces_since_decomposition_ += static_cast<long long>(total_particles_);
+  forces_total_ += static_cast<long long>(total_particles_);
+}
+
+}  // namespace gcturb
