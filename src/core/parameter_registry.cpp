@@ -126,6 +126,10 @@ std::vector<KeySpec> engine_keys() {
           "size)"),
       key("MinSizeTimestep", Real, "0", "code time", G::Accuracy, ">= 0",
           "smallest timestep, <= MaxSizeTimestep (0: no lower limit)"),
+      key("IndividualTimesteps", Integer, "0", "-", G::Accuracy, "0,1",
+          "with MaxSizeTimestep > MinSizeTimestep: 1 individual (hierarchical) steps, each particle "
+          "in a power-of-two bin MaxSizeTimestep / 2^k of its own criteria (Gadget-2); 0 one global "
+          "step, the smallest particle's criterion"),
       key("MaxRMSDisplacementFac", Real, "0.2", "-", G::Accuracy, "> 0",
           "largest step as this fraction of the mean particle spacing over the rms velocity "
           "(Gadget-2 applies it with the PM mesh)"),

@@ -51,6 +51,10 @@ struct ParticleStore {
   std::vector<double> grad_h_factor;        // f_i = [1 + h_i/(3 rho_i) d rho_i/d h_i]^-1
   std::vector<double> max_signal_velocity;  // max_j v_sig,ij, for the Courant step
   std::vector<double> num_ngb;              // kernel-weighted neighbour number (4 pi/3) h^3 rho / m_mean
+  // --- individual time steps (integrate/timeline.hpp): the particle's bin and the tick its
+  // current step began on (unused with a global step) ---
+  std::vector<std::uint8_t> time_bin;
+  std::vector<std::int64_t> step_begin;
 
   // Apply f to every per-particle array, in a fixed order. Everything that moves particles
   // around (resize, permute, MPI exchange) goes through this, so a new field is added in
@@ -62,6 +66,7 @@ struct ParticleStore {
     f(internal_energy); f(density); f(smoothing_length);
     f(entropy); f(entropy_rate); f(hydro_acceleration); f(pressure); f(div_v); f(curl_v);
     f(grad_h_factor); f(max_signal_velocity); f(num_ngb);
+    f(time_bin); f(step_begin);
   }
   template <class F>
   void for_each_field(F&& f) const {

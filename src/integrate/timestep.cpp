@@ -25,6 +25,7 @@ Timestep Timestep::from_params(const params::ParameterSet& p) {
     throw Error(p.where("TypeOfTimestepCriterion") +
                 ": TypeOfTimestepCriterion: only 0 (Gadget-2's acceleration criterion) exists");
   s.fixed_ = s.min_ == s.max_;
+  s.individual_ = !s.fixed_ && p.integer("IndividualTimesteps") != 0;
   if (!s.fixed_ && !(s.eta_ > 0))
     throw Error(p.where("ErrTolIntAccuracy") + ": ErrTolIntAccuracy: must be positive for adaptive steps");
   if (s.fixed_ && (s.t_max_ - s.t_begin_) / s.max_ > 1e12)
@@ -42,6 +43,11 @@ std::string Timestep::describe() const {
     const double last = t_max_ - fixed_time(fixed_step_count() - 1);
     if (fixed_step_count() > 0 && std::abs(last - max_) > 1e-9 * max_)
       o << " (the last step is " << last << ", to end on TimeMax)";
+  } else if (individual_) {
+    o << "individual time steps: each particle in a bin MaxSizeTimestep / 2^k (MaxSizeTimestep " << max_
+      << ") of min(sqrt(2 ErrTolIntAccuracy epsilon / |a|), the Courant step, module limits) (ErrTolIntAccuracy "
+      << eta_ << "), not below MinSizeTimestep " << min_
+      << "; all particles synchronise at every multiple of MaxSizeTimestep, output time and TimeMax";
   } else {
     o << "adaptive global time step: min over particles of sqrt(2 ErrTolIntAccuracy epsilon / |a|) "
       << "(ErrTolIntAccuracy " << eta_ << ") and module limits, between MinSizeTimestep " << min_

@@ -5,8 +5,9 @@
 // smallest of Gadget-2's criterion 0, dt = sqrt(2 ErrTolIntAccuracy epsilon / |a|)
 // (Springel 2005 eq. 34), and each module's own limit, bounded by MaxSizeTimestep and
 // shortened so that steps end exactly on output times and TimeMax.
-// Hierarchical individual steps are a later step of the roadmap: the criterion already works
-// per particle.
+// With IndividualTimesteps 1 (and MaxSizeTimestep > MinSizeTimestep) every particle takes
+// its own step, a power-of-two fraction of MaxSizeTimestep on the integer timeline of
+// integrate/timeline.hpp (src/run/hierarchy.cpp).
 #pragma once
 
 #include <cstdint>
@@ -21,6 +22,7 @@ class Timestep {
   static Timestep from_params(const params::ParameterSet& p);
 
   bool fixed() const { return fixed_; }
+  bool individual() const { return individual_; }  // hierarchical individual steps
   double fixed_step() const { return max_; }
   double max_step() const { return max_; }
   double min_step() const { return min_; }
@@ -41,7 +43,7 @@ class Timestep {
   double time_max() const { return t_max_; }
 
  private:
-  bool fixed_ = false;
+  bool fixed_ = false, individual_ = false;
   double max_ = 0, min_ = 0, eta_ = 0, t_begin_ = 0, t_max_ = 0;
 };
 

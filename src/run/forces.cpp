@@ -50,6 +50,23 @@ void Simulation::update_domain() {
 
 void Simulation::compute_forces() {
   update_domain();
+  // Individual steps: the inactive particles keep the forces of their step's beginning. The
+  // SPH passes solve the active gas alone; gravity is computed for every particle (the walk
+  // is not restricted to the active targets yet) and the inactive ones' results dropped.
+  struct Kept {
+    std::size_t i;
+    Vec3 gravity, hydro;
+    double entropy_rate, pressure, max_signal_velocity, old_self_gravity;
+  };
+  std::vector<Kept> kept;
+  if (timestep_.individual()) {
+    mark_active();
+    for (std::size_t i = 0; i < particles_.size(); ++i)
+      if (!active_[i])
+        kept.push_back({i, particles_.gravity_acceleration[i], particles_.hydro_acceleration[i],
+                        particles_.entropy_rate[i], particles_.pressure[i], particles_.max_signal_velocity[i],
+                        particles_.old_self_gravity[i]});
+  }
   {
     ScopedTimer timer(timers_.hydro);
     compute_hydro();
@@ -86,8 +103,18 @@ void Simulation::compute_forces() {
       particles_.potential[i] += potential_.potential(particles_.position[i]);
     }
   }
-  forces_since_decomposition_ += static_cast<long long>(total_particles_);
-  forces_total_ += static_cast<long long>(total_particles_);
+  for (const Kept& k : kept) {
+    particles_.gravity_acceleration[k.i] = k.gravity;
+    particles_.hydro_acceleration[k.i] = k.hydro;
+    particles_.entropy_rate[k.i] = k.entropy_rate;
+    particles_.pressure[k.i] = k.pressure;
+    particles_.max_signal_velocity[k.i] = k.max_signal_velocity;
+    particles_.old_self_gravity[k.i] = k.old_self_gravity;
+  }
+  // Force evaluations (Gadget-2's Nf): the active particles.
+  const auto evaluated = timestep_.individual() ? active_total_ : static_cast<long long>(total_particles_);
+  forces_since_decomposition_ += evaluated;
+  forces_total_ += evaluated;
 }
 
 }  // namespace gcturb

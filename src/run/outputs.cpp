@@ -80,8 +80,13 @@ void Simulation::write_snapshot() {
 // two steps is written at the first step after it (the step is not changed), and the log says so.
 void Simulation::write_outputs_due(double dt) {
   const double tol = 1e-9 * std::max(dt, std::numeric_limits<double>::min());
-  while (!outputs_.done() && outputs_.next_time() <= time_ + tol) {
-    if (outputs_.next_time() < time_ - tol)
+  // Individual steps end on the output time's tick (begin_steps): compared on the timeline.
+  auto due = [&] {
+    return timestep_.individual() ? timeline_.ticks_at_or_after(outputs_.next_time()) <= ti_current_
+                                  : outputs_.next_time() <= time_ + tol;
+  };
+  while (!outputs_.done() && due()) {
+    if (!timestep_.individual() && outputs_.next_time() < time_ - tol)
       log_->info("note: output time " + fmt(outputs_.next_time()) + " falls between fixed steps; written at t = " +
                  fmt(time_));
     write_snapshot();

@@ -53,6 +53,8 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
       start_(start) {
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &ranks_);
+  if (timestep_.individual())
+    timeline_ = integrate::Timeline(timestep_.time_begin(), timestep_.time_max(), timestep_.max_step());
   for (int t = 0; t < kNumTypes; ++t) {
     softening_[t] = params_.real(kSofteningKeys[t]);
     if (softening_[t] < 0)

@@ -25,6 +25,7 @@ struct IcInfo;
 #include "gravity/tree_gravity.hpp"
 #include "gravity/treepm.hpp"
 #include "integrate/output_schedule.hpp"
+#include "integrate/timeline.hpp"
 #include "integrate/timestep.hpp"
 #include "sph/gas_set.hpp"
 #include "sph/ghosts.hpp"
@@ -68,10 +69,21 @@ class Simulation {
   // The time loop (src/run/time_loop.cpp).
   double next_step_end();
   void global_step(double t_next);
-  void apply_sources();
+  void apply_sources(long count);
   void kick(double dt);
   void drift(double dt);
   double adaptive_step() const;
+  // The step particle i asks for: the acceleration criterion, the Courant step, the
+  // potential's limit (at most MaxSizeTimestep).
+  double particle_timestep(std::size_t i) const;
+  // Throws on the rank that holds the particle asking for less than MinSizeTimestep (the
+  // others wait for its abort); `smallest` is this rank's smallest step, of particle `limiting`.
+  void check_min_step(double smallest, std::size_t limiting) const;
+  // Individual time steps (src/run/hierarchy.cpp).
+  double hierarchical_step();  // to the next step end of any particle; returns the system step
+  void begin_steps();          // new bins and opening half kicks of the particles whose step ended
+  void mark_active();          // active_ and the SPH prediction of this force computation
+  bool step_ended(std::size_t i) const;
   // Outputs (src/run/outputs.cpp).
   EnergyBudget energy_budget() const;
   void write_snapshot();
@@ -107,10 +119,22 @@ class Simulation {
   std::unique_ptr<gravity::PmLongRange> pm_;    // TreePM mesh (builds with PMGRID > 0), else null
   bool have_old_acceleration_ = false;          // false until the first force computation
 
+  // Individual time steps: the timeline, its current tick, and per local particle whether it
+  // is active at this force computation (ending its step now); all_active_: every particle
+  // of every rank is (a full synchronisation: sources, statistics and outputs happen then).
+  integrate::Timeline timeline_;
+  integrate::Timeline::Ticks ti_current_ = 0;
+  bool steps_begun_ = false;  // false until the first bins are set
+  std::vector<std::uint8_t> active_;
+  bool all_active_ = true;
+  long long active_total_ = 0;
+
   Start start_ = Start::InitialConditions;
   double time_ = 0;
   long step_ = 0;
-  std::int64_t fixed_index_ = 0;   // fixed steps: time_ = TimeBegin + fixed_index_ * dt
+  // fixed steps: time_ = TimeBegin + fixed_index_ * dt; individual steps: the number of full
+  // synchronisations (the driver's step count)
+  std::int64_t fixed_index_ = 0;
   int snapshot_number_ = 0;
   double statistics_every_ = 0;
   std::int64_t statistics_count_ = 0;
@@ -139,6 +163,7 @@ class Simulation {
     std::uint64_t total_gas = 0;
     bool have_entropy = false;       // A set from u after the first density
     double predict_dt = 0;           // v and A are predicted this far ahead at the force time
+    std::vector<double> predict_dt_of;  // individual steps: per local gas particle (else empty)
     double step = 0;                 // the step just ended (Gadget-2's viscosity limiter)
     std::vector<double> step_lengths;
     double min_h = 0, max_density = 0;  // all ranks, for the progress line

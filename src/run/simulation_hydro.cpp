@@ -9,6 +9,7 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <string>
 
 #include "core/error.hpp"
@@ -73,9 +74,12 @@ void Simulation::compute_hydro() {
   const double dt_pred = hydro_.predict_dt;
   auto load = [&] {
     sph::load_local_gas(particles_, gas);
+    // Individual steps: each particle from its own mid-step (src/run/hierarchy.cpp).
+    const bool own = !hydro_.predict_dt_of.empty();
     for (std::size_t i = 0; i < n_gas; ++i) {
-      gas.velocity[i] += dt_pred * (particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i]);
-      if (hydro_.have_entropy) gas.entropy[i] += dt_pred * particles_.entropy_rate[i];
+      const double dt_i = own ? hydro_.predict_dt_of[i] : dt_pred;
+      gas.velocity[i] += dt_i * (particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i]);
+      if (hydro_.have_entropy) gas.entropy[i] += dt_i * particles_.entropy_rate[i];
     }
   };
 
@@ -102,6 +106,12 @@ void Simulation::compute_hydro() {
   }
   sph::DensityConfig dcfg = hydro_.parameters.density;
   dcfg.threads = hydro_.threads;
+  // Individual steps: the passes solve the active gas; the inactive keep h, rho, f, div v and
+  // curl v from the store (their last solve) and enter as neighbours with those.
+  const bool some_inactive = timestep_.individual() && steps_begun_ && !all_active_;
+  const std::span<const std::uint8_t> active =
+      some_inactive ? std::span<const std::uint8_t>(active_.data(), n_gas) : std::span<const std::uint8_t>{};
+  dcfg.active = active;
   dcfg.mean_mass = mass_count[0] / mass_count[1];
   // Open box: h never needs to exceed twice the diagonal of the gas (every particle is then
   // inside every kernel); periodic: the finder's limit, below the box side.
@@ -141,7 +151,15 @@ void Simulation::compute_hydro() {
   fcfg.threads = hydro_.threads;
   // Gadget-2's viscosity limiter with the step that just ended (none before the first step).
   hydro_.step_lengths.assign(gas.size(), hydro_.step);
+  // Individual steps: the local particles' own steps; imported neighbours 0, so that a pair
+  // with one takes the local particle's (their steps are not exchanged).
+  if (timestep_.individual() && steps_begun_)
+    for (std::size_t i = 0; i < gas.size(); ++i)
+      hydro_.step_lengths[i] =
+          i < n_gas ? static_cast<double>(integrate::Timeline::bin_ticks(particles_.time_bin[i])) * timeline_.tick()
+                    : 0.0;
   fcfg.timestep = hydro_.step_lengths;
+  fcfg.active = active;
   collectively(comm_, [&] {
     sph::compute_forces<Kernel, Eos>(gas, hydro_.lists, *grid, fcfg, hydro_.external_pressure);
   });

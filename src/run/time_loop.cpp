@@ -38,47 +38,58 @@ void Simulation::drift(double dt) {
   sph::wrap_into_box(particles_.position, hydro_.box);  // periodic boxes only
 }
 
-// The smallest step any particle asks for (Springel 2005 eq. 34, and the potential's limit).
-double Simulation::adaptive_step() const {
-  double local = timestep_.max_step();
-  std::size_t limiting = particles_.size();
-  const std::size_t n_gas = particles_.count_gas();
-  for (std::size_t i = 0; i < particles_.size(); ++i) {
-    double eps = softening_[particles_.type[i]];
-    const bool courant_only = i < n_gas && eps == 0;  // gas without self-gravity: the Courant step alone
-    // ADAPTIVE_GRAVSOFT: the gas's softening is its spline support max(h, 2.8 SofteningGas)
-    // (gravity/softening.hpp), Plummer-equivalent support / 2.8, as Gadget-2's timestep.c
-    // with ADAPTIVE_GRAVSOFT_FORGAS.
-    if constexpr (config::adaptive_gravsoft)
-      if (i < n_gas)
-        eps = gravity::adaptive_gas_support(particles_.smoothing_length[i], eps) / gravity::kSplineSupportPerPlummer;
-    double dt = courant_only ? std::numeric_limits<double>::infinity()
-                             : timestep_.acceleration_criterion(
-                                   eps, norm(particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i]));
-    if (i < n_gas)  // Gadget-2's Courant criterion from the signal velocity
-      dt = std::min(dt, sph::courant_timestep(hydro_.parameters.courant_fac, particles_.smoothing_length[i],
-                                              particles_.max_signal_velocity[i]));
-    if constexpr (config::Potential::present)
-      dt = std::min(dt, potential_.timestep(particles_.position[i], particles_.velocity[i]));
-    if (dt < local) { local = dt; limiting = i; }
-  }
-  double global = local;
-  MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MIN, comm_);
-  if (global < timestep_.min_step() && local == global && limiting < particles_.size()) {
+// The step particle i asks for (Springel 2005 eq. 34, the Courant step, the potential's limit).
+double Simulation::particle_timestep(std::size_t i) const {
+  const bool gas = particles_.type[i] == kGasType;
+  double eps = softening_[particles_.type[i]];
+  const bool courant_only = gas && eps == 0;  // gas without self-gravity: the Courant step alone
+  // ADAPTIVE_GRAVSOFT: the gas's softening is its spline support max(h, 2.8 SofteningGas)
+  // (gravity/softening.hpp), Plummer-equivalent support / 2.8, as Gadget-2's timestep.c
+  // with ADAPTIVE_GRAVSOFT_FORGAS.
+  if constexpr (config::adaptive_gravsoft)
+    if (gas)
+      eps = gravity::adaptive_gas_support(particles_.smoothing_length[i], eps) / gravity::kSplineSupportPerPlummer;
+  double dt = courant_only ? std::numeric_limits<double>::infinity()
+                           : timestep_.acceleration_criterion(
+                                 eps, norm(particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i]));
+  if (gas)  // Gadget-2's Courant criterion from the signal velocity
+    dt = std::min(dt, sph::courant_timestep(hydro_.parameters.courant_fac, particles_.smoothing_length[i],
+                                            particles_.max_signal_velocity[i]));
+  if constexpr (config::Potential::present)
+    dt = std::min(dt, potential_.timestep(particles_.position[i], particles_.velocity[i]));
+  return std::min(dt, timestep_.max_step());
+}
+
+void Simulation::check_min_step(double smallest, std::size_t limiting) const {
+  double global = smallest;
+  MPI_Allreduce(&smallest, &global, 1, MPI_DOUBLE, MPI_MIN, comm_);
+  if (global < timestep_.min_step() && smallest == global && limiting < particles_.size()) {
     const std::size_t i = limiting;
     const Vec3 x = particles_.position[i];
+    const bool gas = particles_.type[i] == kGasType;
     throw Error("time step " + fmt(global) + " below MinSizeTimestep " + fmt(timestep_.min_step()) + " at t = " +
                 fmt(time_) + ", asked for by particle ID " + std::to_string(particles_.id[i]) + " (" +
                 kTypeNames[particles_.type[i]] + ") at (" + fmt(x.x) + ", " + fmt(x.y) + ", " + fmt(x.z) +
                 ") with |a| = " + fmt(norm(particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i])) +
-                (i < n_gas ? ", h = " + fmt(particles_.smoothing_length[i]) + ", v_signal = " +
-                                 fmt(particles_.max_signal_velocity[i])
-                           : std::string()));
+                (gas ? ", h = " + fmt(particles_.smoothing_length[i]) + ", v_signal = " +
+                           fmt(particles_.max_signal_velocity[i])
+                     : std::string()));
   }
   if (global < timestep_.min_step()) {
     // Another rank holds the particle and throws; wait for its abort rather than go on.
     MPI_Barrier(comm_);
   }
+}
+
+// The smallest step any particle asks for: the global adaptive step.
+double Simulation::adaptive_step() const {
+  double local = timestep_.max_step();
+  std::size_t limiting = particles_.size();
+  for (std::size_t i = 0; i < particles_.size(); ++i)
+    if (const double dt = particle_timestep(i); dt < local) { local = dt; limiting = i; }
+  check_min_step(local, limiting);
+  double global = local;
+  MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MIN, comm_);
   return global;
 }
 
@@ -108,8 +119,9 @@ void Simulation::global_step(double t_next) {
 }
 
 // The sources on the synchronised x and v after the closing kick: the outflow, then the
-// turbulence driving (it counts steps, so the step counter advances between the two).
-void Simulation::apply_sources() {
+// turbulence driving, whose N_t cadence counts `count` (global steps: the step count;
+// individual steps: the full synchronisations).
+void Simulation::apply_sources(long count) {
   if constexpr (config::Outflow::present) {
     // Thesis eq. 4.7, on the synchronised velocities after the kick.
     ScopedTimer timer(timers_.sources);
@@ -117,18 +129,21 @@ void Simulation::apply_sources() {
     MPI_Allreduce(&added, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
     injected_outflow_ += total;
   }
-  ++step_;
   if constexpr (config::Driver::present) {
     // Turbulence driving hook (thesis eq. 4.4): on the synchronised x and v, every N_t steps.
     ScopedTimer timer(timers_.sources);
-    injected_turbulence_ += driver_.drive(particles_, step_, time_, comm_, *log_);
+    injected_turbulence_ += driver_.drive(particles_, count, time_, comm_, *log_);
   }
-  ++fixed_index_;
 }
 
 Simulation::End Simulation::run() {
   wall_start_ = MPI_Wtime();
   open_outputs();
+  if (timestep_.individual()) {
+    // Restart files are written after begin_steps: their bins and step beginnings hold.
+    ti_current_ = timeline_.ticks_at_or_after(time_);
+    steps_begun_ = start_ == Start::RestartFiles;
+  }
 
   if (start_ == Start::RestartFiles) {
     // The restart files hold the forces of the current positions: the loop goes straight on.
@@ -139,25 +154,43 @@ Simulation::End Simulation::run() {
     write_statistics_if_due(true);
     write_outputs_due(timestep_.fixed() ? timestep_.fixed_step() : timestep_.max_step());
   }
+  if (timestep_.individual()) begin_steps();  // the particles synchronised now begin their steps
 
   const double t_max = timestep_.time_max();
   const double time_limit = params_.real("TimeLimitCPU");
   double wall_last = MPI_Wtime(), wall_recent = 0;
   while (time_ < t_max) {
     const double step_wall_start = MPI_Wtime();
-    const double t_next = next_step_end();
-    const double dt = t_next - time_;
-    log_->begin_step(step_, time_, dt);
-    global_step(t_next);
-    apply_sources();
-
-    write_statistics_if_due(time_ >= t_max);
-    write_outputs_due(dt);
+    double dt = 0;
+    if (timestep_.individual()) {
+      dt = hierarchical_step();
+      ++step_;
+      // Sources and statistics at the full synchronisations (every MaxSizeTimestep at least);
+      // outputs and TimeMax are such synchronisations (begin_steps).
+      if (all_active_) {
+        ++fixed_index_;
+        apply_sources(fixed_index_);
+        write_statistics_if_due(time_ >= t_max);
+      }
+      write_outputs_due(dt);
+      begin_steps();
+    } else {
+      const double t_next = next_step_end();
+      dt = t_next - time_;
+      log_->begin_step(step_, time_, dt);
+      global_step(t_next);
+      ++step_;
+      apply_sources(step_);
+      ++fixed_index_;
+      write_statistics_if_due(time_ >= t_max);
+      write_outputs_due(dt);
+    }
     const double now = MPI_Wtime();
     timers_.total = wall_earlier_jobs_ + (now - wall_start_);
     const double wall_step = now - step_wall_start;
     wall_recent = step_ == 1 ? wall_step : 0.9 * wall_recent + 0.1 * wall_step;
-    log_->timings(step_, time_, dt, static_cast<long long>(total_particles_), forces_total_, 1.0);
+    log_->timings(step_, time_, dt, timestep_.individual() ? active_total_ : static_cast<long long>(total_particles_),
+                  forces_total_, 1.0);
     log_->cpu(step_, time_, timers_);
     if (now - wall_last > 1.0 || time_ >= t_max || step_ <= 1) {
       log_->progress(step_, time_, dt, wall_recent, (t_max - time_) / dt * wall_recent, hydro_progress());

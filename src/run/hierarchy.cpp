@@ -1,0 +1,146 @@
+// Individual (hierarchical) time steps, Gadget-2's scheme (Springel 2005 section 5): each
+// particle kicks and computes forces on its own power-of-two step (integrate/timeline.hpp);
+// every particle is drifted to every step end. Between its half kicks a particle's velocity
+// is the one half its step ahead of its step's beginning (the leapfrog's mid-step velocity),
+// which is also what drifts it; SPH predicts v and A of every gas particle to the force time
+// from there (simulation_hydro.cpp), so inactive neighbours enter with predicted values and
+// their last h, rho, f and P.
+//
+// One step: drift all to the next step end of any particle, forces of the active particles
+// (those whose step ends there), their closing half kicks; at a full synchronisation the
+// sources, statistics and outputs (src/run/time_loop.cpp); then the active particles' new
+// bins and opening half kicks (begin_steps).
+#include <algorithm>
+#include <array>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/error.hpp"
+#include "run/run_helpers.hpp"
+#include "run/simulation.hpp"
+
+namespace gcturb {
+
+using run_detail::fmt;
+using run_detail::ScopedTimer;
+using Ticks = integrate::Timeline::Ticks;
+
+bool Simulation::step_ended(std::size_t i) const {
+  return !steps_begun_ ||
+         particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) == ti_current_;
+}
+
+// Which local particles compute forces now, and how far SPH predicts each gas particle's v
+// and A: from its mid-step to now (zero for a particle that has not begun a step).
+void Simulation::mark_active() {
+  const std::size_t n = particles_.size(), n_gas = particles_.count_gas();
+  active_.assign(n, 0);
+  long long count = 0;
+  for (std::size_t i = 0; i < n; ++i) count += (active_[i] = step_ended(i) ? 1 : 0);
+  MPI_Allreduce(&count, &active_total_, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+  all_active_ = active_total_ == static_cast<long long>(total_particles_);
+  hydro_.predict_dt_of.assign(n_gas, 0.0);
+  if (steps_begun_)
+    for (std::size_t i = 0; i < n_gas; ++i) {
+      const Ticks mid = particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) / 2;
+      hydro_.predict_dt_of[i] = timeline_.time(ti_current_) - timeline_.time(mid);
+    }
+}
+
+double Simulation::hierarchical_step() {
+  Ticks local = timeline_.end();
+  for (std::size_t i = 0; i < particles_.size(); ++i)
+    local = std::min(local, particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]));
+  Ticks ti_next = local;
+  MPI_Allreduce(&local, &ti_next, 1, MPI_INT64_T, MPI_MIN, comm_);
+  // TimeMax exactly at the timeline's end (the loop stops there).
+  const double t_next = ti_next == timeline_.end() ? timestep_.time_max() : timeline_.time(ti_next);
+  const double dt = t_next - time_;
+  log_->begin_step(step_, time_, dt);
+
+  drift(dt);
+  time_ = t_next;
+  ti_current_ = ti_next;
+  hydro_.step = dt;
+  compute_forces();  // marks the active particles (forces.cpp)
+
+  // Closing half kicks: from each active particle's mid-step to now (Springel 2005 eq. 23).
+  ScopedTimer timer(timers_.kick);
+  const std::size_t n_gas = particles_.count_gas();
+  double heating = 0, work = 0;
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    if (!active_[i]) continue;
+    const Ticks mid = particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) / 2;
+    const double half = time_ - timeline_.time(mid);
+    frame_.kick(particles_.velocity[i], particles_.position[i],
+                particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], half);
+    if (i < n_gas) {
+      if constexpr (config::Eos::entropy_evolves) particles_.entropy[i] += particles_.entropy_rate[i] * half;
+      heating += particles_.mass[i] * hydro_.gas.heating_rate[i] * half;
+      work += particles_.mass[i] * hydro_.gas.external_work_rate[i] * half;
+    }
+  }
+  std::array<double, 2> sums{heating, work};
+  MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
+  sph_heating_ += sums[0];
+  external_work_ += sums[1];
+  sync_internal_energy();
+  return dt;
+}
+
+// New bins and opening half kicks of the particles whose step ended now (all at the start):
+// the criteria of particle_timestep, at most MaxSizeTimestep, a larger bin only where ti is
+// its boundary, no step past the next output time or TimeMax.
+void Simulation::begin_steps() {
+  ScopedTimer timer(timers_.kick);
+  Ticks next_sync = timeline_.end();
+  if (!outputs_.done()) next_sync = std::min(next_sync, timeline_.ticks_at_or_after(outputs_.next_time()));
+  if (next_sync <= ti_current_) return;  // at TimeMax: no step begins
+  const std::size_t n = particles_.size(), n_gas = particles_.count_gas();
+  double smallest = timestep_.max_step();
+  std::size_t limiting = n;
+  std::vector<double> wanted(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!step_ended(i)) continue;
+    wanted[i] = particle_timestep(i);
+    if (wanted[i] < smallest) { smallest = wanted[i]; limiting = i; }
+  }
+  check_min_step(smallest, limiting);
+  // The rates of the forces in the store are those of the last force computation, which the
+  // GasSet still holds (none after a restart: the energy columns miss that half kick's share).
+  const bool rates = hydro_.gas.n_local == n_gas && hydro_.gas.heating_rate.size() >= n_gas;
+  double heating = 0, work = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!step_ended(i)) continue;
+    const int wanted_bin = timeline_.bin_for(wanted[i]);
+    if (wanted_bin > integrate::Timeline::kMaxBin) {
+      const Vec3 x = particles_.position[i];
+      throw Error("time step " + fmt(wanted[i]) + " of particle ID " + std::to_string(particles_.id[i]) + " at (" +
+                  fmt(x.x) + ", " + fmt(x.y) + ", " + fmt(x.z) + ") at t = " + fmt(time_) +
+                  " is below the timeline's smallest, MaxSizeTimestep / 2^" +
+                  std::to_string(integrate::Timeline::kMaxBin) + "; set MinSizeTimestep to stop such runs sooner");
+    }
+    const int old_bin = steps_begun_ ? particles_.time_bin[i] : integrate::Timeline::kMaxBin;
+    const int bin = integrate::Timeline::allowed_bin(ti_current_, old_bin, wanted_bin, next_sync);
+    particles_.time_bin[i] = static_cast<std::uint8_t>(bin);
+    particles_.step_begin[i] = ti_current_;
+    const double half = timeline_.time(ti_current_ + integrate::Timeline::bin_ticks(bin) / 2) - time_;
+    frame_.kick(particles_.velocity[i], particles_.position[i],
+                particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], half);
+    if (i < n_gas) {
+      if constexpr (config::Eos::entropy_evolves) particles_.entropy[i] += particles_.entropy_rate[i] * half;
+      if (rates) {
+        heating += particles_.mass[i] * hydro_.gas.heating_rate[i] * half;
+        work += particles_.mass[i] * hydro_.gas.external_work_rate[i] * half;
+      }
+    }
+  }
+  std::array<double, 2> sums{heating, work};
+  MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
+  sph_heating_ += sums[0];
+  external_work_ += sums[1];
+  steps_begun_ = true;
+}
+
+}  // namespace gcturb

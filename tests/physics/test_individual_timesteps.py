@@ -1,0 +1,84 @@
+"""Individual (hierarchical) time steps (IndividualTimesteps 1) through the whole program:
+an eccentric Kepler pair (e = 0.8, mass ratio 0.1, softening 0.005, far below the
+pericentre distance 0.2) for 5 orbits, ErrTolIntAccuracy 0.01, MaxSizeTimestep 0.05. The
+light body's acceleration is ten times the heavy one's, so the two sit in different
+power-of-two bins (over half the steps move one body alone), and both change bin twice an
+orbit (the criterion varies by 5x between the apsides).
+
+Checked against a fixed step of 2e-4 (157080 steps; its energy error is 5e-6):
+- the relative energy error of energy.txt stays below 1e-3 (measured 3.5e-4, the global
+  adaptive step on the same criterion gives 5.7e-4);
+- the final positions agree with the fixed-step orbit to 2e-3 (measured 6.0e-4: the phase
+  error of the larger steps);
+- a quarter of ErrTolIntAccuracy (half the steps) cuts the energy error by 4 (second order;
+  measured 3.9), between 3 and 5;
+- 2 MPI ranks give the same final state to the bit (the step choice and the kicks do not
+  depend on the rank count).
+A kick with the wrong bin's half step (the opening kick of the old bin) gives an energy
+error of 0.35."""
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from support import run_gcturb, write_ics, write_parameters
+from ics.two_body import kepler_pair
+
+PERIOD = 2 * math.pi
+ORBITS = 5
+INDIVIDUAL = {"MaxSizeTimestep": 0.05, "MinSizeTimestep": 1e-7, "IndividualTimesteps": 1,
+              "ErrTolIntAccuracy": 0.01}
+
+
+def run_pair(d, extra, ranks=1):
+    """Energy error, final positions and velocities (by ID), and the Nf of each step."""
+    d.mkdir(exist_ok=True)
+    pos, vel, mass = kepler_pair(0.8, 0.1)
+    write_ics(d / "ics", pos, vel, mass)
+    t_end = ORBITS * PERIOD
+    params = write_parameters(d / "pair.param", {
+        "InitCondFile": "ics.hdf5", "TimeMax": repr(t_end), "TimeBetSnapshot": repr(t_end),
+        "TimeOfFirstSnapshot": repr(t_end), "TimeBetStatistics": repr(PERIOD / 20), "GravitySolver": "direct",
+        "SofteningHalo": 0.005, **extra})
+    run_gcturb(params, ranks=ranks)
+    with h5py.File(d / "out/snapshot_000.hdf5") as f:
+        order = np.argsort(f["PartType1/ParticleIDs"][:])
+        x, v = f["PartType1/Coordinates"][:][order], f["PartType1/Velocities"][:][order]
+    energy = np.loadtxt(d / "out/energy.txt")
+    total = energy[:, 2] + energy[:, 3]
+    forces = [int(line.split()[1]) for line in (d / "out/timings.txt").read_text().splitlines()
+              if line.startswith("Nf=")]
+    return np.abs(total / total[0] - 1).max(), x, v, forces
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("pair")
+    return {"fixed": run_pair(d / "fixed", {"MaxSizeTimestep": 2e-4, "MinSizeTimestep": 2e-4}),
+            "individual": run_pair(d / "individual", INDIVIDUAL),
+            "finer": run_pair(d / "finer", {**INDIVIDUAL, "ErrTolIntAccuracy": 0.0025})}
+
+
+def test_energy_and_orbit_agree_with_a_fixed_small_step(runs):
+    fixed_error, x_fixed, _, _ = runs["fixed"]
+    error, x, _, forces = runs["individual"]
+    print(f"energy error: individual {error:.3g}, fixed 2e-4 {fixed_error:.3g}; "
+          f"position difference {np.abs(x - x_fixed).max():.3g}")
+    assert sum(1 for n in forces if n == 1) > len(forces) // 4, "the two bodies should be in different bins"
+    assert fixed_error < 1e-5
+    assert error < 1e-3
+    assert np.abs(x - x_fixed).max() < 2e-3
+
+
+def test_error_is_second_order(runs):
+    ratio = runs["individual"][0] / runs["finer"][0]
+    print(f"energy error ratio for ErrTolIntAccuracy / 4: {ratio:.3g}")
+    assert 3 < ratio < 5
+
+
+def test_two_ranks_agree_to_the_bit(runs, tmp_path):
+    _, x1, v1, forces1 = runs["individual"]
+    _, x2, v2, forces2 = run_pair(tmp_path / "two", INDIVIDUAL, ranks=2)
+    assert forces1 == forces2
+    assert np.array_equal(x1, x2) and np.array_equal(v1, v2)
