@@ -15,7 +15,9 @@ Checked against a fixed step of 2e-4 (157080 steps; its energy error is 5e-6):
 - 2 MPI ranks give the same final state to the bit (the step choice and the kicks do not
   depend on the rank count).
 A kick with the wrong bin's half step (the opening kick of the old bin) gives an energy
-error of 0.35."""
+error of 0.35.
+
+Then SPH: the Sod tube (below)."""
 import math
 
 import h5py
@@ -24,6 +26,7 @@ import pytest
 
 from support import run_gcturb, write_ics, write_parameters
 from ics.two_body import kepler_pair
+from sod_setup import errors, read_final, write_sod
 
 PERIOD = 2 * math.pi
 ORBITS = 5
@@ -82,3 +85,46 @@ def test_two_ranks_agree_to_the_bit(runs, tmp_path):
     _, x2, v2, forces2 = run_pair(tmp_path / "two", INDIVIDUAL, ranks=2)
     assert forces1 == forces2
     assert np.array_equal(x1, x2) and np.array_equal(v1, v2)
+
+
+# --- SPH: the Sod tube of tests/physics/sod_setup.py (1/48 lattice, SETUP=hydro) ----------
+# Gas particles of different bins: the active ones' density and force passes take the
+# inactive neighbours with their last h, rho, f and their v and A predicted from mid-step
+# (the library's own test of the active passes is tests/unit/test_sph_forces.cpp,
+# ActiveSubsetGetsTheForcesOfAFullPass). Against the global adaptive step on the same
+# criteria: the L1 errors of rho, v and P agree to 2% (measured 0.3%, 0.7%, 0.2%); the
+# thermal + kinetic energy is kept to 2e-4 (measured 8.5e-5; global step 1.2e-4; without
+# the prediction of the inactive neighbours, 3.6e-4); 2 ranks agree to round-off (measured
+# 4e-13 in rho, 7e-12 in v; the viscosity limiter takes an imported neighbour's step as the
+# local one's, so not to the bit).
+@pytest.fixture(scope="module")
+def sod_runs(tmp_path_factory):
+    out = {}
+    for name, extra, ranks in (("global", {}, 1), ("individual", {"IndividualTimesteps": 1}, 1),
+                               ("individual_np2", {"IndividualTimesteps": 1}, 2)):
+        d = tmp_path_factory.mktemp(f"sod_{name}")
+        run_gcturb(write_sod(d, 48, extra_parameters=extra), ranks=ranks, setup="hydro", timeout=600)
+        _, gas = read_final(d)
+        energy = np.loadtxt(d / "out/energy.txt")
+        total = energy[:, 1] + energy[:, 3]
+        forces = [int(line.split()[1]) for line in (d / "out/timings.txt").read_text().splitlines()
+                  if line.startswith("Nf=")]
+        out[name] = dict(gas=gas, err=errors(gas), energy=abs(total[-1] / total[0] - 1), forces=forces)
+    return out
+
+
+def test_sod_with_individual_steps(sod_runs):
+    glob, ind = sod_runs["global"], sod_runs["individual"]
+    n = len(ind["gas"]["Density"])
+    assert any(f < n for f in ind["forces"]), "some steps should move part of the gas only"
+    for key in ("l1_rho", "l1_v", "l1_p"):
+        assert ind["err"][key] == pytest.approx(glob["err"][key], rel=0.02), key
+    print(f"energy error: individual {ind['energy']:.3g}, global {glob['energy']:.3g}")
+    assert ind["energy"] < 2e-4
+
+
+def test_sod_individual_steps_on_two_ranks(sod_runs):
+    one, two = sod_runs["individual"]["gas"], sod_runs["individual_np2"]["gas"]
+    assert sod_runs["individual"]["forces"] == sod_runs["individual_np2"]["forces"]
+    assert np.abs(one["Density"] - two["Density"]).max() < 1e-10 * one["Density"].max()
+    assert np.abs(one["Velocities"] - two["Velocities"]).max() < 1e-10
