@@ -1,0 +1,79 @@
+#!/usr/bin/env python3
+"""What individual time steps save: a CMZ quick-like run (SETUP=cmz, gcturb-ics cmz
+--scale 0.02, 2e4 particles, paramfiles/cmz/cmz_fiducial_quick.param with a 16^3 cube
+library) to 0.5 Myr with the fixed 1 kyr step, the global adaptive step and individual
+steps (IndividualTimesteps 1), both with MaxSizeTimestep 1 kyr (--max-kyr). Prints the steps, the force
+evaluations (timings.txt's Nf summed: active particle-steps) and the wall time of each.
+
+The turbulence is injected every TurbTimeBetweenInjections 2 kyr (N_t counts steps, which
+differ between the three), at the first full synchronisation at or after each time.
+Gravity is computed for every particle at every step (the tree walk is not limited to
+the active particles), so the wall time saves only the SPH share of the force evaluations.
+
+    python3 bench/timesteps/run.py [--scale 0.02] [--myr 0.5] [--ranks 1]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests"))
+
+from support import MPIRUN, read_parameters  # noqa: E402
+
+KYR = 0.001022712  # code time (pc, km/s)
+
+
+def runs(max_step):
+    return {"fixed 1 kyr": {"MaxSizeTimestep": KYR, "MinSizeTimestep": KYR},
+            "global adaptive": {"MaxSizeTimestep": max_step, "MinSizeTimestep": 1e-8, "IndividualTimesteps": 0},
+            "individual": {"MaxSizeTimestep": max_step, "MinSizeTimestep": 1e-8, "IndividualTimesteps": 1}}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scale", type=float, default=0.02)
+    ap.add_argument("--myr", type=float, default=0.5)
+    ap.add_argument("--ranks", type=int, default=1)
+    ap.add_argument("--max-kyr", type=float, default=1.0, help="MaxSizeTimestep of the adaptive runs")
+    a = ap.parse_args()
+    build = ROOT / "build/cmz"
+    subprocess.run(["make", "-s", "-j2", "SETUP=cmz"], cwd=ROOT, check=True)
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        subprocess.run([str(build / "gcturb-ics"), "cmz", "--scale", str(a.scale), "--cube-points", "32",
+                        "-o", str(tmp / "ics")], check=True, capture_output=True)
+        t_end = a.myr * 1000 * KYR
+        for name, overrides in runs(a.max_kyr * KYR).items():
+            d = tmp / name.replace(" ", "_")
+            d.mkdir()
+            values = read_parameters(ROOT / "paramfiles/cmz/cmz_fiducial_quick.param")
+            values.update(InitCondFile=str(tmp / "ics.hdf5"), OutputDir="out", TimeMax=repr(t_end),
+                          TimeBetSnapshot=repr(t_end), TimeBetStatistics=repr(t_end), TurbLibraryPoints="16",
+                          TurbStepsBetweenInjections="0", TurbTimeBetweenInjections=repr(2 * KYR))
+            values.update({k: str(v) for k, v in overrides.items()})
+            (d / "run.param").write_text("".join(f"{k:32s} {v}\n" for k, v in values.items()))
+            cmd = [str(build / "gcturb"), "run.param"]
+            if a.ranks > 1:
+                cmd = MPIRUN + ["-np", str(a.ranks)] + cmd
+            start = time.perf_counter()
+            subprocess.run(cmd, cwd=d, check=True, capture_output=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
+            wall = time.perf_counter() - start
+            lines = (d / "out/timings.txt").read_text().splitlines()
+            forces = sum(int(line.split()[1]) for line in lines if line.startswith("Nf="))
+            steps = sum(1 for line in lines if line.startswith("Step="))
+            results[name] = dict(steps=steps, force_evaluations=forces, wall_seconds=wall)
+            print(f"{name:16s} {steps:7d} steps {forces:11d} force evaluations {wall:8.1f} s", flush=True)
+    print("BENCH " + json.dumps({"bench": "timesteps", "scale": a.scale, "myr": a.myr, "ranks": a.ranks,
+                                 "max_kyr": a.max_kyr,
+                                 "runs": results}))
+
+
+if __name__ == "__main__":
+    main()
