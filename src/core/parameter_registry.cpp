@@ -117,7 +117,8 @@ std::vector<KeySpec> engine_keys() {
       // --- accuracy of time integration and gravity ---------------------------------------
       key("TypeOfTimestepCriterion", Integer, "0", "-", G::Accuracy, "0",
           "timestep criterion: 0 dt = sqrt(2 ErrTolIntAccuracy eps / |a|) with eps the "
-          "softening (Gadget-2's only one)"),
+          "softening (Plummer-equivalent; with ADAPTIVE_GRAVSOFT=1 the gas's max(h, 2.8 SofteningGas) / 2.8) "
+          "(Gadget-2's only one)"),
       key("ErrTolIntAccuracy", Real, "0.025", "-", G::Accuracy, "> 0",
           "eta of the timestep criterion dt = sqrt(2 eta eps / |a|)"),
       key("MaxSizeTimestep", Real, "0.01", "code time", G::Accuracy, "> 0",
@@ -125,6 +126,10 @@ std::vector<KeySpec> engine_keys() {
           "size)"),
       key("MinSizeTimestep", Real, "0", "code time", G::Accuracy, ">= 0",
           "smallest timestep, <= MaxSizeTimestep (0: no lower limit)"),
+      key("IndividualTimesteps", Integer, "0", "-", G::Accuracy, "0,1",
+          "with MaxSizeTimestep > MinSizeTimestep: 1 individual (hierarchical) steps, each particle "
+          "in a power-of-two bin MaxSizeTimestep / 2^k of its own criteria (Gadget-2); 0 one global "
+          "step, the smallest particle's criterion"),
       key("MaxRMSDisplacementFac", Real, "0.2", "-", G::Accuracy, "> 0",
           "largest step as this fraction of the mean particle spacing over the rms velocity "
           "(Gadget-2 applies it with the PM mesh)"),

@@ -1,5 +1,5 @@
 // One run: the parameter set, the particle store, the modules of this build and the time
-// loop (design.md, "One step, as data flows"). main() builds it and calls run().
+// loop (docs/architecture.md says which file does what). main() builds it and calls run().
 #pragma once
 
 #include <array>
@@ -25,6 +25,7 @@ struct IcInfo;
 #include "gravity/tree_gravity.hpp"
 #include "gravity/treepm.hpp"
 #include "integrate/output_schedule.hpp"
+#include "integrate/timeline.hpp"
 #include "integrate/timestep.hpp"
 #include "sph/gas_set.hpp"
 #include "sph/ghosts.hpp"
@@ -55,6 +56,8 @@ class Simulation {
   void count_gas();  // hydro_.total_gas over all ranks
   void check_ic_units(const io::IcInfo& ic);  // the ICs' /Units against the parameter file's
   void check_output_names() const;             // file names below OutputDir have their directory
+  void open_outputs();                          // OutputDir, the used values, the logs
+  // The domain and the forces (src/run/forces.cpp).
   void decompose();
   void update_domain();
   void compute_forces();
@@ -63,9 +66,25 @@ class Simulation {
   void compute_hydro();
   void sync_internal_energy();
   std::string hydro_progress() const;
+  // The time loop (src/run/time_loop.cpp).
+  double next_step_end();
+  void global_step(double t_next);
+  void apply_sources(long count);
   void kick(double dt);
   void drift(double dt);
   double adaptive_step() const;
+  // The step particle i asks for: the acceleration criterion, the Courant step, the
+  // potential's limit (at most MaxSizeTimestep).
+  double particle_timestep(std::size_t i) const;
+  // Throws on the rank that holds the particle asking for less than MinSizeTimestep (the
+  // others wait for its abort); `smallest` is this rank's smallest step, of particle `limiting`.
+  void check_min_step(double smallest, std::size_t limiting) const;
+  // Individual time steps (src/run/hierarchy.cpp).
+  double hierarchical_step();  // to the next step end of any particle; returns the system step
+  void begin_steps();          // new bins and opening half kicks of the particles whose step ended
+  void mark_active();          // active_ and the SPH prediction of this force computation
+  bool step_ended(std::size_t i) const;
+  // Outputs (src/run/outputs.cpp).
   EnergyBudget energy_budget() const;
   void write_snapshot();
   void write_outputs_due(double dt);
@@ -100,10 +119,22 @@ class Simulation {
   std::unique_ptr<gravity::PmLongRange> pm_;    // TreePM mesh (builds with PMGRID > 0), else null
   bool have_old_acceleration_ = false;          // false until the first force computation
 
+  // Individual time steps: the timeline, its current tick, and per local particle whether it
+  // is active at this force computation (ending its step now); all_active_: every particle
+  // of every rank is (a full synchronisation: sources, statistics and outputs happen then).
+  integrate::Timeline timeline_;
+  integrate::Timeline::Ticks ti_current_ = 0;
+  bool steps_begun_ = false;  // false until the first bins are set
+  std::vector<std::uint8_t> active_;
+  bool all_active_ = true;
+  long long active_total_ = 0;
+
   Start start_ = Start::InitialConditions;
   double time_ = 0;
   long step_ = 0;
-  std::int64_t fixed_index_ = 0;   // fixed steps: time_ = TimeBegin + fixed_index_ * dt
+  // fixed steps: time_ = TimeBegin + fixed_index_ * dt; individual steps: the number of full
+  // synchronisations (the driver's step count)
+  std::int64_t fixed_index_ = 0;
   int snapshot_number_ = 0;
   double statistics_every_ = 0;
   std::int64_t statistics_count_ = 0;
@@ -119,7 +150,7 @@ class Simulation {
   // kicks that apply the forces they come from (docs/physics.md, "Energy budget").
   double sph_heating_ = 0, external_work_ = 0;
 
-  // SPH (design.md, "Physics: SPH"): the gas of this rank plus its imported neighbours, the
+  // SPH (docs/physics.md): the gas of this rank plus its imported neighbours, the
   // one neighbour list of the density and force passes, and the MPI halo.
   struct Hydro {
     sph::SphParameters parameters;
@@ -132,6 +163,7 @@ class Simulation {
     std::uint64_t total_gas = 0;
     bool have_entropy = false;       // A set from u after the first density
     double predict_dt = 0;           // v and A are predicted this far ahead at the force time
+    std::vector<double> predict_dt_of;  // individual steps: per local gas particle (else empty)
     double step = 0;                 // the step just ended (Gadget-2's viscosity limiter)
     std::vector<double> step_lengths;
     double min_h = 0, max_density = 0;  // all ranks, for the progress line
