@@ -1,10 +1,10 @@
 """A Plummer sphere of 4096 particles in virial equilibrium for 20 crossing times, with
-direct-summation gravity on 1 rank and with the tree on 2.
+direct-summation gravity and with the tree, each on 2 ranks.
 
 Direct summation must not depend on the rank count: the force on a particle is summed over the
 others in the order of their IDs whatever the decomposition, and every other step acts on one
-particle at a time. The runs on 2 and 4 ranks cover the first 4 crossing times (~360 steps,
-three snapshots) and must equal the 1-rank run there bit for bit; any difference of summation
+particle at a time. The runs on 1 and 4 ranks cover the first 4 crossing times (~360 steps,
+three snapshots) and must equal the 2-rank run there bit for bit; any difference of summation
 order would show at the first step already, so the full 20 crossings add nothing to that check."""
 import math
 
@@ -21,9 +21,9 @@ CROSSINGS = 20
 SOFTENING = 0.03                  # Plummer-equivalent, 1/30 of the virial radius
 DT = 1 / 32                       # fixed: ~90 steps per crossing time
 SNAPSHOT_EVERY = 2 * CROSSING_TIME
-RANKS = (1, 2, 4)
-TREE_RANKS = 2
-SHORT_CROSSINGS = 4               # the runs on more than one rank with direct summation
+LONG_RANKS = 2                    # the 20-crossing runs, direct summation and tree
+SHORT_RANKS = (1, 4)              # direct summation over SHORT_CROSSINGS, against LONG_RANKS
+SHORT_CROSSINGS = 4
 
 
 def lagrangian_radii(pos, mass, fractions=(0.1, 0.5, 0.9)):
@@ -37,11 +37,11 @@ def lagrangian_radii(pos, mass, fractions=(0.1, 0.5, 0.9)):
 def runs(tmp_path_factory):
     results = {}
     pos, vel, mass = plummer(N, seed=7)
-    for ranks in (*RANKS, "tree"):
-        d = tmp_path_factory.mktemp(f"plummer_np{ranks}")
+    for run in ("direct", "tree", *SHORT_RANKS):
+        d = tmp_path_factory.mktemp(f"plummer_{run}")
         write_ics(d / "ics", pos, vel, mass)
         t_max = CROSSINGS * CROSSING_TIME
-        if ranks in RANKS[1:]:  # a whole number of steps, so that it ends on the step that
+        if run in SHORT_RANKS:  # a whole number of steps, so that it ends on the step that
             t_max = math.ceil(SHORT_CROSSINGS * CROSSING_TIME / DT) * DT  # writes the last snapshot
         params = write_parameters(d / "plummer.param", {
             "InitCondFile": "ics.hdf5", "TimeMax": repr(t_max),
@@ -49,20 +49,20 @@ def runs(tmp_path_factory):
             "TimeBetSnapshot": repr(SNAPSHOT_EVERY), "TimeOfFirstSnapshot": 0.0,
             "TimeBetStatistics": repr(CROSSING_TIME / 4),
             "SofteningHalo": SOFTENING,
-            "GravitySolver": "tree" if ranks == "tree" else "direct",
+            "GravitySolver": "tree" if run == "tree" else "direct",
         })
-        run_gcturb(params, ranks=TREE_RANKS if ranks == "tree" else ranks)
+        run_gcturb(params, ranks=run if run in SHORT_RANKS else LONG_RANKS)
         snaps = []
         for path in sorted((d / "out").glob("snapshot_*.hdf5")):
             with h5py.File(path) as f:
                 order = np.argsort(f["PartType1/ParticleIDs"][:])
                 snaps.append((f["Header"].attrs["Time"], f["PartType1/Coordinates"][:][order],
                               f["PartType1/Velocities"][:][order], f["PartType1/Masses"][:][order]))
-        results[ranks] = (snaps, np.loadtxt(d / "out/energy.txt"))
+        results[run] = (snaps, np.loadtxt(d / "out/energy.txt"))
     return results
 
 
-@pytest.mark.parametrize("run", [1, "tree"])
+@pytest.mark.parametrize("run", ["direct", "tree"])
 def test_virial_equilibrium(runs, run):
     _, energy = runs[run]
     kinetic, potential = energy[:, 3], energy[:, 2]
@@ -75,7 +75,7 @@ def test_virial_equilibrium(runs, run):
     assert np.abs(total / total[0] - 1).max() < 5e-3
 
 
-@pytest.mark.parametrize("run", [1, "tree"])
+@pytest.mark.parametrize("run", ["direct", "tree"])
 def test_lagrangian_radii_steady(runs, run):
     snaps, _ = runs[run]
     assert len(snaps) == int(CROSSINGS * CROSSING_TIME / SNAPSHOT_EVERY) + 1
@@ -91,11 +91,11 @@ def test_lagrangian_radii_steady(runs, run):
 
 
 def test_rank_counts_agree_bit_for_bit(runs):
-    reference, _ = runs[1]
-    for ranks in RANKS[1:]:
+    reference, _ = runs["direct"]
+    for ranks in SHORT_RANKS:
         snaps, _ = runs[ranks]
         assert len(snaps) == int(SHORT_CROSSINGS * CROSSING_TIME / SNAPSHOT_EVERY) + 1
         for (t0, p0, v0, _), (t1, p1, v1, _) in zip(reference, snaps):
             assert t0 == t1
-            assert np.array_equal(p0, p1), f"positions at t = {t0} differ between 1 and {ranks} ranks"
-            assert np.array_equal(v0, v1), f"velocities at t = {t0} differ between 1 and {ranks} ranks"
+            assert np.array_equal(p0, p1), f"positions at t = {t0} differ between {LONG_RANKS} and {ranks} ranks"
+            assert np.array_equal(v0, v1), f"velocities at t = {t0} differ between {LONG_RANKS} and {ranks} ranks"
