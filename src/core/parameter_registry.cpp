@@ -197,6 +197,11 @@ std::vector<KeySpec> engine_keys() {
        "constant external pressure P_ext: SPH uses P - P_ext (thesis eq. 2.5, section 2.2.2; "
        "1e-10 is the thesis's Galactic Centre value)",
        G::Modules, ">= 0"},
+      {"ExternalPressureDensityFloor", Real, "0.01", false, "-", "EXTERNALPRESSURE=1",
+       "the P_ext part of the SPH force uses max(rho_i, this x rho_ext,i), rho_ext,i the density at "
+       "which particle i's pressure equals P_ext (P_ext / c_s^2 for isothermal gas): bounds the push "
+       "on an isolated particle (docs/physics.md, \"External pressure\"); 0: the thesis's unbounded term",
+       G::Modules, ">= 0"},
 
       // --- accepted for compatibility with Gadget-2 parameter files ----------------------
       key("ComovingIntegrationOn", Integer, "0", "-", G::Compatibility, "0,1",

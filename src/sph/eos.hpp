@@ -38,6 +38,10 @@ struct AdiabaticGas {
   // dA/dt = (gamma - 1) / rho^(gamma - 1) x [the viscous heating sum per unit mass]
   // (Springel 2005 eq. 15, written as Gadget-2's hydra.c applies it).
   static double entropy_rate_factor(double rho) { return (gamma - 1.0) / std::pow(rho, gamma - 1.0); }
+  // The density at which gas of entropy A has pressure P: rho = (P / A)^(1/gamma)
+  static double density_at_pressure(double entropy, double pressure) {
+    return std::pow(pressure / entropy, 1.0 / gamma);
+  }
 };
 
 // gamma = 5/3, the default (monatomic gas; every adiabatic test of issue 4).
@@ -61,6 +65,8 @@ struct Isothermal {
   static double u_from_entropy(double entropy, double /*rho*/) { return entropy; }
   static double sound_speed(double pressure, double rho) { return std::sqrt(pressure / rho); }
   static double entropy_rate_factor(double /*rho*/) { return 0.0; }
+  // rho = P / c_s^2
+  static double density_at_pressure(double entropy, double pressure) { return pressure / entropy; }
 };
 
 }  // namespace gcturb::sph

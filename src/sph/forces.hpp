@@ -4,6 +4,8 @@
 //   dv_i/dt = - sum_j m_j [ f_i (P_i - P_ext)/rho_i^2 grad_i W_ij(h_i)
 //                         + f_j (P_j - P_ext)/rho_j^2 grad_i W_ij(h_j)
 //                         + Pi_ij grad_i Wbar_ij ],          Wbar = (W(h_i) + W(h_j)) / 2
+//   (in the P_ext parts rho_i, rho_j floored at a fraction of the pressure-balance density:
+//   sph/external_pressure.hpp; docs/physics.md, "External pressure")
 //   dA_i/dt = (gamma - 1)/rho_i^(gamma-1) x 1/2 sum_j m_j Pi_ij v_ij . grad_i Wbar_ij
 //
 // Monaghan-Balsara viscosity (Springel 2005 eq. 14 with the Balsara 1995 switch, as Gadget-2
@@ -32,6 +34,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "sph/external_pressure.hpp"
 #include "sph/gas_set.hpp"
 #include "sph/neighbours.hpp"
 #include "sph/simd.hpp"
@@ -282,10 +285,9 @@ ForceReport compute_forces(GasSet& gas, NeighbourLists& lists, const Finder& fin
   if (!cfg.timestep.empty() && cfg.timestep.size() < n_all)
     throw Error("SPH forces: the timestep span covers fewer particles than the gas set");
   const bool limiter = !cfg.timestep.empty();
-  const double p_ext = external.pressure();
 
-  // Per particle: P, c, f (P - P_ext)/rho^2 (P_ext with the same f as P: thesis eq. 2.5),
-  // the Balsara factor.
+  // Per particle: P, c, f (P/rho^2 - P_ext/rhot^2) (P_ext with the same f as P: thesis eq. 2.5;
+  // rhot: sph/external_pressure.hpp), the Balsara factor.
   lists.force_records.resize(n_all);
   const std::span<detail::ForceSource> src(lists.force_records);
   const int threads = std::max(1, cfg.threads);
@@ -309,7 +311,8 @@ ForceReport compute_forces(GasSet& gas, NeighbourLists& lists, const Finder& fin
       s.vx = v.x; s.vy = v.y; s.vz = v.z;
       s.mass = gas.mass[p];
       s.hinv = 1.0 / h;
-      s.pf = gas.grad_h_factor[p] * (pressure - p_ext) / (rho * rho);
+      s.pf = gas.grad_h_factor[p] * pressure / (rho * rho) -
+             external_pressure_factor<Eos>(external, gas.grad_h_factor[p], rho, gas.entropy[p]);
       s.c = c;
       s.rho = rho;
       s.balsara = !cfg.balsara_switch ? 1.0 : bal_den > 0 ? adivv / bal_den : 0.0;
@@ -360,12 +363,13 @@ ForceReport compute_forces(GasSet& gas, NeighbourLists& lists, const Finder& fin
                                             : detail::pair_sums<Kernel, false>(b, padded, si, alpha);
       gas.acceleration[i] = sums.acc;
       gas.entropy_rate[i] = Eos::entropy_evolves ? Eos::entropy_rate_factor(si.rho) * sums.heating : 0.0;
-      // The energy equation's terms, with the f_i of the momentum equation (thesis eq. 2.5):
-      // the pressure pair terms of the momentum equation do work -m_i f_i (P_i - P_ext) /
-      // rho_i^2 x compression summed over i, the viscous ones -m_i heating.
+      // The energy equation's terms, with the factors of the momentum equation (thesis eq. 2.5):
+      // the pressure pair terms of the momentum equation do work -m_i f_i (P_i / rho_i^2 -
+      // P_ext / rhot_i^2) x compression summed over i, the viscous ones -m_i heating.
       const double f_rho2 = gas.grad_h_factor[i] / (si.rho * si.rho);
       gas.heating_rate[i] = f_rho2 * gas.pressure[i] * sums.compression + sums.heating;
-      gas.external_work_rate[i] = -f_rho2 * p_ext * sums.compression;
+      gas.external_work_rate[i] =
+          -external_pressure_factor<Eos>(external, gas.grad_h_factor[i], si.rho, gas.entropy[i]) * sums.compression;
       gas.max_signal_velocity[i] = sums.max_signal_velocity;
       ++rep.particles;
       rep.pairs += n;
