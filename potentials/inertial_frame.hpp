@@ -20,6 +20,7 @@ struct Inertial {
   static Inertial from_params(const params::ParameterSet&, const Units&) { return {}; }
   void kick(Vec3& v, const Vec3&, const Vec3& a, double dt) const { v += a * dt; }
   double potential(const Vec3&) const { return 0.0; }
+  Vec3 inertial_velocity(const Vec3& v, const Vec3&) const { return v; }
 };
 
 }  // namespace gcturb::potentials

@@ -76,6 +76,8 @@ class Rotating {
   Vec3 centrifugal_acceleration(const Vec3& x) const { return {omega2_ * x.x, omega2_ * x.y, 0.0}; }
   Vec3 coriolis_acceleration(const Vec3& v) const { return {2.0 * omega_ * v.y, -2.0 * omega_ * v.x, 0.0}; }
   double omega() const { return omega_; }
+  // v + Omega x x: the velocity in the inertial frame of a particle at x moving at v in this one
+  Vec3 inertial_velocity(const Vec3& v, const Vec3& x) const { return {v.x - omega_ * x.y, v.y + omega_ * x.x, v.z}; }
 
  private:
   double omega_, omega2_;

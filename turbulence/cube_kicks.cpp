@@ -89,6 +89,7 @@ double CubeKicks::drive(ParticleStore& particles, long step, double time, MPI_Co
                          std::span<const std::uint64_t>(particles.id.data(), n_gas)};
   const InjectionRecord rec = inject(step, tick, gas, comm);
   log_->record(time, rec);
+  last_kick_speed_ = rec.max_kick_speed;
   if (!rec.warning.empty()) info.warning("turbulence injection", rec.warning);
   return rec.energy_injected;
 }

@@ -62,6 +62,9 @@ class CubeKicks {
   // injects if due, logs it, and returns the kinetic energy added over all ranks (0 when not
   // due). Collective over comm. Warnings (no kick, missed injections) also go to `info`.
   double drive(ParticleStore& particles, long step, double time, MPI_Comm comm, RunLog& info);
+  // max |dv| of the last injection of this job, all ranks (0: none yet); the run's watchdog
+  // allows speeds up to a multiple of it (src/run/watchdog.hpp)
+  double last_kick_speed() const { return last_kick_speed_; }
 
   bool due(long step, std::int64_t tick) const { return cadence_.due(step, tick); }
 
@@ -96,6 +99,7 @@ class CubeKicks {
   std::string description_;  // for info.txt, at the first drive()
   std::unique_ptr<TurbulenceLog> log_;
   std::int64_t log_cut_to_ = -1;  // load(): the log's length when the restart files were written
+  double last_kick_speed_ = 0;
 };
 
 }  // namespace gcturb::turbulence

@@ -5,6 +5,7 @@
 //   static D from_params(const ParameterSet&, const Units&, MPI_Comm);
 //   double drive(ParticleStore&, long step, double time, MPI_Comm, RunLog&);
 //       after the closing kick of each step: injects if due; the energy added, all ranks
+//   double last_kick_speed() const;              max |dv| of the last injection (0: none yet)
 //   void save(io::RestartWriter&) const;        its state into the restart files (cadence
 //   void load(io::RestartReader&);              counters; sign and random stream follow from them)
 // Outflow interface (filled by turbulence::NscOutflow, OUTFLOW=1):
@@ -32,6 +33,7 @@ struct NoDriving {
   static constexpr const char* name = "none";
   static NoDriving from_params(const params::ParameterSet&, const Units&, MPI_Comm) { return {}; }
   double drive(ParticleStore&, long, double, MPI_Comm, RunLog&) { return 0.0; }
+  double last_kick_speed() const { return 0.0; }
   void save(io::RestartWriter&) const {}
   void load(io::RestartReader&) {}
 };

@@ -125,6 +125,15 @@ std::vector<KeySpec> engine_keys() {
           "size)"),
       key("MinSizeTimestep", Real, "0", "code time", G::Accuracy, ">= 0",
           "smallest timestep, <= MaxSizeTimestep (0: no lower limit)"),
+      key("WatchdogOn", Integer, "1", "-", G::Accuracy, "0,1",
+          "1: after every step check the energy budget, the speeds and for NaN/Inf, and stop the run "
+          "with a message naming the particle (docs/physics.md, \"The watchdog\"); 0: no checks"),
+      key("WatchdogEnergyTolerance", Real, "1e-3", "-", G::Accuracy, ">= 0",
+          "largest |Delta E - Delta(sources)| of one step, as a fraction of E_kin + |E_pot| + "
+          "|E_frame| (+ E_int for adiabatic gas); 0: no energy check"),
+      key("WatchdogSpeedFactor", Real, "10", "-", G::Accuracy, ">= 0",
+          "largest inertial speed, in units of max(sqrt(2 |Phi|) at the particle, the largest gas "
+          "sound speed, the largest turbulence kick); 0: no speed check"),
       key("MaxRMSDisplacementFac", Real, "0.2", "-", G::Accuracy, "> 0",
           "largest step as this fraction of the mean particle spacing over the rms velocity "
           "(Gadget-2 applies it with the PM mesh)"),

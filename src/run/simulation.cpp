@@ -487,6 +487,8 @@ Simulation::End Simulation::run() {
       injected_turbulence_ += driver_.drive(particles_, step_, time_, comm_, *log_);
     }
     ++fixed_index_;
+    watchdog_.check(particles_, {injected_turbulence_, injected_outflow_, sph_heating_, external_work_, driver_.last_kick_speed()},
+                    step_, time_, dt, comm_, log_.get());  // before the step's outputs (src/run/watchdog.hpp)
 
     write_statistics_if_due(time_ >= t_max);
     write_outputs_due(dt);

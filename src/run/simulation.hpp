@@ -31,6 +31,7 @@ struct IcInfo;
 #include "sph/neighbours.hpp"
 #include "sph/sph_parameters.hpp"
 #include "run/restart.hpp"
+#include "run/watchdog.hpp"
 
 namespace gcturb {
 
@@ -141,6 +142,7 @@ class Simulation {
     bool isolated_reported = false;
   };
   Hydro hydro_;
+  run::Watchdog watchdog_{params_, potential_, frame_, hydro_.external_pressure};  // after each step
   std::vector<std::string> start_notes_;  // from from_restart()/from_snapshot(), for info.txt
   std::uint64_t restart_set_ = 0;         // the restart set this run began from or last wrote (0: none)
   // Start flag 1: rank 0's log files and their lengths when the restart set was written.
