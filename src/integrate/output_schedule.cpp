@@ -50,13 +50,17 @@ OutputSchedule OutputSchedule::from_params(const params::ParameterSet& p) {
   // within round-off of TimeBegin or TimeMax counts as that time.
   const double tol = 1e-12 * std::max({std::abs(t_begin), std::abs(t_max), every});
   const double k0 = std::max(0.0, std::floor((t_begin - first) / every) - 1);
-  if ((t_max - t_begin) / every > 1e8)
+  // The multiples of `every` the loop visits, the round-off windows included (a TimeBetSnapshot
+  // below the round-off of the times would otherwise visit up to tol / every of them).
+  if ((t_max + tol - std::max(first + k0 * every, t_begin - tol)) / every > 1e8)
     throw Error(p.where("TimeBetSnapshot") + ": TimeBetSnapshot: more than 1e8 snapshots before TimeMax");
   std::vector<double> times;
   for (double k = k0;; k += 1) {
     const double t = first + k * every;
     if (t > t_max + tol) break;
-    if (t >= t_begin - tol) times.push_back(std::clamp(t, t_begin, t_max));
+    // Times that round to one (within round-off of TimeBegin or TimeMax) are one snapshot.
+    if (t >= t_begin - tol && (times.empty() || std::clamp(t, t_begin, t_max) > times.back()))
+      times.push_back(std::clamp(t, t_begin, t_max));
   }
   return OutputSchedule(std::move(times));
 }

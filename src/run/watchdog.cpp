@@ -50,6 +50,13 @@ std::string fmt(const Vec3& v) {
 
 bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
+// The speed gravity can give particle i: v^2 = 2 max(|Phi|, |g| r), the escape speed of a point
+// mass either way; |g| r (r from the origin, the external potentials' centre) bounds it where
+// the potential's zero is not at infinity (the NSC's logarithmic potential: thesis eq. 4.3).
+double gravity_speed2(const ParticleStore& p, std::size_t i) {
+  return 2 * std::max(std::abs(p.potential[i]), norm(p.gravity_acceleration[i]) * norm(p.position[i]));
+}
+
 // The message of the rank that holds the particle, on every rank.
 std::string from_rank(const std::string& message, int owner, MPI_Comm comm) {
   int rank = 0;
@@ -94,7 +101,7 @@ std::string Watchdog::describe(const ParticleStore& particles, std::size_t i, do
   std::string s = "particle ID " + std::to_string(particles.id[i]) + " (" + kTypeNames[particles.type[i]] +
                   ") at " + fmt(x) + ", speed " + fmt(norm(vin)) +
                   (config::Frame::present ? " in the inertial frame (" + fmt(norm(v)) + " in the rotating frame)" : "") +
-                  ", escape speed sqrt(2 |Phi|) " + fmt(std::sqrt(2 * std::abs(particles.potential[i])));
+                  ", escape speed sqrt(2 max(|Phi|, |g| r)) " + fmt(std::sqrt(gravity_speed2(particles, i)));
   const double gravity = norm(particles.gravity_acceleration[i]) * dt;
   double hydro = 0, pext = 0;
   if (i < particles.count_gas()) {
@@ -157,7 +164,10 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
     }
     const double speed2 = norm2(frame_.inertial_velocity(v, x));
     if (speed2 > fastest_speed2) { fastest_speed2 = speed2; fastest = i; }
-    if (speed2 > factor2 * 2 * std::abs(phi) && speed2 > candidate_speed2) { candidate_speed2 = speed2; candidate = i; }
+    if (speed2 > factor2 * gravity_speed2(particles, i) && speed2 > candidate_speed2) {
+      candidate_speed2 = speed2;
+      candidate = i;
+    }
   }
   const double me = static_cast<double>(rank);
   local[kSoundSpeed] = sound_speed;
@@ -208,7 +218,7 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
     const int owner = static_cast<int>(all[kCandidateRank]);
     std::string own;
     if (rank == owner) {
-      const double v_esc = std::sqrt(2 * std::abs(particles.potential[candidate]));
+      const double v_esc = std::sqrt(gravity_speed2(particles, candidate));
       own = describe(particles, candidate, dt, kick) + ". The limit: WatchdogSpeedFactor " + fmt(settings_.speed_factor) +
             " x max(escape speed " + fmt(v_esc) + ", largest sound speed " + fmt(max_sound_speed_) +
             ", largest kick " + fmt(max_kick_speed_) +

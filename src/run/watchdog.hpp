@@ -8,10 +8,11 @@
 //       |Delta E - Delta B| > WatchdogEnergyTolerance x (E_kin + |E_pot| + |E_frame| [+ E_int])
 //       (docs/physics.md, "Energy budget"; not on a job's first step, which has no baseline);
 //   (b) a particle moves faster, in the inertial frame, than WatchdogSpeedFactor x
-//       max(sqrt(2 |Phi|) at its position, the largest gas sound speed and the largest kick of
-//       the driving seen in this job): gravity from rest gives at most the escape speed, gas
-//       pressure a few sound speeds, the driving its kick; an unbound particle moving at such a
-//       speed is physical and passes;
+//       max(sqrt(2 max(|Phi|, |g| r)) at its position, the largest gas sound speed and the
+//       largest kick of the driving seen in this job): gravity from rest gives at most the
+//       escape speed (|g| r where the potential's zero is not at infinity), gas pressure a few
+//       sound speeds, the driving its kick; an unbound particle moving at such a speed is
+//       physical and passes;
 //   (c) a position, velocity or gas entropy is NaN or infinite.
 // The message names the particle (ID, type, position, speed), the term that changed its
 // velocity most in the step (gravity, hydro, P_ext or kick), the step and the time.
