@@ -113,7 +113,7 @@ UNIT_BIN := $(patsubst tests/unit/%.cpp,$(BUILD)/tests/%,$(UNIT_SRC))
 # Keep the test main object (make would delete it as an intermediate and relink every time).
 .SECONDARY:
 
-.PHONY: all deps test test-deps docs clean demo reference mutate bench bench-bins bench-turbulence FORCE
+.PHONY: all deps test test-deps docs clean demo reference mutate stress bench bench-bins bench-turbulence FORCE
 all: $(BUILD)/gcturb $(BUILD)/gcturb-cubes $(BUILD)/gcturb-ics
 
 # The flags stamp: rewritten only when the flags change, and every object depends on it,
@@ -208,6 +208,13 @@ test: test-deps
 	@$(MAKE) --no-print-directory -j$(JOBS) SETUP=generic all unit-tests
 	@for s in $(TEST_SETUPS); do $(MAKE) --no-print-directory -j$(JOBS) SETUP=$$s all || exit 1; done
 	@$(PYTHON) tests/run_tests.py --build build/generic
+
+# The numerical-stability stress suite (tests/stress/run.py; docs/stress.md has the table): every
+# case, each of which must run cleanly or stop naming the particle; make test runs the fast ones.
+STRESS_SETUPS := cmz generic hydro bar_orbits
+stress:
+	@for s in $(STRESS_SETUPS); do $(MAKE) --no-print-directory -j$(JOBS) SETUP=$$s all || exit 1; done
+	@$(PYTHON) tests/stress/run.py
 
 docs: $(BUILD)/gcturb
 	$(BUILD)/gcturb --parameters-markdown > docs/parameters.md

@@ -158,8 +158,8 @@ def corotation_radius(d):
     _, parts = snapshot.read_snapshot(str(probe / "out/snapshot_000.hdf5"))
     order = np.argsort(parts[1]["ParticleIDs"])
     a = parts[1]["Acceleration"][order]
-    # The acceleration in the rotating frame includes the centrifugal Omega^2 R: remove it.
-    a_r = -np.einsum("ij,ij->i", a, pos) / radii.repeat(len(phi)) + OMEGA_BAR**2 * radii.repeat(len(phi))
+    # (the snapshot's Acceleration is the potential's, without the frame's centrifugal term)
+    a_r = -np.einsum("ij,ij->i", a, pos) / radii.repeat(len(phi))
     omega_c = np.sqrt(np.maximum(a_r.reshape(len(radii), len(phi)).mean(axis=1), 0) / radii)
     k = np.nonzero(omega_c < OMEGA_BAR)[0][0]
     return float(np.exp(np.interp(0, [math.log(omega_c[k] / OMEGA_BAR), math.log(omega_c[k - 1] / OMEGA_BAR)],
@@ -274,8 +274,11 @@ def judge(case, proc, d, seconds):
         return False, "crash", f"exit status {proc.returncode}: {message[:300]}"
     if "particle ID" not in message:
         return False, "stopped, no particle named", message[:300]
-    if not (out / "snapshot_000.hdf5").exists():
-        return False, "stopped, earlier snapshots lost", message[:300]
+    info = out / "info.txt"
+    written = re.findall(r"wrote snapshot (\S+)", info.read_text()) if info.exists() else []
+    lost = [name for name in written if not (d / name).exists()]
+    if lost:
+        return False, "stopped, earlier snapshots lost", f"{lost[:3]}: {message[:300]}"
     cause = re.search(r"dominant term: [\w_]+|non-finite|the energy changed|MinSizeTimestep|shares its position", message)
     return case.expect in ("stopped", "either"), "stopped", (cause.group(0) + ": " if cause else "") + message[:400]
 

@@ -1,0 +1,70 @@
+"""The run's watchdog through the program (docs/physics.md, "The watchdog"; the unit tests of
+tests/unit/test_watchdog.cpp plant each trip, NaN included, in a particle store): a run whose
+particles run away stops with exit status 1 and a message naming the particle, the dominant term,
+the step and the time, and keeps the snapshots written before; a normal driven cmz run passes.
+
+The runs: the cmz setup on the regression case's clouds (5 of 300 particles, tests/stress/run.py
+makes them), 1000-yr steps.
+- Speed: a gas particle at 1e5 pc with ExternalPressureDensityFloor 0, the thesis's P_ext term,
+  which flings it to ~1e5 km/s in the first step (docs/physics.md, "External pressure"); the
+  limit there is 10 x the escape speed, ~1e4 km/s. With the watchdog off (WatchdogSpeedFactor 0,
+  WatchdogEnergyTolerance 0) the same run ends with exit 0, as every run did before.
+- Energy: fixed steps of 0.1 Myr, 100 times the thesis's: the leapfrog's energy error of a step
+  reaches 3.8e-3 of the energy scale at step 5 (1e-3 is the tolerance).
+- The driven cmz run: 20 steps with an injection every 2 (TurbEnergyIn 1e47 erg), 2 ranks; its
+  per-step energy residual is 2e-7 of the scale (tests/regression/README.md measures the cases).
+
+Run time: about 10 s."""
+import pytest
+
+from stress.run import CMZ_STEP, OMEGA_BAR, cmz_clouds, cmz_params
+from support import run_gcturb
+
+SETUP = "cmz"
+
+
+def far_particle_run(d, **extra):
+    d.mkdir(parents=True, exist_ok=True)
+    cmz_clouds(d, [([1e5, 0.0, 0.0], [0.0, -OMEGA_BAR * 1e5, 0.0])])
+    return run_gcturb(cmz_params(d, 10, ExternalPressureDensityFloor=0, **extra), setup=SETUP, check=False,
+                      env={"OMP_NUM_THREADS": "1"})
+
+
+def test_runaway_particle_stops_the_run_naming_it(tmp_path):
+    proc = far_particle_run(tmp_path)
+    text = proc.stdout + proc.stderr
+    print(text[-1500:])
+    assert proc.returncode == 1
+    assert "watchdog: step 1, t = 0.00102271: particle ID 1501 (gas)" in text
+    assert "dominant term: P_ext" in text
+    assert "WatchdogSpeedFactor 10 x max(escape speed" in text
+    assert (tmp_path / "out/snapshot_000.hdf5").exists()
+    assert "reached TimeMax" not in text
+
+
+def test_watchdog_off_lets_the_run_end(tmp_path):
+    proc = far_particle_run(tmp_path, WatchdogSpeedFactor=0, WatchdogEnergyTolerance=0)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "reached TimeMax" in proc.stdout
+
+
+def test_energy_jump_stops_the_run(tmp_path):
+    cmz_clouds(tmp_path)
+    param = cmz_params(tmp_path, 6, MaxSizeTimestep=100 * CMZ_STEP, MinSizeTimestep=100 * CMZ_STEP,
+                       TimeMax=600 * CMZ_STEP, TimeBetSnapshot=600 * CMZ_STEP)
+    proc = run_gcturb(param, setup=SETUP, check=False, env={"OMP_NUM_THREADS": "1"})
+    text = proc.stdout + proc.stderr
+    print(text[-1500:])
+    assert proc.returncode == 1
+    assert "watchdog: step " in text and "the energy changed by" in text
+    assert "above WatchdogEnergyTolerance 0.001; the fastest: particle ID" in text
+    assert (tmp_path / "out/snapshot_000.hdf5").exists()
+
+
+def test_driven_cmz_run_passes(tmp_path):
+    cmz_clouds(tmp_path)
+    proc = run_gcturb(cmz_params(tmp_path, 20), ranks=2, setup=SETUP, check=False, env={"OMP_NUM_THREADS": "1"})
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert "reached TimeMax" in proc.stdout
+    turb = (tmp_path / "out/turb.txt").read_text().splitlines()
+    assert len([line for line in turb if not line.startswith("#")]) == 10  # injections at steps 2, 4, ..., 20
