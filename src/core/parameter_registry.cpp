@@ -132,8 +132,8 @@ std::vector<KeySpec> engine_keys() {
           "largest |Delta E - Delta(sources)| of one step, as a fraction of E_kin + |E_pot| + "
           "|E_frame| (+ E_int for adiabatic gas); 0: no energy check"),
       key("WatchdogSpeedFactor", Real, "10", "-", G::Accuracy, ">= 0",
-          "largest inertial speed, in units of max(sqrt(2 |Phi|) at the particle, the largest gas "
-          "sound speed, the largest turbulence kick); 0: no speed check"),
+          "largest speed (inertial frame), in units of max(sqrt(2 max(|Phi|, |g| r)) at the particle, "
+          "the largest gas sound speed, the largest turbulence kick of the job); 0: no speed check"),
       key("MaxRMSDisplacementFac", Real, "0.2", "-", G::Accuracy, "> 0",
           "largest step as this fraction of the mean particle spacing over the rms velocity "
           "(Gadget-2 applies it with the PM mesh)"),

@@ -164,7 +164,8 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
     }
     const double speed2 = norm2(frame_.inertial_velocity(v, x));
     if (speed2 > fastest_speed2) { fastest_speed2 = speed2; fastest = i; }
-    if (speed2 > factor2 * gravity_speed2(particles, i) && speed2 > candidate_speed2) {
+    if (speed2 > candidate_speed2 && speed2 > factor2 * 2 * std::abs(phi) &&
+        speed2 > factor2 * gravity_speed2(particles, i)) {  // the cheap test first: |g| r only for the fast
       candidate_speed2 = speed2;
       candidate = i;
     }
