@@ -128,7 +128,7 @@ std::vector<KeySpec> engine_keys() {
       key("WatchdogOn", Integer, "1", "-", G::Accuracy, "0,1",
           "1: after every step check the energy budget, the speeds and for NaN/Inf, and stop the run "
           "with a message naming the particle (docs/physics.md, \"The watchdog\"); 0: no checks"),
-      key("WatchdogEnergyTolerance", Real, "1e-3", "-", G::Accuracy, ">= 0",
+      key("WatchdogEnergyTolerance", Real, "1e-2", "-", G::Accuracy, ">= 0",
           "largest |Delta E - Delta(sources)| of one step, as a fraction of E_kin + |E_pot| + "
           "|E_frame| (+ E_int for adiabatic gas); 0: no energy check"),
       key("WatchdogSpeedFactor", Real, "10", "-", G::Accuracy, ">= 0",

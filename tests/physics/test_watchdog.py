@@ -10,7 +10,10 @@ makes them), 1000-yr steps.
   limit there is 10 x the escape speed, ~1e4 km/s. With the watchdog off (WatchdogSpeedFactor 0,
   WatchdogEnergyTolerance 0) the same run ends with exit 0, as every run did before.
 - Energy: fixed steps of 0.1 Myr, 100 times the thesis's: the leapfrog's energy error of a step
-  reaches 3.8e-3 of the energy scale at step 5 (1e-3 is the tolerance).
+  reaches 3.8e-3 of the energy scale at step 5. The run sets WatchdogEnergyTolerance 1e-3: the
+  default, 1e-2, sits above the noisiest existing test (an SPH sphere expanding into vacuum at
+  fixed steps, 1.1e-3; docs/physics.md, "The watchdog"), and trips on the driving at 1e12 times
+  the thesis's energy (docs/stress.md).
 - The driven cmz run: 20 steps with an injection every 2 (TurbEnergyIn 1e47 erg), 2 ranks; its
   per-step energy residual is 2e-7 of the scale (tests/regression/README.md measures the cases).
 
@@ -51,7 +54,7 @@ def test_watchdog_off_lets_the_run_end(tmp_path):
 def test_energy_jump_stops_the_run(tmp_path):
     cmz_clouds(tmp_path)
     param = cmz_params(tmp_path, 6, MaxSizeTimestep=100 * CMZ_STEP, MinSizeTimestep=100 * CMZ_STEP,
-                       TimeMax=600 * CMZ_STEP, TimeBetSnapshot=600 * CMZ_STEP)
+                       TimeMax=600 * CMZ_STEP, TimeBetSnapshot=600 * CMZ_STEP, WatchdogEnergyTolerance=1e-3)
     proc = run_gcturb(param, setup=SETUP, check=False, env={"OMP_NUM_THREADS": "1"})
     text = proc.stdout + proc.stderr
     print(text[-1500:])

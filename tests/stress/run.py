@@ -38,7 +38,7 @@ from support import ROOT, binary, read_parameters, run_gcturb, write_parameters 
 from analysis import snapshot  # noqa: E402
 from ics import hydro_tests  # noqa: E402
 
-WATCHDOG_ENERGY_TOLERANCE = 1e-3  # the default of WatchdogEnergyTolerance (src/core/parameter_registry.cpp)
+WATCHDOG_ENERGY_TOLERANCE = 1e-2  # the default of WatchdogEnergyTolerance (src/core/parameter_registry.cpp)
 OMEGA_BAR = 40.0 * 1e-3           # OmegaBar 40 km/s/kpc in km/s/pc (1 / code time of the cmz units)
 CMZ_STEP = 0.001022712            # 1000 yr, the cmz quick runs' fixed step
 
@@ -269,7 +269,9 @@ def judge(case, proc, d, seconds):
         if problem:
             return False, "clean, wrong output", problem
         return case.expect in ("clean", "either"), "clean", f"per-step energy residual {closure:.2g}"
-    message = next((line for line in text.splitlines() if "error" in line), text.strip()[-300:])
+    lines = text.splitlines()
+    message = next((line for line in lines if "gcturb: error" in line),
+                   next((line for line in lines if "error" in line), text.strip()[-300:]))
     if proc.returncode != 1:
         return False, "crash", f"exit status {proc.returncode}: {message[:300]}"
     if "particle ID" not in message:
