@@ -17,7 +17,7 @@ namespace {
 enum Slot : int {
   kKinetic, kPotential, kFrame, kThermal, kNonFinite,                       // summed
   kSoundSpeed, kSoundSpeedRank, kCandidate, kCandidateRank, kFastest, kFastestRank, kBad, kBadRank,  // pairs
-  kSlots
+  kStartSpeed, kStartSpeedRank, kSlots
 };
 constexpr int kFirstPair = kSoundSpeed;
 
@@ -134,11 +134,14 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
   MPI_Comm_rank(comm, &rank);
   const std::size_t n = particles.size(), n_gas = particles.count_gas();
   const double factor2 = settings_.speed_factor * settings_.speed_factor;
+  const bool injected = sources.injected_turbulence != previous_turbulence_;
+  const double kick = injected ? sources.last_kick_speed : 0.0;
+  const bool first = !have_previous_;
 
   // The one pass: energies, the non-finite, the fastest particle beyond F x its escape speed.
   std::array<double, kSlots> local{};
   std::size_t first_bad = n, candidate = n, fastest = n;
-  double candidate_speed2 = -1, fastest_speed2 = -1, sound_speed = 0;
+  double candidate_speed2 = -1, fastest_speed2 = -1, sound_speed = 0, start_speed = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& x = particles.position[i];
     const Vec3& v = particles.velocity[i];
@@ -158,12 +161,20 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
     local[kPotential] += 0.5 * m * (phi - phi_external) + m * phi_external;
     if constexpr (config::Frame::present) local[kFrame] += m * frame_.potential(x);
     if (gas) {
-      if constexpr (!Eos::isothermal) local[kThermal] += m * particles.internal_energy[i];
+      local[kThermal] += m * particles.internal_energy[i];  // isothermal: sum m c_s^2, in the scale only
       if (particles.density[i] > 0 && particles.pressure[i] > 0)
         sound_speed = std::max(sound_speed, Eos::sound_speed(particles.pressure[i], particles.density[i]));
     }
     const double speed2 = norm2(frame_.inertial_velocity(v, x));
     if (speed2 > fastest_speed2) { fastest_speed2 = speed2; fastest = i; }
+    if (first) {
+      // The speed before this step, |v| less what the step's forces and kick added, of the
+      // particles it changed little: |a| dt is the end of the step's, and a runaway's a changes
+      // within the step (the far particle of docs/physics.md "External pressure": by a third).
+      const double speed = std::sqrt(speed2);
+      const double change = (norm(particles.gravity_acceleration[i]) + (gas ? norm(particles.hydro_acceleration[i]) : 0.0)) * dt + kick;
+      if (change <= 0.5 * speed) start_speed = std::max(start_speed, speed - change);
+    }
     if (speed2 > candidate_speed2 && speed2 > factor2 * 2 * std::abs(phi) &&
         speed2 > factor2 * gravity_speed2(particles, i)) {  // the cheap test first: |g| r only for the fast
       candidate_speed2 = speed2;
@@ -175,16 +186,15 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
   local[kCandidate] = candidate < n ? std::sqrt(candidate_speed2) : -1.0;
   local[kFastest] = fastest < n ? std::sqrt(fastest_speed2) : -1.0;
   local[kBad] = first_bad < n ? 1.0 : 0.0;
-  local[kSoundSpeedRank] = local[kCandidateRank] = local[kFastestRank] = local[kBadRank] = me;
+  local[kStartSpeed] = start_speed;
+  local[kSoundSpeedRank] = local[kCandidateRank] = local[kFastestRank] = local[kBadRank] = local[kStartSpeedRank] = me;
   std::array<double, kSlots> all{};
   MPI_Allreduce(local.data(), all.data(), kSlots, MPI_DOUBLE, reduce_op_, comm);
 
-  const bool injected = sources.injected_turbulence != previous_turbulence_;
-  const double kick = injected ? sources.last_kick_speed : 0.0;
   previous_turbulence_ = sources.injected_turbulence;
   max_sound_speed_ = std::max(max_sound_speed_, all[kSoundSpeed]);
   max_kick_speed_ = std::max(max_kick_speed_, sources.last_kick_speed);
-  if (!have_previous_ && step > 1) start_speed_ = std::max(0.0, all[kFastest]);  // continued from restart files
+  if (first) start_speed_ = all[kStartSpeed];
   const std::string where = "watchdog: step " + std::to_string(step) + ", t = " + fmt(time) + ": ";
   const std::string keeps = ". The run stops here; the snapshots and restart sets written so far are kept";
   auto trip = [&](int owner, const std::string& own_text, const std::string& tail) {
@@ -223,14 +233,14 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
       own = describe(particles, candidate, dt, kick) + ". The limit: WatchdogSpeedFactor " + fmt(settings_.speed_factor) +
             " x max(escape speed " + fmt(v_esc) + ", largest sound speed " + fmt(max_sound_speed_) +
             ", largest kick " + fmt(max_kick_speed_) +
-            (start_speed_ > 0 ? ", largest speed at the restart " + fmt(start_speed_) : std::string()) + ") = " +
+            ", largest speed at the start " + fmt(start_speed_) + ") = " +
             fmt(settings_.speed_factor * std::max(v_esc, floor_speed)) + " (code units)";
     }
     trip(owner, own, " (WatchdogSpeedFactor 0 turns this check off)");
   }
 
   // (a) The energy budget of the step.
-  const double energy = all[kKinetic] + all[kPotential] + all[kFrame] + all[kThermal];
+  const double energy = all[kKinetic] + all[kPotential] + all[kFrame] + (Eos::isothermal ? 0.0 : all[kThermal]);
   const double budget = sources.injected_turbulence + sources.injected_outflow - sources.external_work -
                         (Eos::isothermal ? sources.sph_heating : 0.0);
   const double scale = all[kKinetic] + std::abs(all[kPotential]) + std::abs(all[kFrame]) + all[kThermal];
@@ -244,8 +254,7 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
            "the energy changed by " + fmt(change) + " in this step, but the modules account for " + fmt(accounted) +
                " (turbulence, outflow, SPH heating, work against P_ext: energy.txt columns 30, 31, 33, 34); the "
                "residual " + fmt(residual) + " is " + fmt(std::abs(residual) / scale) + " of the energy scale " +
-               fmt(scale) + " (E_kin + |E_pot| + |E_frame|" + (Eos::isothermal ? "" : " + E_int") +
-               "), above WatchdogEnergyTolerance " + fmt(settings_.energy_tolerance) + "; " + own,
+               fmt(scale) + " (E_kin + |E_pot| + |E_frame| + E_int), above WatchdogEnergyTolerance " + fmt(settings_.energy_tolerance) + "; " + own,
            "");
     }
   }

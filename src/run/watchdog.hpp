@@ -5,11 +5,12 @@
 //   (a) the step's energy change is not what the modules put in and took out: with
 //       E = E_kin + E_pot + E_frame (+ E_int for adiabatic gas) and the cumulative sources
 //       B = E_turb + E_outflow - Q_SPH (isothermal only) - W_ext of energy.txt,
-//       |Delta E - Delta B| > WatchdogEnergyTolerance x (E_kin + |E_pot| + |E_frame| [+ E_int])
+//       |Delta E - Delta B| > WatchdogEnergyTolerance x (E_kin + |E_pot| + |E_frame| + E_int)
 //       (docs/physics.md, "Energy budget"; not on a job's first step, which has no baseline);
 //   (b) a particle moves faster, in the inertial frame, than WatchdogSpeedFactor x
 //       max(sqrt(2 max(|Phi|, |g| r)) at its position, the largest gas sound speed and the
-//       largest kick of the driving seen in this job): gravity from rest gives at most the
+//       largest kick of the driving seen in this job, the largest speed the job started
+//       with): gravity from rest gives at most the
 //       escape speed (|g| r where the potential's zero is not at infinity), gas pressure a few
 //       sound speeds, the driving its kick; an unbound particle moving at such a speed is
 //       physical and passes;
@@ -17,7 +18,7 @@
 // The message names the particle (ID, type, position, speed), the term that changed its
 // velocity most in the step (gravity, hydro, P_ext or kick), the step and the time.
 // Cost: one pass over the local particles (with self-gravity and an external potential, one
-// evaluation of that potential per particle) and one MPI_Allreduce of 13 doubles per step.
+// evaluation of that potential per particle) and one MPI_Allreduce of 15 doubles per step.
 #pragma once
 
 #include <cstdint>
@@ -74,8 +75,8 @@ class Watchdog {
   bool have_previous_ = false;
   long previous_step_ = 0;
   double previous_energy_ = 0, previous_sources_ = 0, previous_turbulence_ = 0;
-  // The largest sound speed and kick seen in this job; a job continued from restart files
-  // starts with its particles' largest speed (their kicks are not in this job).
+  // The largest sound speed and kick seen in this job, and its particles' largest speed at
+  // its start (the ICs' or the restart's: |v| less the first step's |a| dt and kick).
   double max_sound_speed_ = 0, max_kick_speed_ = 0, start_speed_ = 0;
 };
 

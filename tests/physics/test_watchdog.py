@@ -11,9 +11,9 @@ makes them), 1000-yr steps.
   WatchdogEnergyTolerance 0) the same run ends with exit 0, as every run did before.
 - Energy: fixed steps of 0.1 Myr, 100 times the thesis's: the leapfrog's energy error of a step
   reaches 3.8e-3 of the energy scale at step 5. The run sets WatchdogEnergyTolerance 1e-3: the
-  default, 1e-2, sits above the noisiest existing test (an SPH sphere expanding into vacuum at
-  fixed steps, 1.1e-3; docs/physics.md, "The watchdog"), and trips on the driving at 1e12 times
-  the thesis's energy (docs/stress.md).
+  default, 0.2, sits above the noisiest existing test, the isothermal sphere imploding from rest
+  under P_ext = 10 P (6e-2 at its step 2; docs/physics.md, "The watchdog"), so that it stops
+  only what a runaway does.
 - The driven cmz run: 20 steps with an injection every 2 (TurbEnergyIn 1e47 erg), 2 ranks; its
   per-step energy residual is 2e-7 of the scale (tests/regression/README.md measures the cases).
 

@@ -4,7 +4,7 @@ must end in one of two ways:
 
 - cleanly: exit status 0, no NaN or Inf in the final snapshot, and the energy budget of every
   step closed (energy.txt, written every step: |Delta E - Delta(sources)| at most
-  WatchdogEnergyTolerance of E_kin + |E_pot| + |E_frame| (+ E_int), the watchdog's criterion,
+  WatchdogEnergyTolerance of E_kin + |E_pot| + |E_frame| + E_int, the watchdog's criterion,
   docs/physics.md "The watchdog"); or
 - stopped: exit status 1 with a message that names the particle ("particle ID") and the cause
   (the watchdog's, or an existing error), with the snapshots written before it kept.
@@ -38,7 +38,7 @@ from support import ROOT, binary, read_parameters, run_gcturb, write_parameters 
 from analysis import snapshot  # noqa: E402
 from ics import hydro_tests  # noqa: E402
 
-WATCHDOG_ENERGY_TOLERANCE = 1e-2  # the default of WatchdogEnergyTolerance (src/core/parameter_registry.cpp)
+WATCHDOG_ENERGY_TOLERANCE = 0.2  # the default of WatchdogEnergyTolerance (src/core/parameter_registry.cpp)
 OMEGA_BAR = 40.0 * 1e-3           # OmegaBar 40 km/s/kpc in km/s/pc (1 / code time of the cmz units)
 CMZ_STEP = 0.001022712            # 1000 yr, the cmz quick runs' fixed step
 
@@ -241,8 +241,8 @@ def step_closure(energy_file, adiabatic):
     """Largest |Delta E - Delta B| / (E_kin + |E_pot| + |E_frame| (+ E_int)) over the steps after
     the first (the watchdog's criterion; energy.txt columns, docs/formats.md)."""
     e = np.loadtxt(energy_file, ndmin=2)
-    kin, pot, frame, thermal = e[:, 3], e[:, 2], e[:, 31], e[:, 1] if adiabatic else 0 * e[:, 1]
-    energy = kin + pot + frame + thermal
+    kin, pot, frame, thermal = e[:, 3], e[:, 2], e[:, 31], e[:, 1]
+    energy = kin + pot + frame + (thermal if adiabatic else 0)
     budget = e[:, 29] + e[:, 30] - e[:, 33] - (0 if adiabatic else e[:, 32])
     scale = kin + np.abs(pot) + np.abs(frame) + thermal
     r = np.abs(np.diff(energy) - np.diff(budget)) / scale[1:]

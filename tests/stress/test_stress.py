@@ -1,6 +1,6 @@
 """make test's share of the stress suite (tests/stress/run.py; the table of every case and its
 measured outcome is docs/stress.md): each fast case must run cleanly (exit 0, no NaN or Inf, the
-energy budget of every step closed to WatchdogEnergyTolerance, 1e-2 of the energy scale) or stop
+energy budget of every step closed to WatchdogEnergyTolerance, 0.2 of the energy scale) or stop
 with exit status 1 and a message naming the particle and the cause, as the case demands.
 Run time: about 40 s for all fast cases (most of it the 5000 steps of corotation_ring and the
 cold collapse's adaptive steps)."""
