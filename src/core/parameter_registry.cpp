@@ -130,6 +130,15 @@ std::vector<KeySpec> engine_keys() {
           "with MaxSizeTimestep > MinSizeTimestep: 1 individual (hierarchical) steps, each particle "
           "in a power-of-two bin MaxSizeTimestep / 2^k of its own criteria (Gadget-2); 0 one global "
           "step, the smallest particle's criterion"),
+      key("WatchdogOn", Integer, "1", "-", G::Accuracy, "0,1",
+          "1: after every step check the energy budget, the speeds and for NaN/Inf, and stop the run "
+          "with a message naming the particle (docs/physics.md, \"The watchdog\"); 0: no checks"),
+      key("WatchdogEnergyTolerance", Real, "0.2", "-", G::Accuracy, ">= 0",
+          "largest |Delta E - Delta(sources)| of one step, as a fraction of E_kin + |E_pot| + "
+          "|E_frame| + E_int (energy.txt; for isothermal gas E_int = sum m c_s^2); 0: no energy check"),
+      key("WatchdogSpeedFactor", Real, "10", "-", G::Accuracy, ">= 0",
+          "largest speed (inertial frame), in units of max(sqrt(2 max(|Phi|, |g| r)) at the particle, "
+          "the largest gas sound speed, the largest turbulence kick of the job); 0: no speed check"),
       key("MaxRMSDisplacementFac", Real, "0.2", "-", G::Accuracy, "> 0",
           "largest step as this fraction of the mean particle spacing over the rms velocity "
           "(Gadget-2 applies it with the PM mesh)"),
@@ -201,6 +210,11 @@ std::vector<KeySpec> engine_keys() {
       {"ExternalPressure", Real, "1e-10", false, "erg/cm^3", "EXTERNALPRESSURE=1",
        "constant external pressure P_ext: SPH uses P - P_ext (thesis eq. 2.5, section 2.2.2; "
        "1e-10 is the thesis's Galactic Centre value)",
+       G::Modules, ">= 0"},
+      {"ExternalPressureDensityFloor", Real, "0.01", false, "-", "EXTERNALPRESSURE=1",
+       "the P_ext part of the SPH force uses max(rho_i, this x rho_ext,i), rho_ext,i the density at "
+       "which particle i's pressure equals P_ext (P_ext / c_s^2 for isothermal gas): bounds the push "
+       "on an isolated particle (docs/physics.md, \"External pressure\"); 0: the thesis's unbounded term",
        G::Modules, ">= 0"},
 
       // --- accepted for compatibility with Gadget-2 parameter files ----------------------

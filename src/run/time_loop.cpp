@@ -136,9 +136,19 @@ void Simulation::apply_sources(long count) {
   }
 }
 
+// The watchdog (src/run/watchdog.hpp) on the synchronised state, before the outputs of the
+// step: with individual steps at the full synchronisations, over the time since the last.
+void Simulation::check_watchdog() {
+  watchdog_.check(particles_,
+                  {injected_turbulence_, injected_outflow_, sph_heating_, external_work_, driver_.last_kick_speed()},
+                  step_, time_, time_ - watchdog_time_, comm_, log_.get());
+  watchdog_time_ = time_;
+}
+
 Simulation::End Simulation::run() {
   wall_start_ = MPI_Wtime();
   open_outputs();
+  watchdog_time_ = time_;
   if (timestep_.individual()) {
     // Restart files are written after begin_steps: their bins and step beginnings hold.
     ti_current_ = timeline_.ticks_at_or_after(time_);
@@ -170,6 +180,7 @@ Simulation::End Simulation::run() {
       if (all_active_) {
         ++fixed_index_;
         apply_sources(fixed_index_);
+        check_watchdog();
         write_statistics_if_due(time_ >= t_max);
       }
       write_outputs_due(dt);
@@ -182,6 +193,7 @@ Simulation::End Simulation::run() {
       ++step_;
       apply_sources(step_);
       ++fixed_index_;
+      check_watchdog();
       write_statistics_if_due(time_ >= t_max);
       write_outputs_due(dt);
     }
