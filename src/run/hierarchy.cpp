@@ -73,13 +73,7 @@ double Simulation::hierarchical_step() {
     if (!active_[i]) continue;
     const Ticks mid = particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) / 2;
     const double half = time_ - timeline_.time(mid);
-    frame_.kick(particles_.velocity[i], particles_.position[i],
-                particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], half);
-    if (i < n_gas) {
-      if constexpr (config::Eos::entropy_evolves) particles_.entropy[i] += particles_.entropy_rate[i] * half;
-      heating += particles_.mass[i] * hydro_.gas.heating_rate[i] * half;
-      work += particles_.mass[i] * hydro_.gas.external_work_rate[i] * half;
-    }
+    half_kick(i, half, n_gas, true, heating, work);
   }
   std::array<double, 2> sums{heating, work};
   MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
@@ -87,6 +81,20 @@ double Simulation::hierarchical_step() {
   external_work_ += sums[1];
   sync_internal_energy();
   return dt;
+}
+
+// One particle's half kick of length `half`: v, the entropy, and (with `rates`) its share of
+// the SPH heating and the work against P_ext (docs/physics.md, "Energy budget").
+void Simulation::half_kick(std::size_t i, double half, std::size_t n_gas, bool rates, double& heating,
+                           double& work) {
+  frame_.kick(particles_.velocity[i], particles_.position[i],
+              particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], half);
+  if (i >= n_gas) return;
+  if constexpr (config::Eos::entropy_evolves) particles_.entropy[i] += particles_.entropy_rate[i] * half;
+  if (rates) {
+    heating += particles_.mass[i] * hydro_.gas.heating_rate[i] * half;
+    work += particles_.mass[i] * hydro_.gas.external_work_rate[i] * half;
+  }
 }
 
 // New bins and opening half kicks of the particles whose step ended now (all at the start):
@@ -126,15 +134,7 @@ void Simulation::begin_steps() {
     particles_.time_bin[i] = static_cast<std::uint8_t>(bin);
     particles_.step_begin[i] = ti_current_;
     const double half = timeline_.time(ti_current_ + integrate::Timeline::bin_ticks(bin) / 2) - time_;
-    frame_.kick(particles_.velocity[i], particles_.position[i],
-                particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], half);
-    if (i < n_gas) {
-      if constexpr (config::Eos::entropy_evolves) particles_.entropy[i] += particles_.entropy_rate[i] * half;
-      if (rates) {
-        heating += particles_.mass[i] * hydro_.gas.heating_rate[i] * half;
-        work += particles_.mass[i] * hydro_.gas.external_work_rate[i] * half;
-      }
-    }
+    half_kick(i, half, n_gas, rates, heating, work);
   }
   std::array<double, 2> sums{heating, work};
   MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);

@@ -84,6 +84,7 @@ class Simulation {
   // Individual time steps (src/run/hierarchy.cpp).
   double hierarchical_step();  // to the next step end of any particle; returns the system step
   void begin_steps();          // new bins and opening half kicks of the particles whose step ended
+  void half_kick(std::size_t i, double half, std::size_t n_gas, bool rates, double& heating, double& work);
   void mark_active();          // active_ and the SPH prediction of this force computation
   bool step_ended(std::size_t i) const;
   // Outputs (src/run/outputs.cpp).
