@@ -106,7 +106,19 @@ COMMON := build/common$(if $(filter 1,$(DEBUG)),-debug)
 ENGINE_SRC := $(filter-out src/main.cpp,$(wildcard src/*.cpp src/*/*.cpp potentials/*.cpp turbulence/*.cpp))
 SETUP_SRC := $(filter $(shell sh scripts/config_dependents.sh "$(FLAGS)" src potentials turbulence),$(ENGINE_SRC))
 COMMON_SRC := $(filter-out $(SETUP_SRC),$(ENGINE_SRC))
-ENGINE_OBJ := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(SETUP_SRC)) $(patsubst %.cpp,$(COMMON)/obj/%.o,$(COMMON_SRC))
+# The setup's own sources compile as one translation unit, $(BUILD)/generated/setup_sources.cpp
+# (their #include lines): they all include simulation.hpp and every module header, whose parse
+# and inline functions are most of each one's compile time, so one unit takes about a third of
+# their separate times. SETUP_UNITY=0 compiles them one by one (quicker rebuilds of one file).
+# version.cpp stays apart: its generated version.inc changes with every commit.
+SETUP_UNITY ?= 1
+ifeq ($(SETUP_UNITY),1)
+UNITY_SRC := $(filter-out src/core/version.cpp,$(SETUP_SRC))
+SETUP_OBJ := $(BUILD)/obj/setup_sources.o $(patsubst %.cpp,$(BUILD)/obj/%.o,$(filter-out $(UNITY_SRC),$(SETUP_SRC)))
+else
+SETUP_OBJ := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(SETUP_SRC))
+endif
+ENGINE_OBJ := $(SETUP_OBJ) $(patsubst %.cpp,$(COMMON)/obj/%.o,$(COMMON_SRC))
 UNIT_SRC := $(filter-out tests/unit/gtest_mpi_main.cpp,$(wildcard tests/unit/*.cpp))
 UNIT_BIN := $(patsubst tests/unit/%.cpp,$(BUILD)/tests/%,$(UNIT_SRC))
 
@@ -137,6 +149,14 @@ $(BUILD)/generated/version.inc: FORCE
 $(BUILD)/obj/%.o: %.cpp $(BUILD)/flags.txt | $(BUILD)/generated/setups.inc $(BUILD)/generated/version.inc
 	@mkdir -p $(@D)
 	@echo "CXX $<"
+	$(Q)$(CXX) $(CXXFLAGS) -c $< -o $@
+
+$(BUILD)/generated/setup_sources.cpp: FORCE
+	@mkdir -p $(@D)
+	@printf '#include "%s"\n' $(UNITY_SRC) | cmp -s - $@ || printf '#include "%s"\n' $(UNITY_SRC) > $@
+$(BUILD)/obj/setup_sources.o: $(BUILD)/generated/setup_sources.cpp $(BUILD)/flags.txt | $(BUILD)/generated/setups.inc $(BUILD)/generated/version.inc
+	@mkdir -p $(@D)
+	@echo "CXX $(UNITY_SRC)"
 	$(Q)$(CXX) $(CXXFLAGS) -c $< -o $@
 
 $(COMMON)/flags.txt: FORCE

@@ -35,6 +35,7 @@
 #include "io/restart_file.hpp"
 #include "io/restart_set.hpp"
 #include "io/snapshot.hpp"
+#include "run/run_helpers.hpp"
 #include "run/simulation.hpp"
 
 namespace gcturb {
@@ -52,11 +53,7 @@ constexpr std::string_view kMayChange[] = {
     "ErrTolForceAcc", "TreeRemoveNetForce", "TypeOfTimestepCriterion", "TypeOfOpeningCriterion", "TreeDomainUpdateFrequency",
     "MaxNumNgbDeviation", "ArtBulkViscConst", "CourantFac", "PartAllocFactor", "TreeAllocFactor", "BufferSize"};
 
-std::string fmt(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.10g", x);
-  return b;
-}
+using run_detail::fmt;
 std::string exact(double x) {  // reads back to the same double
   char b[32];
   std::snprintf(b, sizeof b, "%.17g", x);

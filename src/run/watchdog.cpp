@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <sstream>
 
 #include "core/error.hpp"
+#include "run/run_helpers.hpp"
 #include "sph/external_pressure.hpp"
 
 namespace gcturb::run {
@@ -34,19 +34,9 @@ void reduce_slots(void* in, void* inout, int* len, MPI_Datatype*) {
   }
 }
 
-std::string fmt(double x) {
-  std::ostringstream o;
-  o.precision(6);
-  o << x;
-  return o.str();
-}
-
-std::string fmt(const Vec3& v) {
-  std::ostringstream o;
-  o.precision(6);
-  o << '(' << v.x << ", " << v.y << ", " << v.z << ')';
-  return o.str();
-}
+// Six significant digits: a watchdog message quotes a dozen numbers.
+template <class T>
+std::string brief(const T& x) { return run_detail::fmt(x, 6); }
 
 bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
@@ -99,9 +89,9 @@ std::string Watchdog::describe(const ParticleStore& particles, std::size_t i, do
   const Vec3& v = particles.velocity[i];
   const Vec3 vin = frame_.inertial_velocity(v, x);
   std::string s = "particle ID " + std::to_string(particles.id[i]) + " (" + kTypeNames[particles.type[i]] +
-                  ") at " + fmt(x) + ", speed " + fmt(norm(vin)) +
-                  (config::Frame::present ? " in the inertial frame (" + fmt(norm(v)) + " in the rotating frame)" : "") +
-                  ", escape speed sqrt(2 max(|Phi|, |g| r)) " + fmt(std::sqrt(gravity_speed2(particles, i)));
+                  ") at " + brief(x) + ", speed " + brief(norm(vin)) +
+                  (config::Frame::present ? " in the inertial frame (" + brief(norm(v)) + " in the rotating frame)" : "") +
+                  ", escape speed sqrt(2 max(|Phi|, |g| r)) " + brief(std::sqrt(gravity_speed2(particles, i)));
   const double gravity = norm(particles.gravity_acceleration[i]) * dt;
   double hydro = 0, pext = 0;
   if (i < particles.count_gas()) {
@@ -114,15 +104,15 @@ std::string Watchdog::describe(const ParticleStore& particles, std::size_t i, do
     const double share = own + ext > 0 ? ext / (own + ext) : 0.0;
     hydro = a_hydro * (1 - share);
     pext = a_hydro * share;
-    s += ", h " + fmt(particles.smoothing_length[i]) + ", density " + fmt(rho);
+    s += ", h " + brief(particles.smoothing_length[i]) + ", density " + brief(rho);
   }
   const std::array<std::pair<const char*, double>, 4> terms = {
       {{"gravity", gravity}, {"hydro", hydro}, {"P_ext", pext}, {"kick", kick}}};
   const auto* top = &terms[0];
   for (const auto& t : terms)
     if (!(t.second <= top->second)) top = &t;  // a NaN term is the one to name
-  s += "; velocity change this step: gravity " + fmt(gravity) + ", hydro " + fmt(hydro) + ", P_ext " + fmt(pext) +
-       ", kick " + fmt(kick) + "; dominant term: " + top->first;
+  s += "; velocity change this step: gravity " + brief(gravity) + ", hydro " + brief(hydro) + ", P_ext " + brief(pext) +
+       ", kick " + brief(kick) + "; dominant term: " + top->first;
   return s;
 }
 
@@ -195,7 +185,7 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
   max_sound_speed_ = std::max(max_sound_speed_, all[kSoundSpeed]);
   max_kick_speed_ = std::max(max_kick_speed_, sources.last_kick_speed);
   if (first) start_speed_ = all[kStartSpeed];
-  const std::string where = "watchdog: step " + std::to_string(step) + ", t = " + fmt(time) + ": ";
+  const std::string where = "watchdog: step " + std::to_string(step) + ", t = " + brief(time) + ": ";
   const std::string keeps = ". The run stops here; the snapshots and restart sets written so far are kept";
   auto trip = [&](int owner, const std::string& own_text, const std::string& tail) {
     const std::string text = where + from_rank(own_text, owner, comm) + tail + keeps;
@@ -210,14 +200,14 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
       const std::size_t i = first_bad;
       const bool gas = i < n_gas;
       std::string fields;
-      if (!finite(particles.position[i])) fields += " position " + fmt(particles.position[i]);
-      if (!finite(particles.velocity[i])) fields += " velocity " + fmt(particles.velocity[i]);
-      if (gas && !std::isfinite(particles.entropy[i])) fields += " entropy " + fmt(particles.entropy[i]);
-      own = fmt(all[kNonFinite]) + " particles have a non-finite position, velocity or entropy; the first: particle ID " +
+      if (!finite(particles.position[i])) fields += " position " + brief(particles.position[i]);
+      if (!finite(particles.velocity[i])) fields += " velocity " + brief(particles.velocity[i]);
+      if (gas && !std::isfinite(particles.entropy[i])) fields += " entropy " + brief(particles.entropy[i]);
+      own = brief(all[kNonFinite]) + " particles have a non-finite position, velocity or entropy; the first: particle ID " +
             std::to_string(particles.id[i]) + " (" + kTypeNames[particles.type[i]] + "):" + fields +
-            "; its accelerations: gravity " + fmt(particles.gravity_acceleration[i]) +
-            (gas ? ", hydro " + fmt(particles.hydro_acceleration[i]) + ", density " + fmt(particles.density[i]) +
-                       ", h " + fmt(particles.smoothing_length[i])
+            "; its accelerations: gravity " + brief(particles.gravity_acceleration[i]) +
+            (gas ? ", hydro " + brief(particles.hydro_acceleration[i]) + ", density " + brief(particles.density[i]) +
+                       ", h " + brief(particles.smoothing_length[i])
                  : std::string());
     }
     trip(static_cast<int>(all[kBadRank]), own, " (WatchdogOn 0 turns the watchdog off)");
@@ -230,11 +220,11 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
     std::string own;
     if (rank == owner) {
       const double v_esc = std::sqrt(gravity_speed2(particles, candidate));
-      own = describe(particles, candidate, dt, kick) + ". The limit: WatchdogSpeedFactor " + fmt(settings_.speed_factor) +
-            " x max(escape speed " + fmt(v_esc) + ", largest sound speed " + fmt(max_sound_speed_) +
-            ", largest kick " + fmt(max_kick_speed_) +
-            ", largest speed at the start " + fmt(start_speed_) + ") = " +
-            fmt(settings_.speed_factor * std::max(v_esc, floor_speed)) + " (code units)";
+      own = describe(particles, candidate, dt, kick) + ". The limit: WatchdogSpeedFactor " + brief(settings_.speed_factor) +
+            " x max(escape speed " + brief(v_esc) + ", largest sound speed " + brief(max_sound_speed_) +
+            ", largest kick " + brief(max_kick_speed_) +
+            ", largest speed at the start " + brief(start_speed_) + ") = " +
+            brief(settings_.speed_factor * std::max(v_esc, floor_speed)) + " (code units)";
     }
     trip(owner, own, " (WatchdogSpeedFactor 0 turns this check off)");
   }
@@ -251,10 +241,10 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
       const int owner = static_cast<int>(all[kFastestRank]);
       const std::string own = rank == owner && fastest < n ? "the fastest: " + describe(particles, fastest, dt, kick) : "";
       trip(owner,
-           "the energy changed by " + fmt(change) + " in this step, but the modules account for " + fmt(accounted) +
+           "the energy changed by " + brief(change) + " in this step, but the modules account for " + brief(accounted) +
                " (turbulence, outflow, SPH heating, work against P_ext: energy.txt columns 30, 31, 33, 34); the "
-               "residual " + fmt(residual) + " is " + fmt(std::abs(residual) / scale) + " of the energy scale " +
-               fmt(scale) + " (E_kin + |E_pot| + |E_frame| + E_int), above WatchdogEnergyTolerance " + fmt(settings_.energy_tolerance) + "; " + own,
+               "residual " + brief(residual) + " is " + brief(std::abs(residual) / scale) + " of the energy scale " +
+               brief(scale) + " (E_kin + |E_pot| + |E_frame| + E_int), above WatchdogEnergyTolerance " + brief(settings_.energy_tolerance) + "; " + own,
            "");
     }
   }

@@ -316,4 +316,10 @@ MUTATIONS = [
          why="the watchdog's gravity speed from |Phi| alone (false trips where Phi's zero is not at infinity)",
          setups=["cnd_lts"],
          tests=["tests/regression/test_regression.py::test_scene_regression[cnd]"]),
+    dict(id="direct-summation-gather-order", file="src/gravity/direct_summation.cpp",
+         find="std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return before(all[a], all[b]); });",
+         replace="std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return a < b; });",
+         why="direct summation over the sources in the order the ranks hold them, not by ID (rank-count dependent)",
+         setups=[],
+         tests=["tests/physics/test_plummer.py::test_rank_counts_agree_bit_for_bit"]),
 ]

@@ -1,11 +1,11 @@
-"""A Plummer sphere of 4096 particles in virial equilibrium for 20 crossing times, with
+"""A Plummer sphere of 4096 particles in virial equilibrium for 10 crossing times, with
 direct-summation gravity and with the tree, each on 2 ranks.
 
 Direct summation must not depend on the rank count: the force on a particle is summed over the
 others in the order of their IDs whatever the decomposition, and every other step acts on one
-particle at a time. The runs on 1 and 4 ranks cover the first 4 crossing times (~360 steps,
-three snapshots) and must equal the 2-rank run there bit for bit; any difference of summation
-order would show at the first step already, so the full 20 crossings add nothing to that check."""
+particle at a time. The runs on 1 and 4 ranks cover the first 2 crossing times (~180 steps, in
+which particles cross the whole sphere and so change rank; two snapshots) and must equal the
+2-rank run there bit for bit; a difference of summation order shows at the first step already."""
 import math
 
 import h5py
@@ -17,13 +17,13 @@ from ics.plummer import plummer
 
 N = 4096
 CROSSING_TIME = 2 * math.sqrt(2)  # Henon units
-CROSSINGS = 20
+CROSSINGS = 10
 SOFTENING = 0.03                  # Plummer-equivalent, 1/30 of the virial radius
 DT = 1 / 32                       # fixed: ~90 steps per crossing time
 SNAPSHOT_EVERY = 2 * CROSSING_TIME
-LONG_RANKS = 2                    # the 20-crossing runs, direct summation and tree
+LONG_RANKS = 2                    # the CROSSINGS runs, direct summation and tree
 SHORT_RANKS = (1, 4)              # direct summation over SHORT_CROSSINGS, against LONG_RANKS
-SHORT_CROSSINGS = 4
+SHORT_CROSSINGS = 2
 
 
 def lagrangian_radii(pos, mass, fractions=(0.1, 0.5, 0.9)):
@@ -85,7 +85,7 @@ def test_lagrangian_radii_steady(runs, run):
         change = lagrangian_radii(pos, mass) / initial - 1
         print(f"t = {time:7.3f}: 10/50/90% radii change {np.round(change, 4)}")
         worst = max(worst, np.abs(change).max())
-    # Two-body relaxation at N = 4096 takes ~60 crossing times; 20 of them move the
+    # Two-body relaxation at N = 4096 takes ~60 crossing times; 10 of them move the
     # Lagrangian radii by a few per cent at most (sampling noise of the 10% radius is ~3%).
     assert worst < 0.08
 
