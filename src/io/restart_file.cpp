@@ -91,9 +91,11 @@ RestartReader::RestartReader(const std::string& path) : path_(path) {
   std::memcpy(&version, data_.data() + 8, 4);
   std::memcpy(&endianness, data_.data() + 12, 4);
   if (endianness != kEndianness) fail("written on a machine of the other byte order");
-  if (version != kRestartFormatVersion)
-    fail("restart format version " + std::to_string(version) + ", but this gcturb reads version " +
-         std::to_string(kRestartFormatVersion) + " (restart from a snapshot instead: start flag 2)");
+  if (version < kOldestRestartFormatVersion || version > kRestartFormatVersion)
+    fail("restart format version " + std::to_string(version) + ", but this gcturb reads versions " +
+         std::to_string(kOldestRestartFormatVersion) + " to " + std::to_string(kRestartFormatVersion) +
+         " (restart from a snapshot instead: start flag 2)");
+  version_ = version;
   std::uint64_t length = 0, hash = 0;
   if (size < kHeaderBytes + kTrailerBytes ||
       std::memcmp(data_.data() + size - kTrailerBytes, kTrailer, sizeof kTrailer) != 0)

@@ -25,8 +25,11 @@
 
 namespace gcturb::io {
 
-// Bumped whenever the records a restart file holds change meaning or order.
-inline constexpr std::uint32_t kRestartFormatVersion = 2;
+// Bumped whenever the records a restart file holds change meaning or order. Version 3 adds
+// the watchdog's records (watchdog.*) after the outflow's; the reader takes files from
+// kOldestRestartFormatVersion on, and RestartReader::version() says which it read.
+inline constexpr std::uint32_t kRestartFormatVersion = 3;
+inline constexpr std::uint32_t kOldestRestartFormatVersion = 2;
 
 // FNV-1a, 64 bit, continued from `hash` (start with kFnvOffset).
 inline constexpr std::uint64_t kFnvOffset = 14695981039346656037ull;
@@ -93,6 +96,7 @@ class RestartReader {
   // Passes over records until the next one is `name` (a reader that does not need them).
   void skip_to(const std::string& name);
   const std::string& path() const { return path_; }
+  std::uint32_t version() const { return version_; }
   [[noreturn]] void fail(const std::string& what) const;
 
  private:
@@ -100,6 +104,7 @@ class RestartReader {
   std::string path_;
   std::vector<char> data_;
   std::size_t pos_ = 0, end_ = 0;
+  std::uint32_t version_ = 0;
 };
 
 }  // namespace gcturb::io

@@ -8,6 +8,8 @@
 //   state.*     the RunState
 //   run.*       MassTable, total particle count, rank 0's log files and their lengths
 //   driver.*    the turbulence driver's own records (Driver::save), then outflow.* (Outflow::save)
+//   watchdog.*  the watchdog's baseline (Watchdog::save) and the time of its last check
+//               (format version 3; a version-2 file has none, io/restart_file.hpp)
 //   domain.*    the decomposition (box, first_key per rank, key per particle)
 //   particles.* the count, the element size of every field, then every field of
 //               ParticleStore::for_each_field in its order
@@ -335,6 +337,8 @@ void Simulation::write_restart_files() {
     driver_.save(*w);
     w->text("outflow.name", config::Outflow::name);
     outflow_.save(*w);
+    watchdog_.save(*w);
+    w->value("watchdog.last_check_time", watchdog_time_);
     io::restart_write_kill_point(io::kRecordsHalfWritten);
     w->value("domain.box", decomposition_.box);
     w->array("domain.first_key", decomposition_.first_key);
@@ -479,6 +483,15 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
         sim->driver_.load(r);
         if (r.text("outflow.name") != config::Outflow::name) r.fail("written with another outflow module");
         sim->outflow_.load(r);
+        if (r.version() >= 3) {
+          sim->watchdog_.load(r);
+          r.value("watchdog.last_check_time", sim->watchdog_time_);
+        } else {
+          sim->watchdog_time_ = sim->time_;
+          sim->start_notes_.push_back("note: " + r.path() + " is of restart format version " +
+                                      std::to_string(r.version()) + ", which holds no watchdog baseline: the "
+                                      "first step of this job is not energy-checked (docs/physics.md, \"The watchdog\")");
+        }
         if (same_ranks) {
           r.value("domain.box", sim->decomposition_.box);
           r.array("domain.first_key", sim->decomposition_.first_key);

@@ -148,7 +148,7 @@ void Simulation::check_watchdog() {
 Simulation::End Simulation::run() {
   wall_start_ = MPI_Wtime();
   open_outputs();
-  watchdog_time_ = time_;
+  if (start_ != Start::RestartFiles) watchdog_time_ = time_;  // else the restart files' (restart.cpp)
   if (timestep_.individual()) {
     // Restart files are written after begin_steps: their bins and step beginnings hold.
     ti_current_ = timeline_.ticks_at_or_after(time_);

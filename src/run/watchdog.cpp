@@ -80,6 +80,14 @@ Watchdog::~Watchdog() {
   if (!finalized && reduce_op_ != MPI_OP_NULL) MPI_Op_free(&reduce_op_);
 }
 
+void Watchdog::save(io::RestartWriter& w) const {
+  for_each_carried(*this, [&](const char* name, const auto& v) { w.value(std::string("watchdog.") + name, v); });
+}
+
+void Watchdog::load(io::RestartReader& r) {
+  for_each_carried(*this, [&](const char* name, auto& v) { r.value(std::string("watchdog.") + name, v); });
+}
+
 // The particle, its speed and what changed its velocity in the step: |a| dt of gravity (self
 // and external), of the SPH force split into the gas's own pressure and viscosity and P_ext
 // (by their shares of the particle's own pressure factor f (P/rho^2 - P_ext/rhot^2), which

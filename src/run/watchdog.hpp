@@ -6,10 +6,11 @@
 //       E = E_kin + E_pot + E_frame (+ E_int for adiabatic gas) and the cumulative sources
 //       B = E_turb + E_outflow - Q_SPH (isothermal only) - W_ext of energy.txt,
 //       |Delta E - Delta B| > WatchdogEnergyTolerance x (E_kin + |E_pot| + |E_frame| + E_int)
-//       (docs/physics.md, "Energy budget"; not on a job's first step, which has no baseline);
+//       (docs/physics.md, "Energy budget"; not on the first step of a run from its ICs or a
+//       snapshot, which has no baseline: restart files carry it, save()/load());
 //   (b) a particle moves faster, in the inertial frame, than WatchdogSpeedFactor x
 //       max(sqrt(2 max(|Phi|, |g| r)) at its position, the largest gas sound speed and the
-//       largest kick of the driving seen in this job, the largest speed the job started
+//       largest kick of the driving seen in this run, the largest speed the run started
 //       with): gravity from rest gives at most the
 //       escape speed (|g| r where the potential's zero is not at infinity), gas pressure a few
 //       sound speeds, the driving its kick; an unbound particle moving at such a speed is
@@ -30,6 +31,7 @@
 #include "core/params.hpp"
 #include "core/particles.hpp"
 #include "core/run_log.hpp"
+#include "io/restart_file.hpp"
 
 namespace gcturb::run {
 
@@ -64,7 +66,22 @@ class Watchdog {
   void check(const ParticleStore& particles, const WatchdogSources& sources, long step, double time, double dt,
              MPI_Comm comm, RunLog* log = nullptr);
 
+  // What one check hands to the next (the baseline of (a), the floors of (b)), as restart
+  // records watchdog.* (docs/formats.md, "Restart files"): a run continued from restart files
+  // checks every step as the run that never stopped. The same on every rank.
+  void save(io::RestartWriter& w) const;
+  void load(io::RestartReader& r);
+
  private:
+  // Every member save() and load() carry, with its record name, in file order.
+  template <class Self, class F>
+  static void for_each_carried(Self& self, F&& f) {
+    f("have_previous", self.have_previous_); f("previous_step", self.previous_step_);
+    f("previous_energy", self.previous_energy_); f("previous_sources", self.previous_sources_);
+    f("previous_turbulence", self.previous_turbulence_); f("max_sound_speed", self.max_sound_speed_);
+    f("max_kick_speed", self.max_kick_speed_); f("start_speed", self.start_speed_);
+  }
+
   std::string describe(const ParticleStore& particles, std::size_t i, double dt, double kick) const;
 
   WatchdogSettings settings_;
@@ -75,8 +92,8 @@ class Watchdog {
   bool have_previous_ = false;
   long previous_step_ = 0;
   double previous_energy_ = 0, previous_sources_ = 0, previous_turbulence_ = 0;
-  // The largest sound speed and kick seen in this job, and its particles' largest speed at
-  // its start (the ICs' or the restart's: |v| less the first step's |a| dt and kick).
+  // The largest sound speed and kick seen in this run, and its particles' largest speed at
+  // its start (the ICs' or the snapshot's: |v| less the first step's |a| dt and kick).
   double max_sound_speed_ = 0, max_kick_speed_ = 0, start_speed_ = 0;
 };
 

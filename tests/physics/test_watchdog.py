@@ -17,7 +17,11 @@ makes them), 1000-yr steps.
 - The driven cmz run: 20 steps with an injection every 2 (TurbEnergyIn 1e47 erg), 2 ranks; its
   per-step energy residual is 2e-7 of the scale (tests/regression/README.md measures the cases).
 
-Run time: about 10 s."""
+- The restart: the energy-jump run stopped at step 4 (TimeMax) and continued with start flag 1
+  must stop at step 5 with the uninterrupted run's message: the restart files carry the
+  watchdog's baseline (docs/formats.md, "Restart files").
+
+Run time: about 15 s (the restart test 4 s)."""
 import pytest
 
 from stress.run import CMZ_STEP, OMEGA_BAR, cmz_clouds, cmz_params
@@ -51,11 +55,25 @@ def test_watchdog_off_lets_the_run_end(tmp_path):
     assert "reached TimeMax" in proc.stdout
 
 
+def energy_jump_run(d, steps=6, args=()):
+    """The clouds at fixed steps of 0.1 Myr to `steps` steps, WatchdogEnergyTolerance 1e-3."""
+    d.mkdir(parents=True, exist_ok=True)
+    if not (d / "ics.hdf5").exists():
+        cmz_clouds(d)
+    step = 100 * CMZ_STEP
+    param = cmz_params(d, 6, MaxSizeTimestep=step, MinSizeTimestep=step, TimeMax=repr(steps * step),
+                       TimeBetSnapshot=600 * CMZ_STEP, WatchdogEnergyTolerance=1e-3)
+    return run_gcturb(param, setup=SETUP, args=args, check=False, env={"OMP_NUM_THREADS": "1"})
+
+
+def watchdog_message(text):
+    """The watchdog's message of the error line on stderr, or None."""
+    return next((line[line.index("watchdog: step"):] for line in text.splitlines()
+                 if line.startswith("gcturb: error") and "watchdog: step" in line), None)
+
+
 def test_energy_jump_stops_the_run(tmp_path):
-    cmz_clouds(tmp_path)
-    param = cmz_params(tmp_path, 6, MaxSizeTimestep=100 * CMZ_STEP, MinSizeTimestep=100 * CMZ_STEP,
-                       TimeMax=600 * CMZ_STEP, TimeBetSnapshot=600 * CMZ_STEP, WatchdogEnergyTolerance=1e-3)
-    proc = run_gcturb(param, setup=SETUP, check=False, env={"OMP_NUM_THREADS": "1"})
+    proc = energy_jump_run(tmp_path)
     text = proc.stdout + proc.stderr
     print(text[-1500:])
     assert proc.returncode == 1
@@ -71,3 +89,23 @@ def test_driven_cmz_run_passes(tmp_path):
     assert "reached TimeMax" in proc.stdout
     turb = (tmp_path / "out/turb.txt").read_text().splitlines()
     assert len([line for line in turb if not line.startswith("#")]) == 10  # injections at steps 2, 4, ..., 20
+
+
+def test_restart_before_the_energy_jump_stops_at_the_same_step(tmp_path):
+    """Restart files carry the watchdog's baseline: a run continued (start flag 1) from the
+    restart set of step 4 checks step 5's energy as the run that never stopped and stops there
+    with the same message, to the digit (the state is bit-identical, tests/cli/test_restart.py).
+    Without the baseline the continued run's step 5 is its first, unchecked: it would stop at
+    step 6 or not at all."""
+    whole = energy_jump_run(tmp_path / "whole")
+    expected = watchdog_message(whole.stderr)
+    assert whole.returncode == 1 and expected is not None, whole.stderr[-2000:]
+    assert "watchdog: step 5, " in expected and "the energy changed by" in expected
+
+    first = energy_jump_run(tmp_path / "restarted", steps=4)
+    assert first.returncode == 0, first.stdout[-2000:] + first.stderr[-2000:]
+    assert "reached TimeMax" in first.stdout
+    proc = energy_jump_run(tmp_path / "restarted", args=(1,))
+    assert proc.returncode == 1, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert "continuing from the restart files at step 4" in proc.stdout
+    assert watchdog_message(proc.stderr) == expected
