@@ -529,6 +529,7 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
     throw Error(name(0) + ": the restart set holds " + std::to_string(total) + " particles, its header says " +
                 std::to_string(sim->total_particles_));
   sim->count_gas();
+  sim->check_neighbour_number("the restart set " + io::restart_set_manifest(dir, base, set));
   if (!same_ranks) {
     sim->decomposition_ = {};
     sim->forces_since_decomposition_ = std::numeric_limits<long long>::max();  // decompose at the first step
@@ -609,6 +610,7 @@ std::unique_ptr<Simulation> Simulation::from_snapshot(params::ParameterSet param
   sim->total_particles_ = 0;
   for (auto n : snap.total) sim->total_particles_ += n;
   sim->count_gas();
+  sim->check_neighbour_number(path);
   sph::wrap_into_box(sim->particles_.position, sim->hydro_.box);
   sim->time_ = t;
   sim->fixed_index_ = index;

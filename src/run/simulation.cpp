@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <numbers>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -87,6 +88,7 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
   check_ic_units(ic);
 
   count_gas();
+  check_neighbour_number(ic.first_file);
   // The density pass keeps every gas particle's neighbours: about 1.2 DesNumNgb 4-byte
   // entries each (sph/density.hpp), refused now rather than as std::bad_alloc in the first step.
   if (hydro_.total_gas > 0)
@@ -165,6 +167,31 @@ void Simulation::check_output_names() const {
       throw Error(params_.where(spec.name) + ": " + std::string(spec.name) + ": the directory '" + directory.string() +
                   "' does not exist (gcturb creates OutputDir, but not directories below it: create it first)");
   }
+}
+
+// The neighbour number's bounds that need the gas (docs/parameters.md, DesNumNgb), refused
+// before OutputDir is written. A kernel cannot hold more particles than there are: with
+// DesNumNgb above the gas count every h spans all the gas (or stops at its cap) and the
+// densities resolve nothing. A particle alone counts (4 pi/3) norm shape(0) neighbours (thesis
+// eq. 2.4 with rho = m W(0, h); 10.7 for the cubic spline), so the target's upper end
+// DesNumNgb + MaxNumNgbDeviation must lie above that (sph/density.hpp says so only at the first
+// density, after the outputs have begun).
+void Simulation::check_neighbour_number(const std::string& gas_from) const {
+  if (hydro_.total_gas == 0) return;
+  const long long des_num_ngb = params_.integer("DesNumNgb");
+  if (static_cast<std::uint64_t>(des_num_ngb) > hydro_.total_gas)
+    throw Error(params_.where("DesNumNgb") + ": DesNumNgb " + std::to_string(des_num_ngb) + " is larger than the " +
+                std::to_string(hydro_.total_gas) + " gas particles of " + gas_from +
+                ": a kernel cannot hold more neighbours than there are gas particles (set DesNumNgb <= " +
+                std::to_string(hydro_.total_gas) + ")");
+  using Kernel = config::Kernel;
+  const double alone = 4.0 * std::numbers::pi / 3.0 * Kernel::norm * Kernel::shape(0.0);
+  const double deviation = params_.real("MaxNumNgbDeviation");
+  if (!(static_cast<double>(des_num_ngb) + deviation > alone))
+    throw Error(params_.where("MaxNumNgbDeviation") + ": DesNumNgb + MaxNumNgbDeviation = " +
+                fmt(static_cast<double>(des_num_ngb) + deviation) + " (DesNumNgb from " + params_.where("DesNumNgb") +
+                ") is not above the " + fmt(alone, 4) + " neighbours a particle counts alone with the " + Kernel::name +
+                " kernel (thesis eq. 2.4): no smoothing length reaches it");
 }
 
 void Simulation::count_gas() {

@@ -57,6 +57,7 @@ class Simulation {
   void count_gas();  // hydro_.total_gas over all ranks
   void check_ic_units(const io::IcInfo& ic);  // the ICs' /Units against the parameter file's
   void check_output_names() const;             // file names below OutputDir have their directory
+  void check_neighbour_number(const std::string& gas_from) const;  // DesNumNgb against the gas
   void open_outputs();                          // OutputDir, the used values, the logs
   // The domain and the forces (src/run/forces.cpp).
   void decompose();

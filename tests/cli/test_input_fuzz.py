@@ -30,7 +30,7 @@ RANDOM_CASES = 6
 EARLIER = b"an earlier run's file: a refused run must leave it alone\n"
 
 VALID = {"InitCondFile": "ics.hdf5", "ICFormat": 3, "TimeMax": 0.02, "TimeBetSnapshot": 0.02,
-         "TimeOfFirstSnapshot": 0.0, "SofteningGas": 0.05}
+         "TimeOfFirstSnapshot": 0.0, "SofteningGas": 0.05, "DesNumNgb": N_GAS}  # at most the gas count
 
 
 def gas_parts(u=1.0):
@@ -87,6 +87,21 @@ def des_num_ngb_huge(d):
 def des_num_ngb_wraps(d):
     params, _ = prepare(d, overrides={"DesNumNgb": 2**32 + 64})
     return params, [f"run.param:{line_of(params, 'DesNumNgb')}: DesNumNgb: '{2**32 + 64}' does not fit"]
+
+
+def des_num_ngb_above_gas_count(d):
+    # In range (<= 10000), but more neighbours than the ICs hold gas particles.
+    params, _ = prepare(d, overrides={"DesNumNgb": N_GAS + 1})
+    return params, [f"run.param:{line_of(params, 'DesNumNgb')}: DesNumNgb {N_GAS + 1} is larger than the {N_GAS} "
+                    "gas particles of ", "ics.hdf5"]
+
+
+def neighbour_target_below_self_count(d):
+    # DesNumNgb + MaxNumNgbDeviation = 10: a particle alone counts 10.67 (cubic spline), so no h
+    # reaches it; sph/density.hpp said so only at the first density, after OutputDir was written.
+    params, _ = prepare(d, overrides={"DesNumNgb": 8, "MaxNumNgbDeviation": 2})
+    return params, [f"run.param:{line_of(params, 'MaxNumNgbDeviation')}: DesNumNgb + MaxNumNgbDeviation = 10 "
+                    f"(DesNumNgb from {params}:{line_of(params, 'DesNumNgb')}) is not above the 10.67 neighbours"]
 
 
 def num_files_wraps(d):
@@ -199,7 +214,8 @@ def library_larger_than_memory(d):
 
 library_points_outside_range.setup = library_larger_than_memory.setup = "driven"
 
-NAMED = [library_points_outside_range, library_larger_than_memory, seven_unknown_keys, des_num_ngb_huge, des_num_ngb_wraps, num_files_wraps, softening_underflows,
+NAMED = [library_points_outside_range, library_larger_than_memory, seven_unknown_keys, des_num_ngb_huge, des_num_ngb_wraps,
+         des_num_ngb_above_gas_count, neighbour_target_below_self_count, num_files_wraps, softening_underflows,
          softening_subnormal, bom_and_unknown_key, parameter_file_is_a_directory, ic_file_is_a_directory,
          snapshot_subdirectory_missing, format1_mass_table_flipped, format1_mass_table_normal,
          format1_negative_count, negative_u, hdf5_huge_count, hdf5_units_disagree, not_enough_memory]

@@ -302,33 +302,38 @@ def test_circular_orbits_around_the_smbh_and_nsc(tmp_path):
     assert np.all(change < 1e-4)
 
 
-@pytest.mark.parametrize("threshold", [10.0, 30.0])
+@pytest.mark.parametrize("threshold", [10.0, 100.0])
 def test_outflow_speed_and_energy_in_the_log(tmp_path, threshold):
     """Gas inside and outside R_out = 1.5 pc: one step, then each particle's velocity change is
-    compared with eq. 4.7 by hand. The SPH densities of these few particles come out near
-    17 cm^-3, so n_0 = 10 (the thesis's) kicks the particles inside R_out and n_0 = 30 none."""
+    compared with eq. 4.7 by hand. DesNumNgb 40 is what the five reach among themselves (at
+    most 5 x 10.7); 35 more gas particles 1 kpc away (outside R_out, beyond every h of the five)
+    make up the gas count DesNumNgb needs (the run refuses DesNumNgb above it). The SPH densities
+    of the four inside R_out come out at 14 to 91 cm^-3, so n_0 = 10 (the thesis's) kicks them
+    all and n_0 = 100 none."""
     n_per_cm3 = np.array([40.0, 5.0, 1000.0, 40.0, 10.0])
     radii = np.array([1.0, 1.0, 0.5, 2.0, 1.2])
     pos = np.stack([radii, np.zeros(5), np.zeros(5)], axis=1)
     mu_mp = 2.0 * 1.67262192369e-24
     rho_code = n_per_cm3 * mu_mp / (MSUN_G / PC_CM**3)
-    ids = np.arange(1, 6, dtype=np.uint32)
-    parts = {0: dict(Coordinates=pos, Velocities=np.zeros((5, 3)), Masses=np.full(5, 2.0), ParticleIDs=ids,
-                     InternalEnergy=np.full(5, 0.1), Density=rho_code, SmoothingLength=np.full(5, 0.1))}
+    far = np.array([0.0, 1000.0, 0.0]) + np.random.default_rng(4).uniform(-1, 1, (35, 3))
+    pos, rho_code = np.concatenate([pos, far]), np.concatenate([rho_code, np.full(len(far), rho_code[1])])
+    n = len(pos)
+    ids = np.arange(1, n + 1, dtype=np.uint32)
+    parts = {0: dict(Coordinates=pos, Velocities=np.zeros((n, 3)), Masses=np.full(n, 2.0), ParticleIDs=ids,
+                     InternalEnergy=np.full(n, 0.1), Density=rho_code, SmoothingLength=np.full(n, 0.1))}
     snapshot.write_snapshot(str(tmp_path / "ics"), parts, fmt=3, double_precision=True)
     dt = 1e-9  # so short that the potential's kick is negligible beside the outflow's
     params = write_parameters(tmp_path / "outflow.param", {
         **UNITS, "InitCondFile": "ics.hdf5", "TimeMax": repr(dt), "MaxSizeTimestep": repr(dt),
         "MinSizeTimestep": repr(dt), "TimeBetSnapshot": repr(dt), "TimeOfFirstSnapshot": repr(dt),
-        "OutflowThresholdDensity": threshold})
+        "OutflowThresholdDensity": threshold, "DesNumNgb": 40})
     run_gcturb(params, setup="nsc_orbits")
     _, out = snapshot.read_snapshot(str(tmp_path / "out/snapshot_000"))
-    order = np.argsort(out[0]["ParticleIDs"])
+    order = np.argsort(out[0]["ParticleIDs"])[:5]  # the five near R_out
     vx = out[0]["Velocities"][order][:, 0]
     v_esc = math.sqrt(2) * nsc_circular_speed(radii)
     # With SPH in the loop the outflow sees the SPH density of the step (the snapshot's Density
-    # block), not the ICs' (for 5 particles, each at the largest useful h); the SPH kick over
-    # dt = 1e-9 is far below the tolerance.
+    # block), not the ICs'; the SPH kick over dt = 1e-9 is far below the tolerance.
     n_per_cm3 = out[0]["Density"][order] * (MSUN_G / PC_CM**3) / mu_mp
     kicked = (radii < 1.5) & (n_per_cm3 >= threshold)
     expected = np.where(kicked, 0.15 * np.sqrt(threshold / n_per_cm3) * v_esc, 0.0)

@@ -1,4 +1,4 @@
-"""A gas particle with no neighbours in reach, and all gas at one point,
+"""Fewer gas particles than DesNumNgb, and all gas at one point,
 give a clear error or a handled case through the program, never NaN (SETUP=hydro)."""
 import numpy as np
 import pytest
@@ -49,19 +49,20 @@ def test_all_gas_at_one_point_with_a_floor_on_h_runs(tmp_path):
 
 
 @pytest.mark.parametrize("ranks", (1, 2))
-def test_particles_with_no_neighbours_in_reach_are_handled(tmp_path, ranks):
-    # Three particles far apart: fewer than DesNumNgb - 2 neighbours at any h. Each keeps the
-    # largest useful h (twice the gas's bounding-box diagonal) and a finite density; the log says so.
+def test_fewer_gas_particles_than_des_num_ngb_are_refused(tmp_path, ranks):
+    # Three particles far apart: no kernel can hold DesNumNgb = 64 neighbours, every h would
+    # stop at its cap (twice the gas's bounding-box diagonal) and the densities resolve nothing.
+    # Refused at start-up, naming the key's line, the value and the gas count, before OutputDir
+    # is made (tests/cli/test_input_fuzz.py refuses DesNumNgb = N_gas + 1 the same way).
     pos = np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [0.0, 7.0, 3.0]])
     gas_ics(tmp_path, pos)
-    proc = run_gcturb(params(tmp_path), ranks=ranks, setup="hydro")
-    assert "isolated" in proc.stdout
-    gas = final_gas(tmp_path)
-    for block in ("Density", "SmoothingLength", "InternalEnergy", "Velocities", "Coordinates"):
-        assert np.all(np.isfinite(gas[block])), block
-    x = gas["Coordinates"]  # (they repel each other a little: the extent at the last step)
-    assert np.allclose(gas["SmoothingLength"], 2 * np.linalg.norm(x.max(axis=0) - x.min(axis=0)), rtol=1e-12)
-    assert np.all(gas["Density"] > 0)
+    param = params(tmp_path, DesNumNgb=64)
+    proc = run_gcturb(param, ranks=ranks, setup="hydro", check=False)
+    assert proc.returncode != 0
+    line = next(i for i, l in enumerate(param.read_text().splitlines(), 1) if l.split()[:1] == ["DesNumNgb"])
+    assert f"{param}:{line}: DesNumNgb 64 is larger than the 3 gas particles of " in proc.stderr, proc.stderr[-2000:]
+    assert "ics.hdf5" in proc.stderr
+    assert not (tmp_path / "out").exists()
 
 
 def test_periodic_box_with_self_gravity_needs_the_pm_mesh(tmp_path):
