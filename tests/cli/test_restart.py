@@ -4,6 +4,8 @@ The references are runs that never stopped. With GravitySolver direct the forces
 depend on the number of ranks or the particle order (gravity/direct_summation.cpp), and
 snapshots are in double precision, so every comparison here is exact: a restart that loses or
 changes any bit of the state shows up."""
+import struct
+
 import h5py
 import numpy as np
 import pytest
@@ -232,6 +234,46 @@ def test_restart_file_of_another_write_is_not_taken_for_one_of_the_set(tmp_path)
     assert "restart file out/restart-5.1: (step 4, t = 0.04) is not of the set its manifest out/restart-5.set " \
            "describes" in proc.stdout, proc.stdout
     assert "restart from set out/restart-4.set" in proc.stdout
+
+
+def as_format_version_2(path):
+    """Rewrites restart file `path` as gcturb wrote it before the watchdog's records: format
+    version 2 (docs/formats.md, "Restart files"), the watchdog.* records dropped, the trailer's
+    length and FNV-1a checksum made anew."""
+    data = path.read_bytes()
+    assert data[:8] == b"GCTURBRS" and data[-24:-16] == b"GCTURBEN"
+    kept, pos, end = [], 16, len(data) - 24
+    while pos < end:
+        (n,) = struct.unpack_from("=I", data, pos)
+        (count,) = struct.unpack_from("=Q", data, pos + 4 + n)
+        stop = pos + 4 + n + 8 + count
+        if not data[pos + 4:pos + 4 + n].startswith(b"watchdog."):
+            kept.append(data[pos:stop])
+        pos = stop
+    assert pos == end  # the records tile the file
+    body = data[:8] + struct.pack("=I", 2) + data[12:16] + b"".join(kept)
+    fnv = 14695981039346656037
+    for byte in body:
+        fnv = ((fnv ^ byte) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
+    path.write_bytes(body + b"GCTURBEN" + struct.pack("=QQ", len(body), fnv))
+    return len(data) - 24 - 16 - sum(map(len, kept))
+
+
+def test_restart_set_of_format_version_2_is_still_read(tmp_path, tmp_path_factory):
+    """A set written before the restart files carried the watchdog's baseline (format version 2)
+    continues: the run ends bit for bit as the one that never stopped (the watchdog only reads
+    the state), and info.txt says that the job's first step is not energy-checked."""
+    ref = reference(tmp_path_factory, 1)
+    params = setup_run(tmp_path)
+    write_parameters(tmp_path / "half.param", dict(COMMON, TimeMax=0.5))
+    run_gcturb(tmp_path / "half.param")
+    out = tmp_path / "out"
+    newest = max(int(p.name[len("restart-"):-len(".set")]) for p in out.glob("restart-*.set"))
+    assert as_format_version_2(out / f"restart-{newest}.0") > 0  # it held watchdog records
+    proc = run_gcturb(params, args=(1,))
+    assert f"out/restart-{newest}.0 is of restart format version 2, which holds no watchdog baseline" in proc.stdout
+    assert_same_snapshots(ref, out, SNAPSHOTS)
+    assert (out / "energy.txt").read_text() == (ref / "energy.txt").read_text()
 
 
 DRIVING = {"TurbEnergyIn": 0.01, "DensityDepenTurb": 1, "TurbCubeSize": 0.5, "TurbCubesX": 4, "TurbCubesY": 4,
