@@ -4,13 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <string>
 
 #include <fftw3.h>
 
 #include "core/error.hpp"
+#include "core/number_text.hpp"
 #include "domain/collective_error.hpp"
 
 namespace gcturb::gravity {
@@ -49,11 +49,7 @@ inline Window window(double u, bool tsc) {
 
 double wall() { return MPI_Wtime(); }
 
-std::string fmt(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.10g", x);
-  return b;
-}
+std::string fmt(double x) { return number_text(x); }  // %.10g, as the log's (core/number_text.hpp)
 
 // Every stored mode of an r2c transform of m^3 points (k_z = 0 ... m/2), over threads: f(nx,
 // ny, k, c) with the signed mode numbers of x and y (i >= m/2 is i - m), k_z >= 0 and the complex

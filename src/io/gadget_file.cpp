@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/number_text.hpp"
 
 namespace gcturb::io {
 
@@ -142,18 +143,9 @@ void assign_types_and_table_masses(GadgetFile& f) {
 }
 
 namespace {
-std::string num(double x) {
-  std::ostringstream s;
-  s.precision(9);
-  s << x;
-  return s.str();
-}
-std::string vec_text(const Vec3& v) {
-  std::ostringstream s;
-  s.precision(9);
-  s << "(" << v.x << ", " << v.y << ", " << v.z << ")";
-  return s.str();
-}
+// Nine significant digits: a file's float32 values to the digit (core/number_text.hpp).
+std::string num(double x) { return number_text(x, 9); }
+std::string vec_text(const Vec3& v) { return number_text(v, 9); }
 }  // namespace
 
 void check_header_values(const GadgetHeader& h, const std::string& path) {

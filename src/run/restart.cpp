@@ -56,11 +56,7 @@ constexpr std::string_view kMayChange[] = {
     "MaxNumNgbDeviation", "ArtBulkViscConst", "CourantFac", "PartAllocFactor", "TreeAllocFactor", "BufferSize"};
 
 using run_detail::fmt;
-std::string exact(double x) {  // reads back to the same double
-  char b[32];
-  std::snprintf(b, sizeof b, "%.17g", x);
-  return b;
-}
+std::string exact(double x) { return number_text(x, 17); }  // reads back to the same double
 
 std::string modules_line() {
   std::string s;

@@ -4,9 +4,9 @@
 
 #include <mpi.h>
 
-#include <sstream>
 #include <string>
 
+#include "core/number_text.hpp"
 #include "core/vec3.hpp"
 
 namespace gcturb::run_detail {
@@ -24,19 +24,9 @@ class ScopedTimer {
   double start_;
 };
 
-// Ten significant digits, as the log's numbers; fewer where one message quotes many.
-inline std::string fmt(double x, int digits = 10) {
-  std::ostringstream o;
-  o.precision(digits);
-  o << x;
-  return o.str();
-}
-
-inline std::string fmt(const Vec3& v, int digits = 10) {
-  std::ostringstream o;
-  o.precision(digits);
-  o << '(' << v.x << ", " << v.y << ", " << v.z << ')';
-  return o.str();
-}
+// Ten significant digits, as the log's numbers; fewer where one message quotes many
+// (core/number_text.hpp).
+inline std::string fmt(double x, int digits = 10) { return number_text(x, digits); }
+inline std::string fmt(const Vec3& v, int digits = 10) { return number_text(v, digits); }
 
 }  // namespace gcturb::run_detail
