@@ -8,6 +8,8 @@
 //   state.*     the RunState
 //   run.*       MassTable, total particle count, rank 0's log files and their lengths
 //   driver.*    the turbulence driver's own records (Driver::save), then outflow.* (Outflow::save)
+//   watchdog.*  the watchdog's baseline (Watchdog::save) and the time of its last check
+//               (format version 3; a version-2 file has none, io/restart_file.hpp)
 //   domain.*    the decomposition (box, first_key per rank, key per particle)
 //   particles.* the count, the element size of every field, then every field of
 //               ParticleStore::for_each_field in its order
@@ -54,11 +56,7 @@ constexpr std::string_view kMayChange[] = {
     "MaxNumNgbDeviation", "ArtBulkViscConst", "CourantFac", "PartAllocFactor", "TreeAllocFactor", "BufferSize"};
 
 using run_detail::fmt;
-std::string exact(double x) {  // reads back to the same double
-  char b[32];
-  std::snprintf(b, sizeof b, "%.17g", x);
-  return b;
-}
+std::string exact(double x) { return number_text(x, 17); }  // reads back to the same double
 
 std::string modules_line() {
   std::string s;
@@ -335,6 +333,8 @@ void Simulation::write_restart_files() {
     driver_.save(*w);
     w->text("outflow.name", config::Outflow::name);
     outflow_.save(*w);
+    watchdog_.save(*w);
+    w->value("watchdog.last_check_time", watchdog_time_);
     io::restart_write_kill_point(io::kRecordsHalfWritten);
     w->value("domain.box", decomposition_.box);
     w->array("domain.first_key", decomposition_.first_key);
@@ -479,6 +479,15 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
         sim->driver_.load(r);
         if (r.text("outflow.name") != config::Outflow::name) r.fail("written with another outflow module");
         sim->outflow_.load(r);
+        if (r.version() >= 3) {
+          sim->watchdog_.load(r);
+          r.value("watchdog.last_check_time", sim->watchdog_time_);
+        } else {
+          sim->watchdog_time_ = sim->time_;
+          sim->start_notes_.push_back("note: " + r.path() + " is of restart format version " +
+                                      std::to_string(r.version()) + ", which holds no watchdog baseline: the "
+                                      "first step of this job is not energy-checked (docs/physics.md, \"The watchdog\")");
+        }
         if (same_ranks) {
           r.value("domain.box", sim->decomposition_.box);
           r.array("domain.first_key", sim->decomposition_.first_key);
@@ -516,6 +525,7 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
     throw Error(name(0) + ": the restart set holds " + std::to_string(total) + " particles, its header says " +
                 std::to_string(sim->total_particles_));
   sim->count_gas();
+  sim->check_neighbour_number("the restart set " + io::restart_set_manifest(dir, base, set));
   if (!same_ranks) {
     sim->decomposition_ = {};
     sim->forces_since_decomposition_ = std::numeric_limits<long long>::max();  // decompose at the first step
@@ -596,6 +606,7 @@ std::unique_ptr<Simulation> Simulation::from_snapshot(params::ParameterSet param
   sim->total_particles_ = 0;
   for (auto n : snap.total) sim->total_particles_ += n;
   sim->count_gas();
+  sim->check_neighbour_number(path);
   sph::wrap_into_box(sim->particles_.position, sim->hydro_.box);
   sim->time_ = t;
   sim->fixed_index_ = index;
