@@ -126,6 +126,10 @@ std::vector<KeySpec> engine_keys() {
           "size)"),
       key("MinSizeTimestep", Real, "0", "code time", G::Accuracy, ">= 0",
           "smallest timestep, <= MaxSizeTimestep (0: no lower limit)"),
+      key("TimestepLimiter", Integer, "1", "-", G::Accuracy, "0,1",
+          "with IndividualTimesteps 1: 1 Saitoh & Makino's (2009) limiter, no gas particle's step more "
+          "than 4 times the smallest of its SPH neighbours', inactive neighbours woken (Durier & Dalla "
+          "Vecchia 2012); 0 each particle's own criteria alone"),
       key("IndividualTimesteps", Integer, "0", "-", G::Accuracy, "0,1",
           "with MaxSizeTimestep > MinSizeTimestep: 1 individual (hierarchical) steps, each particle "
           "in a power-of-two bin MaxSizeTimestep / 2^k of its own criteria (Gadget-2); 0 one global "

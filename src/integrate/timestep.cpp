@@ -26,6 +26,7 @@ Timestep Timestep::from_params(const params::ParameterSet& p) {
                 ": TypeOfTimestepCriterion: only 0 (Gadget-2's acceleration criterion) exists");
   s.fixed_ = s.min_ == s.max_;
   s.individual_ = !s.fixed_ && p.integer("IndividualTimesteps") != 0;
+  s.limited_ = s.individual_ && p.integer("TimestepLimiter") != 0;
   if (!s.fixed_ && !(s.eta_ > 0))
     throw Error(p.where("ErrTolIntAccuracy") + ": ErrTolIntAccuracy: must be positive for adaptive steps");
   if (s.fixed_ && (s.t_max_ - s.t_begin_) / s.max_ > 1e12)
@@ -47,6 +48,7 @@ std::string Timestep::describe() const {
     o << "individual time steps: each particle in a bin MaxSizeTimestep / 2^k (MaxSizeTimestep " << max_
       << ") of min(sqrt(2 ErrTolIntAccuracy epsilon / |a|), the Courant step, module limits) (ErrTolIntAccuracy "
       << eta_ << "), not below MinSizeTimestep " << min_
+      << (limited_ ? "; no gas particle's step above 4 times its SPH neighbours' smallest (TimestepLimiter 1)" : "")
       << "; all particles synchronise at every multiple of MaxSizeTimestep, output time and TimeMax";
   } else {
     o << "adaptive global time step: min over particles of sqrt(2 ErrTolIntAccuracy epsilon / |a|) "

@@ -23,6 +23,8 @@ class Timestep {
 
   bool fixed() const { return fixed_; }
   bool individual() const { return individual_; }  // hierarchical individual steps
+  // Individual steps with Saitoh & Makino's limiter of neighbouring bins (TimestepLimiter).
+  bool limited() const { return limited_; }
   double fixed_step() const { return max_; }
   double max_step() const { return max_; }
   double min_step() const { return min_; }
@@ -43,7 +45,7 @@ class Timestep {
   double time_max() const { return t_max_; }
 
  private:
-  bool fixed_ = false, individual_ = false;
+  bool fixed_ = false, individual_ = false, limited_ = false;
   double max_ = 0, min_ = 0, eta_ = 0, t_begin_ = 0, t_max_ = 0;
 };
 

@@ -99,7 +99,8 @@ void Simulation::half_kick(std::size_t i, double half, std::size_t n_gas, bool r
 
 // New bins and opening half kicks of the particles whose step ended now (all at the start):
 // the criteria of particle_timestep, at most MaxSizeTimestep, a larger bin only where ti is
-// its boundary, no step past the next output time or TimeMax.
+// its boundary, no step past the next output time or TimeMax; with TimestepLimiter 1 at
+// most 2 bins above the gas neighbours' (and inactive neighbours woken to begin a step now).
 void Simulation::begin_steps() {
   ScopedTimer timer(timers_.kick);
   Ticks next_sync = timeline_.end();
@@ -119,6 +120,8 @@ void Simulation::begin_steps() {
   // GasSet still holds (none after a restart: the energy columns miss that half kick's share).
   const bool rates = hydro_.gas.n_local == n_gas && hydro_.gas.heating_rate.size() >= n_gas;
   double heating = 0, work = 0;
+  std::vector<std::uint8_t> bin(particles_.time_bin.begin(), particles_.time_bin.begin() + static_cast<std::ptrdiff_t>(n));
+  std::vector<std::uint8_t> begins(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
     if (!step_ended(i)) continue;
     const int wanted_bin = timeline_.bin_for(wanted[i]);
@@ -130,10 +133,17 @@ void Simulation::begin_steps() {
                   std::to_string(integrate::Timeline::kMaxBin) + "; set MinSizeTimestep to stop such runs sooner");
     }
     const int old_bin = steps_begun_ ? particles_.time_bin[i] : integrate::Timeline::kMaxBin;
-    const int bin = integrate::Timeline::allowed_bin(ti_current_, old_bin, wanted_bin, next_sync);
-    particles_.time_bin[i] = static_cast<std::uint8_t>(bin);
+    bin[i] = static_cast<std::uint8_t>(integrate::Timeline::allowed_bin(ti_current_, old_bin, wanted_bin, next_sync));
+    begins[i] = 1;
+  }
+  // Saitoh & Makino's limiter: smaller bins for the gas beginning a step, wake-ups of the
+  // inactive (src/run/timestep_limiter.cpp).
+  if (timestep_.limited()) limit_bins(bin, begins, next_sync, rates, heating, work);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!begins[i]) continue;
+    particles_.time_bin[i] = bin[i];
     particles_.step_begin[i] = ti_current_;
-    const double half = timeline_.time(ti_current_ + integrate::Timeline::bin_ticks(bin) / 2) - time_;
+    const double half = timeline_.time(ti_current_ + integrate::Timeline::bin_ticks(bin[i]) / 2) - time_;
     half_kick(i, half, n_gas, rates, heating, work);
   }
   std::array<double, 2> sums{heating, work};

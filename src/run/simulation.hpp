@@ -87,6 +87,12 @@ class Simulation {
   void half_kick(std::size_t i, double half, std::size_t n_gas, bool rates, double& heating, double& work);
   void mark_active();          // active_ and the SPH prediction of this force computation
   bool step_ended(std::size_t i) const;
+  // Saitoh & Makino's limiter (src/run/timestep_limiter.cpp): raises `bin` of the gas that
+  // `begins` a step now to 2 below its neighbours' largest, wakes (closing kick, begins = 1)
+  // the inactive gas whose bin is more than 2 below a neighbour's that begins now.
+  void limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uint8_t>& begins,
+                  integrate::Timeline::Ticks next_sync, bool rates, double& heating, double& work);
+  bool limiter_has_pairs() const;  // the pairs of this step's force computation are at hand
   // Outputs (src/run/outputs.cpp).
   EnergyBudget energy_budget() const;
   void write_snapshot();

@@ -244,6 +244,9 @@ void GhostExchange::exchange(GasSet& gas, bool refresh) {
     for (std::size_t q = 0; q < count; ++q) slot[p++] = refresh && q >= imported_from_[r] ? extra++ : first++;
     if (!refresh) imported_from_[r] = count;
   }
+  received_from_.resize(n_ranks);
+  for (std::size_t r = 0; r < n_ranks; ++r) received_from_[r] = recv_counts[r] / static_cast<int>(sizeof(Record));
+  slot_ = slot;
   gas.resize(gas.n_local + in.size());
   for (std::size_t q = 0; q < in.size(); ++q) {
     const Record& rec = in[q];
@@ -261,6 +264,54 @@ void GhostExchange::exchange(GasSet& gas, bool refresh) {
     gas.num_ngb[j] = rec.num_ngb;
   }
   imported_ = in.size();
+}
+
+void GhostExchange::share(std::vector<std::uint8_t>& values, std::size_t n_local) const {
+  if (ranks_ == 1) return;
+  const std::size_t n_ranks = static_cast<std::size_t>(ranks_);
+  std::vector<int> send_counts(n_ranks), send_off(n_ranks), recv_off(n_ranks);
+  std::vector<std::uint8_t> out;
+  for (std::size_t r = 0; r < n_ranks; ++r) {
+    send_off[r] = static_cast<int>(out.size());
+    send_counts[r] = static_cast<int>(send_[r].size());
+    for (std::uint32_t i : send_[r]) out.push_back(values[i]);
+  }
+  int total = 0;
+  for (std::size_t r = 0; r < n_ranks; ++r) {
+    recv_off[r] = total;
+    total += received_from_[r];
+  }
+  std::vector<std::uint8_t> in(static_cast<std::size_t>(total));
+  MPI_Alltoallv(out.data(), send_counts.data(), send_off.data(), MPI_BYTE, in.data(), received_from_.data(),
+                recv_off.data(), MPI_BYTE, comm_);
+  for (std::size_t q = 0; q < in.size(); ++q) values[n_local + slot_[q]] = in[q];
+}
+
+void GhostExchange::return_max(std::vector<std::uint8_t>& values, std::size_t n_local) const {
+  if (ranks_ == 1) return;
+  const std::size_t n_ranks = static_cast<std::size_t>(ranks_);
+  // The reverse of share(): the records go back in the order they came.
+  std::vector<int> back_counts(n_ranks), back_off(n_ranks), recv_counts(n_ranks), recv_off(n_ranks);
+  std::vector<std::uint8_t> out(slot_.size());
+  for (std::size_t q = 0; q < slot_.size(); ++q) out[q] = values[n_local + slot_[q]];
+  int total_out = 0, total_in = 0;
+  for (std::size_t r = 0; r < n_ranks; ++r) {
+    back_off[r] = total_out;
+    back_counts[r] = received_from_[r];
+    total_out += back_counts[r];
+    recv_off[r] = total_in;
+    recv_counts[r] = static_cast<int>(send_[r].size());
+    total_in += recv_counts[r];
+  }
+  std::vector<std::uint8_t> in(static_cast<std::size_t>(total_in));
+  MPI_Alltoallv(out.data(), back_counts.data(), back_off.data(), MPI_BYTE, in.data(), recv_counts.data(),
+                recv_off.data(), MPI_BYTE, comm_);
+  std::size_t k = 0;
+  for (std::size_t r = 0; r < n_ranks; ++r)
+    for (std::uint32_t i : send_[r]) {
+      values[i] = std::max(values[i], in[k]);
+      ++k;
+    }
 }
 
 }  // namespace gcturb::sph

@@ -54,6 +54,14 @@ class GhostExchange {
 
   std::size_t imported() const { return imported_; }
 
+  // After refresh(), one byte per particle of `gas` (the time bins of the limiter of
+  // individual steps, src/run/timestep_limiter.cpp), collective:
+  // share() sets the imported entries [n_local, size()) to their owners' local entries;
+  // return_max() sends the imported entries back and raises each owner's local entry to the
+  // largest value any rank gave its copies.
+  void share(std::vector<std::uint8_t>& values, std::size_t n_local) const;
+  void return_max(std::vector<std::uint8_t>& values, std::size_t n_local) const;
+
  private:
   struct Record;
   // A patch: the tight box of its particles (lo x y z, hi x y z) and its margin.
@@ -79,6 +87,8 @@ class GhostExchange {
   std::vector<int> patch_begin_;              // per rank + 1: first patch in patches_
   std::vector<std::vector<std::uint32_t>> send_;  // per destination: local indices, in order
   std::vector<std::size_t> imported_from_;        // per source: particles of the import (step 1)
+  std::vector<int> received_from_;                // per source: records of the last exchange
+  std::vector<std::size_t> slot_;                 // of each record received, by source: imported index
   std::size_t imported_ = 0;
 };
 

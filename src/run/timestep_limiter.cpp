@@ -1,0 +1,84 @@
+// The time-step limiter of individual steps (TimestepLimiter 1; docs/physics.md, "Time
+// steps"): Saitoh & Makino (2009), no gas particle's step more than 4 times (2 bins above)
+// the smallest step among its SPH neighbours, with the wake-up of Durier & Dalla Vecchia
+// (2012): an inactive neighbour whose step is too long for a particle beginning a step now
+// has its step cut short at the present time and begins a new one.
+//
+// The neighbours are the pairs of this step's force computation: the density list
+// (r_ij < h_i) and the force partners (h_i <= r_ij < h_j) of every particle that computed
+// its forces now. Each such pair bounds both bins; the owner of an imported neighbour learns
+// its bound through sph::GhostExchange::return_max, and the bins of the imported neighbours
+// come from their owners through share(). Raising a bin can call for more, so the rounds go
+// on until no bin changes (a few: each round moves the bound 2 bins further out). The
+// pairs, the bins and the rounds do not depend on the rank count, so neither do the bins.
+// A woken particle computes no forces now: it enters the bounds as a neighbour of the
+// active particles and bounds its own neighbours at its next step end.
+#include <algorithm>
+#include <vector>
+
+#include "run/simulation.hpp"
+#include "sph/neighbours.hpp"
+
+namespace gcturb {
+
+using Ticks = integrate::Timeline::Ticks;
+
+bool Simulation::limiter_has_pairs() const {
+  const std::size_t n_gas = particles_.count_gas();
+  const sph::NeighbourLists& lists = hydro_.lists;
+  // The lists of this step's force computation (none when continuing from restart files:
+  // those are written after begin_steps, so no step begins at the first call).
+  return hydro_.total_gas > 0 && hydro_.gas.n_local == n_gas && lists.has_list.size() == hydro_.gas.size() &&
+         lists.partner_begin.size() == n_gas + 1;
+}
+
+void Simulation::limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uint8_t>& begins, Ticks next_sync,
+                            bool rates, double& heating, double& work) {
+  if (!limiter_has_pairs()) return;
+  const std::size_t n_gas = particles_.count_gas(), n_all = hydro_.gas.size();
+  const sph::NeighbourLists& lists = hydro_.lists;
+  std::vector<std::uint8_t> all(n_all), bound(n_all);
+  for (;;) {
+    std::copy(bin.begin(), bin.begin() + static_cast<std::ptrdiff_t>(n_gas), all.begin());
+    hydro_.ghosts.share(all, n_gas);
+    std::fill(bound.begin(), bound.end(), std::uint8_t{0});
+    for (std::size_t i = 0; i < n_gas; ++i) {
+      if (!lists.has_list[i] || !begins[i]) continue;
+      const int bin_i = all[i];
+      int bound_i = bound[i];
+      const auto pair = [&](std::uint32_t entry) {
+        const std::uint32_t j = sph::neighbour_index(entry);
+        bound_i = std::max(bound_i, all[j] - 2);
+        bound[j] = static_cast<std::uint8_t>(std::max(static_cast<int>(bound[j]), bin_i - 2));
+      };
+      for (std::size_t q = 0; q < lists.count[i]; ++q) pair(lists.entries[lists.begin[i] + q]);
+      for (std::size_t q = lists.partner_begin[i]; q < lists.partner_begin[i + 1]; ++q) pair(lists.partner_entries[q]);
+      bound[i] = static_cast<std::uint8_t>(bound_i);
+    }
+    hydro_.ghosts.return_max(bound, n_gas);
+
+    long long changed = 0;
+    for (std::size_t i = 0; i < n_gas; ++i) {
+      if (bound[i] <= bin[i]) continue;
+      ++changed;
+      if (begins[i]) {  // a smaller step than its own criteria ask: ti is a boundary of it
+        bin[i] = bound[i];
+        continue;
+      }
+      // Wake-up: close the step at the present time. The opening half kick gave a dt_old / 2
+      // of it; this one adds a (t - t_mid), so that the step's kicks total a (t - t_begin),
+      // the time that passed (Durier & Dalla Vecchia 2012 section 3).
+      const Ticks mid = particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) / 2;
+      half_kick(i, time_ - timeline_.time(mid), n_gas, rates, heating, work);
+      const int wanted = std::max(static_cast<int>(bound[i]), timeline_.bin_for(particle_timestep(i)));
+      // old bin kMaxBin: the smallest bin from `wanted` of which ti is a boundary
+      bin[i] = static_cast<std::uint8_t>(
+          integrate::Timeline::allowed_bin(ti_current_, integrate::Timeline::kMaxBin, wanted, next_sync));
+      begins[i] = 1;
+    }
+    MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+    if (changed == 0) break;
+  }
+}
+
+}  // namespace gcturb

@@ -1,0 +1,120 @@
+"""The time-step limiter of individual steps (TimestepLimiter 1, src/run/timestep_limiter.cpp):
+Saitoh & Makino (2009), no gas particle's step more than 4 times its SPH neighbours'
+smallest, with the wake-up of Durier & Dalla Vecchia (2012).
+
+The Sedov blast of tests/physics/test_sedov.py on a 16^3 lattice, 2 ranks, snapshots at
+t = 0.03 and 0.06, MaxSizeTimestep 0.06: the cold ambient gas (u = 1e-6, Courant step ~10)
+sits in the largest bin, which the snapshots cut to 0.03, and the shock runs into it. With
+MaxSizeTimestep 0.001 (the example's) the cap keeps the ambient gas in a small bin, and
+individual steps without the limiter are already within 0.12% of the global step: no test.
+Against the global adaptive step on the same criteria, R_half (ics.hydro_tests.shock_radius):
+- limiter: within 1% at both times (measured +0.04%, -0.03%), the total energy to 1% (the
+  Sedov test's tolerance; measured 0.29%, global 0.20%);
+- TimestepLimiter 0: R_half -1.0%, +1.44% and the energy 10.4%: it must fail both (at 20^3
+  the radii are -4.5%, +8.6%, at 24^3 -4.0%, +14%; 16^3 keeps the test at ~25 s).
+
+Then the wake-up's kick correction and the bins on 1 and 2 ranks, on the same blast in warm
+gas with a pressure gradient, so that the woken gas is accelerating (below).
+"""
+import numpy as np
+import pytest
+
+from support import ROOT, read_parameters, run_gcturb, write_parameters
+from ics import hydro_tests
+from analysis import snapshot
+from test_sedov import energy_change, run_sedov
+
+TIMES = (0.03, 0.06)
+SEDOV = {"MaxSizeTimestep": 0.06}
+RADIUS_TOLERANCE = 0.01
+ENERGY_TOLERANCE = 0.01
+
+
+@pytest.fixture(scope="module")
+def blasts(tmp_path_factory):
+    out = {}
+    for name, extra in (("global", {}), ("limiter", {"IndividualTimesteps": 1}),
+                        ("no_limiter", {"IndividualTimesteps": 1, "TimestepLimiter": 0})):
+        results, energy, _ = run_sedov(tmp_path_factory.mktemp(f"sedov_{name}"), 16, ranks=2, times=TIMES,
+                                       extra={**SEDOV, **extra})
+        out[name] = dict(radii=[r["half_radius"] for r in results], times=[round(r["time"], 6) for r in results],
+                         energy=energy_change(energy)[1])
+    return out
+
+
+def radius_errors(blasts, name):
+    return [r / g - 1 for r, g in zip(blasts[name]["radii"], blasts["global"]["radii"])]
+
+
+def test_limiter_keeps_the_shock_of_the_global_step(blasts):
+    errors = radius_errors(blasts, "limiter")
+    print(f"R_half vs global: limiter {[f'{e:+.2%}' for e in errors]}, "
+          f"without {[f'{e:+.2%}' for e in radius_errors(blasts, 'no_limiter')]}; energy: global "
+          f"{blasts['global']['energy']:.3g}, limiter {blasts['limiter']['energy']:.3g}, "
+          f"without {blasts['no_limiter']['energy']:.3g}")
+    assert blasts["limiter"]["times"] == list(TIMES) == blasts["global"]["times"]
+    assert max(abs(e) for e in errors) < RADIUS_TOLERANCE
+    assert blasts["limiter"]["energy"] < ENERGY_TOLERANCE
+
+
+def test_without_limiter_the_same_criteria_fail(blasts):
+    # the setup is one where the limiter matters: the same two criteria fail without it
+    assert max(abs(e) for e in radius_errors(blasts, "no_limiter")) > RADIUS_TOLERANCE
+    assert blasts["no_limiter"]["energy"] > ENERGY_TOLERANCE
+
+
+# --- Wake-ups of accelerating gas ------------------------------------------------------------
+# The blast in warm gas, u = 0.03 (1 + 0.5 sin 2 pi x) (a pressure gradient along x, whose
+# acceleration the woken gas carries; c ~ 0.15, Courant steps ~0.1, so the ambient gas sits
+# in the largest bin until the shock wakes it), 16^3 lattice, MaxSizeTimestep 0.03.
+# - Total momentum |sum m v|_max / sum m |v| at t = 0.03, 0.06: the global step keeps it to
+#   round-off (2e-16); individual steps do not, as the forces of a pair act at the two
+#   particles' own times (measured 4.2e-6, 1.5e-6, the no-limiter run 9e-5). A wake-up
+#   without the kick correction keeps the opening half kick of the long step: 3.5e-5,
+#   3.8e-5. Tolerance 1.2e-5, a factor 3 from both.
+# - 1 and 2 ranks: the same active counts every step (the bins the limiter chose agree) and
+#   the same final state to round-off (1e-10; the viscosity limiter takes an imported
+#   neighbour's step as the local one's, as in test_individual_timesteps.py's Sod on 2 ranks).
+MOMENTUM_TOLERANCE = 1.2e-5
+
+
+def run_warm_blast(d, ranks, extra=None):
+    ics = hydro_tests.sedov_ics(16)
+    ics["u"] += 0.03 * (1 + 0.5 * np.sin(2 * np.pi * ics["pos"][:, 0]))
+    hydro_tests.write_gas(d / "sedov_ics", ics, box=1.0)
+    params = read_parameters(ROOT / "paramfiles/examples/sedov.param")
+    params.update(InitCondFile="sedov_ics.hdf5", OutputDir="out", TimeMax=0.06, TimeOfFirstSnapshot=0.03,
+                  TimeBetSnapshot=0.03, MaxSizeTimestep=0.03, IndividualTimesteps=1, **(extra or {}))
+    run_gcturb(write_parameters(d / "sedov.param", params), ranks=ranks, setup="hydro")
+    momentum, final = [], None
+    for path in sorted((d / "out").glob("snapshot_*.hdf5")):
+        _, parts = snapshot.read_snapshot(str(path))
+        gas = parts[0]
+        p = gas["Masses"][:, None] * gas["Velocities"]
+        momentum.append(float(np.abs(p.sum(axis=0)).max() / np.abs(p).sum()))
+        final = gas
+    forces = [int(line.split()[1]) for line in (d / "out/timings.txt").read_text().splitlines()
+              if line.startswith("Nf=")]
+    order = np.argsort(final["ParticleIDs"])
+    return dict(momentum=momentum, forces=forces, velocity=final["Velocities"][order],
+                density=final["Density"][order])
+
+
+@pytest.fixture(scope="module")
+def warm_blasts(tmp_path_factory):
+    return {ranks: run_warm_blast(tmp_path_factory.mktemp(f"warm_np{ranks}"), ranks) for ranks in (1, 2)}
+
+
+def test_wake_up_conserves_momentum(warm_blasts):
+    run = warm_blasts[2]
+    print(f"momentum / sum m|v|: {[f'{m:.3g}' for m in run['momentum']]}")
+    n = len(run["density"])
+    assert any(f < n for f in run["forces"]), "some steps should move part of the gas only"
+    assert max(run["momentum"]) < MOMENTUM_TOLERANCE
+
+
+def test_limited_bins_do_not_depend_on_the_rank_count(warm_blasts):
+    one, two = warm_blasts[1], warm_blasts[2]
+    assert one["forces"] == two["forces"]
+    assert np.abs(one["density"] - two["density"]).max() < 1e-10 * one["density"].max()
+    assert np.abs(one["velocity"] - two["velocity"]).max() < 1e-10
