@@ -31,7 +31,8 @@ RunLog::RunLog(const params::ParameterSet& p, int rank, int ranks, bool append,
   constexpr const char* keys[] = {"InfoFile", "EnergyFile", "TimingsFile", "CpuFile"};
   std::vector<std::string> cuts;
   for (std::size_t i = 0; i < paths_.size(); ++i) {
-    paths_[i] = p.string("OutputDir") + "/" + p.string(keys[i]);
+    // timebins.txt of individual steps has no key of Gadget-2's
+    paths_[i] = p.string("OutputDir") + "/" + (i < 4 ? p.string(keys[i]) : std::string("timebins.txt"));
     for (const auto& [path, length] : cut_to) {
       std::error_code ec;
       const auto size = std::filesystem::file_size(path, ec);
@@ -52,8 +53,9 @@ RunLog::RunLog(const params::ParameterSet& p, int rank, int ranks, bool append,
 std::vector<std::pair<std::string, std::int64_t>> RunLog::file_lengths() {
   std::vector<std::pair<std::string, std::int64_t>> lengths;
   if (rank_ != 0) return lengths;
-  std::FILE* const files[] = {info_, energy_, timings_, cpu_};
+  std::FILE* const files[] = {info_, energy_, timings_, cpu_, bins_};
   for (std::size_t i = 0; i < paths_.size(); ++i) {
+    if (!files[i]) continue;  // timebins.txt: only once written
     std::fflush(files[i]);
     std::error_code ec;
     const auto size = std::filesystem::file_size(paths_[i], ec);
@@ -65,7 +67,7 @@ std::vector<std::pair<std::string, std::int64_t>> RunLog::file_lengths() {
 RunLog::~RunLog() {
   for (const auto& [kind, seen] : warnings_)
     if (seen > kWarningsInFull && info_) info("warning: " + kind + ": " + std::to_string(seen) + " times in all");
-  for (std::FILE* f : {info_, energy_, timings_, cpu_})
+  for (std::FILE* f : {info_, energy_, timings_, cpu_, bins_})
     if (f) std::fclose(f);
 }
 
@@ -113,10 +115,34 @@ void RunLog::energy(const EnergyBudget& e) {
 }
 
 void RunLog::timings(long step, double time, double dt, long long forces_this_step, long long forces_total,
-                     double work_imbalance) {
+                     double work_imbalance, const std::string& bins) {
   if (rank_ != 0) return;
-  std::fprintf(timings_, "Step= %ld  t= %.10g  dt= %.10g\nNf= %lld  total-Nf= %lld\nwork-load balance: %g\n\n",
-               step, time, dt, forces_this_step, forces_total, work_imbalance);
+  std::fprintf(timings_, "Step= %ld  t= %.10g  dt= %.10g\nNf= %lld  total-Nf= %lld\nwork-load balance: %g\n", step,
+               time, dt, forces_this_step, forces_total, work_imbalance);
+  if (!bins.empty()) std::fprintf(timings_, "%s\n", bins.c_str());
+  std::fprintf(timings_, "\n");
+}
+
+std::string RunLog::bin_line(const std::vector<long long>& counts, long long active, long long total) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "bins: active %lld of %lld (%.4g);", active, total,
+                total > 0 ? static_cast<double>(active) / static_cast<double>(total) : 0.0);
+  std::string line = buf;
+  for (std::size_t k = 0; k < counts.size(); ++k)
+    if (counts[k] > 0) {
+      std::snprintf(buf, sizeof buf, " %zu:%lld", k, counts[k]);
+      line.append(buf);
+    }
+  return line;
+}
+
+void RunLog::time_bins(double time, const std::vector<long long>& counts) {
+  if (rank_ != 0) return;
+  if (!bins_) bins_ = open_log(paths_[4], "timebins.txt", append_);
+  std::fprintf(bins_, "%.10g", time);
+  for (long long n : counts) std::fprintf(bins_, " %lld", n);
+  std::fprintf(bins_, "\n");
+  std::fflush(bins_);
 }
 
 // Gadget-2's cpu.txt: a line "Step N, Time: t, CPUs: P", then cumulative wall seconds:

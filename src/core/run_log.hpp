@@ -60,8 +60,15 @@ class RunLog {
   static constexpr long kWarningsInFull = 3;
   void begin_step(long step, double time, double dt);
   void energy(const EnergyBudget& e);
+  // `bins`, with individual steps: the line of the bins' occupation after the step (below).
   void timings(long step, double time, double dt, long long forces_this_step, long long forces_total,
-               double work_imbalance);
+               double work_imbalance, const std::string& bins = "");
+  // Individual steps: "bins: active A of N (A/N); k:n_k ..." for timings.txt, from the
+  // particles per bin (index k) after the new bins and the active count of the step.
+  static std::string bin_line(const std::vector<long long>& counts, long long active, long long total);
+  // Individual steps, at each full synchronisation: a line of timebins.txt in OutputDir, the
+  // time and the particles in each bin 0 .. counts.size() - 1 (opened at the first line).
+  void time_bins(double time, const std::vector<long long>& counts);
   void cpu(long step, double time, const StepTimers& t);
   // The progress line on stdout: step, time, dt, wall seconds per step, time to TimeMax.
   void progress(long step, double time, double dt, double wall_per_step, double eta_seconds,
@@ -74,8 +81,8 @@ class RunLog {
  private:
   bool append_ = false;
   int rank_, ranks_;
-  std::array<std::string, 4> paths_;  // info, energy, timings, cpu
-  std::FILE *info_ = nullptr, *energy_ = nullptr, *timings_ = nullptr, *cpu_ = nullptr;
+  std::array<std::string, 5> paths_;  // info, energy, timings, cpu, timebins
+  std::FILE *info_ = nullptr, *energy_ = nullptr, *timings_ = nullptr, *cpu_ = nullptr, *bins_ = nullptr;
   std::map<std::string, long> warnings_;  // how often each kind was seen
 };
 

@@ -83,6 +83,13 @@ double Simulation::hierarchical_step() {
   return dt;
 }
 
+std::vector<long long> Simulation::bin_counts() const {
+  std::vector<long long> counts(integrate::Timeline::kMaxBin + 1, 0);
+  for (std::size_t i = 0; i < particles_.size(); ++i) ++counts[particles_.time_bin[i]];
+  MPI_Allreduce(MPI_IN_PLACE, counts.data(), static_cast<int>(counts.size()), MPI_LONG_LONG, MPI_SUM, comm_);
+  return counts;
+}
+
 // One particle's half kick of length `half`: v, the entropy, and (with `rates`) its share of
 // the SPH heating and the work against P_ext (docs/physics.md, "Energy budget").
 void Simulation::half_kick(std::size_t i, double half, std::size_t n_gas, bool rates, double& heating,

@@ -93,6 +93,7 @@ class Simulation {
   void limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uint8_t>& begins,
                   integrate::Timeline::Ticks next_sync, bool rates, double& heating, double& work);
   bool limiter_has_pairs() const;  // the pairs of this step's force computation are at hand
+  std::vector<long long> bin_counts() const;  // particles in each bin 0 .. kMaxBin, all ranks
   // Outputs (src/run/outputs.cpp).
   EnergyBudget energy_budget() const;
   void write_snapshot();

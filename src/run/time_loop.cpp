@@ -164,7 +164,10 @@ Simulation::End Simulation::run() {
     write_statistics_if_due(true);
     write_outputs_due(timestep_.fixed() ? timestep_.fixed_step() : timestep_.max_step());
   }
-  if (timestep_.individual()) begin_steps();  // the particles synchronised now begin their steps
+  if (timestep_.individual()) {
+    begin_steps();  // the particles synchronised now begin their steps
+    if (start_ != Start::RestartFiles) log_->time_bins(time_, bin_counts());
+  }
 
   const double t_max = timestep_.time_max();
   const double time_limit = params_.real("TimeLimitCPU");
@@ -172,6 +175,7 @@ Simulation::End Simulation::run() {
   while (time_ < t_max) {
     const double step_wall_start = MPI_Wtime();
     double dt = 0;
+    std::string bins;  // individual steps: the bins' line of timings.txt
     if (timestep_.individual()) {
       dt = hierarchical_step();
       ++step_;
@@ -185,6 +189,9 @@ Simulation::End Simulation::run() {
       }
       write_outputs_due(dt);
       begin_steps();
+      const std::vector<long long> counts = bin_counts();
+      bins = RunLog::bin_line(counts, active_total_, static_cast<long long>(total_particles_));
+      if (all_active_) log_->time_bins(time_, counts);
     } else {
       const double t_next = next_step_end();
       dt = t_next - time_;
@@ -202,7 +209,7 @@ Simulation::End Simulation::run() {
     const double wall_step = now - step_wall_start;
     wall_recent = step_ == 1 ? wall_step : 0.9 * wall_recent + 0.1 * wall_step;
     log_->timings(step_, time_, dt, timestep_.individual() ? active_total_ : static_cast<long long>(total_particles_),
-                  forces_total_, 1.0);
+                  forces_total_, 1.0, bins);
     log_->cpu(step_, time_, timers_);
     if (now - wall_last > 1.0 || time_ >= t_max || step_ <= 1) {
       log_->progress(step_, time_, dt, wall_recent, (t_max - time_) / dt * wall_recent, hydro_progress());

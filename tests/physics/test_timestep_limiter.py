@@ -13,8 +13,9 @@ Against the global adaptive step on the same criteria, R_half (ics.hydro_tests.s
 - TimestepLimiter 0: R_half -1.0%, +1.44% and the energy 10.4%: it must fail both (at 20^3
   the radii are -4.5%, +8.6%, at 24^3 -4.0%, +14%; 16^3 keeps the test at ~25 s).
 
-Then the wake-up's kick correction and the bins on 1 and 2 ranks, on the same blast in warm
-gas with a pressure gradient, so that the woken gas is accelerating (below).
+Then the wake-up's kick correction, the bins on 1 and 2 ranks and the bins' log lines
+(timings.txt, timebins.txt; docs/formats.md), on the same blast in warm gas with a pressure
+gradient, so that the woken gas is accelerating (below).
 """
 import numpy as np
 import pytest
@@ -93,11 +94,21 @@ def run_warm_blast(d, ranks, extra=None):
         p = gas["Masses"][:, None] * gas["Velocities"]
         momentum.append(float(np.abs(p.sum(axis=0)).max() / np.abs(p).sum()))
         final = gas
-    forces = [int(line.split()[1]) for line in (d / "out/timings.txt").read_text().splitlines()
-              if line.startswith("Nf=")]
+    lines = (d / "out/timings.txt").read_text().splitlines()
+    forces = [int(line.split()[1]) for line in lines if line.startswith("Nf=")]
+    times = [float(line.split()[3]) for line in lines if line.startswith("Step=")]
+    bins = [parse_bins(line) for line in lines if line.startswith("bins:")]
     order = np.argsort(final["ParticleIDs"])
-    return dict(momentum=momentum, forces=forces, velocity=final["Velocities"][order],
+    return dict(momentum=momentum, forces=forces, times=times, bins=bins,
+                timebins=np.loadtxt(d / "out/timebins.txt", ndmin=2), velocity=final["Velocities"][order],
                 density=final["Density"][order])
+
+
+def parse_bins(line):
+    """'bins: active A of N (f); k:n ...' -> (A, N, {k: n})."""
+    head, counts = line.split(";")
+    words = head.split()
+    return int(words[2]), int(words[4]), {int(k): int(n) for k, n in (c.split(":") for c in counts.split())}
 
 
 @pytest.fixture(scope="module")
@@ -118,3 +129,29 @@ def test_limited_bins_do_not_depend_on_the_rank_count(warm_blasts):
     assert one["forces"] == two["forces"]
     assert np.abs(one["density"] - two["density"]).max() < 1e-10 * one["density"].max()
     assert np.abs(one["velocity"] - two["velocity"]).max() < 1e-10
+
+
+# --- The bins' log lines ---------------------------------------------------------------------
+# timings.txt's "bins:" line of each step: the active count is the step's Nf, the counts sum
+# to N, and they say which particles the next step moves: on the aligned timeline a particle
+# in bin k is active at tick T exactly when T is a multiple of its step, MaxSizeTimestep /
+# 2^k = 2^(30-k) ticks, so Nf of step s+1 is the sum of step s's counts over those bins (exact
+# integers: counts taken before the limiter or the wake-ups would not give it).
+# timebins.txt: one line per full synchronisation (t = 0, 0.03, 0.06), each summing to N and
+# the same as that step's "bins:" line.
+def test_bin_counts_in_the_logs(warm_blasts):
+    run = warm_blasts[2]
+    n = len(run["density"])
+    tick = 0.03 / 2**30
+    assert len(run["bins"]) == len(run["forces"]) == len(run["times"])
+    for (active, total, counts), nf in zip(run["bins"], run["forces"]):
+        assert total == n and sum(counts.values()) == n and active == nf
+    for (_, _, counts), t_next, nf_next in zip(run["bins"], run["times"][1:], run["forces"][1:]):
+        ticks = round(t_next / tick)
+        assert nf_next == sum(c for k, c in counts.items() if ticks % 2 ** (30 - k) == 0), t_next
+    rows = run["timebins"]
+    assert [round(t, 9) for t in rows[:, 0]] == [0.0, 0.03, 0.06]
+    assert (rows[:, 1:].sum(axis=1) == n).all()
+    by_time = {round(t, 9): counts for t, (_, _, counts) in zip(run["times"], run["bins"])}
+    for row in rows[1:]:
+        assert {k: int(c) for k, c in enumerate(row[1:]) if c} == by_time[round(row[0], 9)]
