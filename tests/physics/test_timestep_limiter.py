@@ -67,21 +67,26 @@ def test_without_limiter_the_same_criteria_fail(blasts):
 # --- Wake-ups of accelerating gas ------------------------------------------------------------
 # The blast in warm gas, u = 0.03 (1 + 0.5 sin 2 pi x) (a pressure gradient along x, whose
 # acceleration the woken gas carries; c ~ 0.15, Courant steps ~0.1, so the ambient gas sits
-# in the largest bin until the shock wakes it), 16^3 lattice, MaxSizeTimestep 0.03.
+# in the largest bin until the shock wakes it), 16^3 lattice, MaxSizeTimestep 0.03, the blast
+# moved to (0.6, 0.6, 0.6), 0.1 off the plane where the 2 ranks' domains meet, so that the
+# gas near that plane has its neighbours nearer the blast on the other rank.
 # - Total momentum |sum m v|_max / sum m |v| at t = 0.03, 0.06: the global step keeps it to
 #   round-off (2e-16); individual steps do not, as the forces of a pair act at the two
-#   particles' own times (measured 4.2e-6, 1.5e-6, the no-limiter run 9e-5). A wake-up
+#   particles' own times (measured 4.2e-6, 1.5e-6; without the limiter 1.6e-4). A wake-up
 #   without the kick correction keeps the opening half kick of the long step: 3.5e-5,
 #   3.8e-5. Tolerance 1.2e-5, a factor 3 from both.
 # - 1 and 2 ranks: the same active counts every step (the bins the limiter chose agree) and
-#   the same final state to round-off (1e-10; the viscosity limiter takes an imported
-#   neighbour's step as the local one's, as in test_individual_timesteps.py's Sod on 2 ranks).
+#   the same final state to round-off (measured 9e-15 in v; 1e-10 as for the Sod tube on 2
+#   ranks in test_individual_timesteps.py). The limiter that leaves out the pairs with
+#   imported neighbours, or does not send their bounds back to the owners, gives other
+#   active counts and v off by 0.011.
 MOMENTUM_TOLERANCE = 1.2e-5
 
 
 def run_warm_blast(d, ranks, extra=None):
     ics = hydro_tests.sedov_ics(16)
     ics["u"] += 0.03 * (1 + 0.5 * np.sin(2 * np.pi * ics["pos"][:, 0]))
+    ics["pos"] = (ics["pos"] + 0.1) % 1.0  # the blast at (0.6, 0.6, 0.6): off the ranks' boundary
     hydro_tests.write_gas(d / "sedov_ics", ics, box=1.0)
     params = read_parameters(ROOT / "paramfiles/examples/sedov.param")
     params.update(InitCondFile="sedov_ics.hdf5", OutputDir="out", TimeMax=0.06, TimeOfFirstSnapshot=0.03,

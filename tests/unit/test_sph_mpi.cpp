@@ -359,3 +359,73 @@ TEST(SphMpi, ActiveThirdGetsTheResultsOfTheFullPass) {
     std::printf("  a third of %zu particles active on %d ranks: largest difference from the full pass %.1e\n", n,
                 comm_size(), worst);
 }
+
+// The halo's byte exchange of the time-step limiter (src/run/timestep_limiter.cpp):
+// GhostExchange::share gives every imported particle its owner's value, return_max raises
+// each owner's value to the largest its copies on other ranks were given. Values from the
+// IDs (exact small integers), on the periodic slab after the density pass and the refresh
+// (the halo the limiter sees): every imported copy must carry its owner's value, and every
+// local particle must come back with the larger of its own value and its copies' if some
+// rank imported it, its own if none did.
+TEST(SphMpi, HaloBytesReachImportersAndReturnToOwners) {
+  const GasSet all = periodic_gas();
+  const Box& box = kSlab;
+  ParticleStore store = initial_share(all, MPI_COMM_WORLD);
+  domain::decompose(store, {}, MPI_COMM_WORLD);
+  DensityConfig cfg;
+  double mass = 0;
+  for (double m : all.mass) mass += m;
+  cfg.mean_mass = mass / static_cast<double>(all.size());
+  cfg.initial_smoothing_length = std::cbrt(3.0 * cfg.des_num_ngb * box.length[0] * box.length[1] * box.length[2] /
+                                           (4.0 * std::numbers::pi * static_cast<double>(all.size())));
+  GasSet gas;
+  GhostExchange ghosts(box, MPI_COMM_WORLD);
+  NeighbourLists lists;
+  load_local_gas(store, gas);
+  ghosts.import(gas, cfg.initial_smoothing_length);
+  for (int attempt = 0;; ++attempt) {
+    const NeighbourTree tree(gas.position, box);
+    compute_density<Kernel>(gas, tree, cfg, lists);
+    if (ghosts.margin_sufficient(gas)) break;
+    ASSERT_LT(attempt, 20);
+    ghosts.widen(gas);
+    load_local_gas(store, gas);
+    ghosts.reimport(gas);
+  }
+  ghosts.refresh(gas, lists);
+  const std::size_t n_local = gas.n_local;
+  const auto owner_value = [](std::uint64_t id) { return static_cast<std::uint8_t>(1 + id % 200); };
+  const auto copy_value = [](std::uint64_t id) { return static_cast<std::uint8_t>(1 + (7 * id) % 200); };
+
+  std::vector<std::uint8_t> values(gas.size(), 0);
+  for (std::size_t i = 0; i < n_local; ++i) values[i] = owner_value(gas.id[i]);
+  ghosts.share(values, n_local);
+  std::size_t wrong = 0;
+  for (std::size_t j = n_local; j < gas.size(); ++j) wrong += values[j] != owner_value(gas.id[j]);
+  EXPECT_EQ(wrong, 0u) << "imported copies without their owner's value";
+
+  // Every rank's imported IDs, to know which local particles have copies.
+  std::vector<std::uint64_t> imported_ids(gas.id.begin() + static_cast<std::ptrdiff_t>(n_local), gas.id.end());
+  int count = static_cast<int>(imported_ids.size());
+  std::vector<int> counts(static_cast<std::size_t>(comm_size())), offsets(counts.size());
+  MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  for (std::size_t r = 1; r < counts.size(); ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
+  std::vector<std::uint64_t> every(static_cast<std::size_t>(offsets.back() + counts.back()));
+  MPI_Allgatherv(imported_ids.data(), count, MPI_UINT64_T, every.data(), counts.data(), offsets.data(), MPI_UINT64_T,
+                 MPI_COMM_WORLD);
+  std::sort(every.begin(), every.end());
+  if (comm_size() > 1) {
+    EXPECT_GT(every.size(), 0u);
+  }
+
+  // The owners keep their own values: those below their copies' must rise, the others stay.
+  for (std::size_t j = n_local; j < gas.size(); ++j) values[j] = copy_value(gas.id[j]);
+  ghosts.return_max(values, n_local);
+  wrong = 0;
+  for (std::size_t i = 0; i < n_local; ++i) {
+    const bool has_copies = std::binary_search(every.begin(), every.end(), gas.id[i]);
+    const std::uint8_t own = owner_value(gas.id[i]);
+    wrong += values[i] != (has_copies ? std::max(own, copy_value(gas.id[i])) : own);
+  }
+  EXPECT_EQ(wrong, 0u) << "owners without the value of their copies";
+}
