@@ -127,7 +127,7 @@ void Simulation::begin_steps() {
   // GasSet still holds (none after a restart: the energy columns miss that half kick's share).
   const bool rates = hydro_.gas.n_local == n_gas && hydro_.gas.heating_rate.size() >= n_gas;
   double heating = 0, work = 0;
-  std::vector<std::uint8_t> bin(particles_.time_bin.begin(), particles_.time_bin.begin() + static_cast<std::ptrdiff_t>(n));
+  std::vector<std::uint8_t> bin(particles_.time_bin.begin(), particles_.time_bin.end());
   std::vector<std::uint8_t> begins(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
     if (!step_ended(i)) continue;

@@ -8,7 +8,9 @@
 // (r_ij < h_i) and the force partners (h_i <= r_ij < h_j) of every particle that computed
 // its forces now. Each such pair bounds both bins; the owner of an imported neighbour learns
 // its bound through sph::GhostExchange::return_max, and the bins of the imported neighbours
-// come from their owners through share(). Raising a bin can call for more, so the rounds go
+// come from their owners through share(). (A pair of two particles that begin a step is on
+// the ranks of both, so its bounds arrive by either route; the wake-up of an inactive
+// imported neighbour only by return_max.) Raising a bin can call for more, so the rounds go
 // on until no bin changes (a few: each round moves the bound 2 bins further out). The
 // pairs, the bins and the rounds do not depend on the rank count, so neither do the bins.
 // A woken particle computes no forces now: it enters the bounds as a neighbour of the
