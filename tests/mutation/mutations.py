@@ -260,8 +260,10 @@ MUTATIONS = [
          setups=["cmz"],
          tests=["tests/physics/test_timesteps.py::test_adaptive_gas_softening_sets_the_acceleration_criterion"]),
     dict(id="opening-kick-old-bin", file="src/run/hierarchy.cpp",
-         find="integrate::Timeline::bin_ticks(bin) / 2) - time_;",
-         replace="integrate::Timeline::bin_ticks(old_bin) / 2) - time_;",
+         find="    particles_.time_bin[i] = bin[i];\n    particles_.step_begin[i] = ti_current_;\n"
+              "    const double half = timeline_.time(ti_current_ + integrate::Timeline::bin_ticks(bin[i]) / 2) - time_;",
+         replace="    const double half = timeline_.time(ti_current_ + integrate::Timeline::bin_ticks(particles_.time_bin[i]) / 2) - time_;\n"
+                 "    particles_.time_bin[i] = bin[i];\n    particles_.step_begin[i] = ti_current_;",
          why="individual steps: the opening half kick with the length of the old bin",
          setups=["generic"],
          tests=["tests/physics/test_individual_timesteps.py::test_energy_and_orbit_agree_with_a_fixed_small_step",
