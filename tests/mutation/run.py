@@ -157,7 +157,7 @@ def write_report(path, results, state, seconds):
     for m, caught, missed, error in results:
         got = error or (", ".join(f"`{t}`" for t in caught) if caught else "**NOTHING**")
         lines.append(f"| {m['id']} | `{m['file']}` | {m['why']} | {got} | {', '.join(f'`{t}`' for t in missed)} |")
-    holes = [m["id"] for m, caught, _, error in results if not caught and not error]
+    holes = [m["id"] for m, caught, _, _ in results if not caught]  # a mutation that does not build is a hole too
     lines += ["", f"{len(results) - len(holes)} of {len(results)} mutations caught."
               + (f" Not caught: {', '.join(holes)}." if holes else ""), ""]
     Path(path).write_text("\n".join(lines))

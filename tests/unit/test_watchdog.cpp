@@ -122,6 +122,24 @@ TEST(Watchdog, KickRaisesTheLimit) {
   EXPECT_EQ(trip_message(w, p, s, 1), "");
 }
 
+// Where the potential's zero is not at infinity (the NSC's logarithmic potential) |Phi|
+// understates the speed gravity can give, and 2 |g| r bounds it: a particle at 20 with
+// |g| r = 12.5 (escape speed 5, limit 50) passes, though 20 is above 10 sqrt(2 |Phi|) = 14.1.
+TEST(Watchdog, AccelerationTimesRadiusRaisesTheLimit) {
+  if (!kGenericBuild) GTEST_SKIP() << "written for the generic build";
+  Watchdog w(settings(), kPotential, kFrame, kExternal);
+  gcturb::ParticleStore p = quiet_gas();
+  ASSERT_EQ(trip_message(w, p, {}, 1), "");
+  if (last_rank()) {
+    const std::size_t i = kPerRank - 1;
+    p.gravity_acceleration[i] = {-12.5 / norm(p.position[i]), 0.0, 0.0};
+    p.velocity[i] = {0.0, 20.0, 0.0};
+  }
+  WatchdogSources s;
+  s.injected_turbulence = 0.5 * (400 - 0.01);
+  EXPECT_EQ(trip_message(w, p, s, 2), "");
+}
+
 TEST(Watchdog, UnaccountedEnergyJumpStops) {
   if (!kGenericBuild) GTEST_SKIP() << "written for the generic build";
   Watchdog w(settings(), kPotential, kFrame, kExternal);
