@@ -223,8 +223,8 @@ test-deps:
 # (tests/regression/cases.py) run REGRESSION_SETUPS, and every scene parameter file is parsed
 # by its own setup's binary (tests/regression/test_paramfiles.py). The generic build makes
 # every shared object of build/common first; the other setups then only compile their own
-# few sources, all setups at once under one job limit (a setup alone cannot keep the cores
-# busy: it has six sources, one of them much longer than the rest).
+# sources (setup_sources.cpp, version.cpp, main.cpp), all setups at once under one job limit
+# (a setup alone cannot keep the cores busy: its one unit takes most of its time).
 REGRESSION_SETUPS := cmz ring cnd_lts
 TEST_SETUPS := $(filter-out defaults generic,$(basename $(notdir $(wildcard paramfiles/setups/*.mk))))
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)

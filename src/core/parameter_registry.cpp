@@ -138,7 +138,8 @@ std::vector<KeySpec> engine_keys() {
           "1: after every step check the energy budget, the speeds and for NaN/Inf, and stop the run "
           "with a message naming the particle (docs/physics.md, \"The watchdog\"); 0: no checks"),
       key("WatchdogEnergyTolerance", Real, "0.2", "-", G::Accuracy, ">= 0",
-          "largest |Delta E - Delta(sources)| of one step, as a fraction of E_kin + |E_pot| + "
+          "largest |Delta E - Delta(sources)| from one check to the next (a step; with individual steps "
+          "a full synchronisation), as a fraction of E_kin + |E_pot| + "
           "|E_frame| + E_int (energy.txt; for isothermal gas E_int = sum m c_s^2); 0: no energy check"),
       key("WatchdogSpeedFactor", Real, "10", "-", G::Accuracy, ">= 0",
           "largest speed (inertial frame), in units of max(sqrt(2 max(|Phi|, |g| r)) at the particle, "

@@ -242,14 +242,14 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
   const double budget = sources.injected_turbulence + sources.injected_outflow - sources.external_work -
                         (Eos::isothermal ? sources.sph_heating : 0.0);
   const double scale = all[kKinetic] + std::abs(all[kPotential]) + std::abs(all[kFrame]) + all[kThermal];
-  if (settings_.energy_tolerance > 0 && have_previous_ && previous_step_ == step - 1) {
+  if (settings_.energy_tolerance > 0 && have_previous_) {  // against the last check, whatever steps lie between
     const double change = energy - previous_energy_, accounted = budget - previous_sources_;
     const double residual = change - accounted;
     if (!(std::abs(residual) <= settings_.energy_tolerance * scale)) {
       const int owner = static_cast<int>(all[kFastestRank]);
       const std::string own = rank == owner && fastest < n ? "the fastest: " + describe(particles, fastest, dt, kick) : "";
       trip(owner,
-           "the energy changed by " + brief(change) + " in this step, but the modules account for " + brief(accounted) +
+           "the energy changed by " + brief(change) + " since the last check, but the modules account for " + brief(accounted) +
                " (turbulence, outflow, SPH heating, work against P_ext: energy.txt columns 30, 31, 33, 34); the "
                "residual " + brief(residual) + " is " + brief(std::abs(residual) / scale) + " of the energy scale " +
                brief(scale) + " (E_kin + |E_pot| + |E_frame| + E_int), above WatchdogEnergyTolerance " + brief(settings_.energy_tolerance) + "; " + own,
@@ -257,7 +257,6 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
     }
   }
   have_previous_ = true;
-  previous_step_ = step;
   previous_energy_ = energy;
   previous_sources_ = budget;
 }

@@ -76,10 +76,10 @@ class Watchdog {
   // Every member save() and load() carry, with its record name, in file order.
   template <class Self, class F>
   static void for_each_carried(Self& self, F&& f) {
-    f("have_previous", self.have_previous_); f("previous_step", self.previous_step_);
-    f("previous_energy", self.previous_energy_); f("previous_sources", self.previous_sources_);
-    f("previous_turbulence", self.previous_turbulence_); f("max_sound_speed", self.max_sound_speed_);
-    f("max_kick_speed", self.max_kick_speed_); f("start_speed", self.start_speed_);
+    f("have_previous", self.have_previous_); f("previous_energy", self.previous_energy_);
+    f("previous_sources", self.previous_sources_); f("previous_turbulence", self.previous_turbulence_);
+    f("max_sound_speed", self.max_sound_speed_); f("max_kick_speed", self.max_kick_speed_);
+    f("start_speed", self.start_speed_);
   }
 
   std::string describe(const ParticleStore& particles, std::size_t i, double dt, double kick) const;
@@ -89,8 +89,7 @@ class Watchdog {
   const config::Frame& frame_;
   const config::ExternalPressure& external_pressure_;
   MPI_Op reduce_op_ = MPI_OP_NULL;
-  bool have_previous_ = false;
-  long previous_step_ = 0;
+  bool have_previous_ = false;  // the last check's energy and sources: the baseline of the next
   double previous_energy_ = 0, previous_sources_ = 0, previous_turbulence_ = 0;
   // The largest sound speed and kick seen in this run, and its particles' largest speed at
   // its start (the ICs' or the snapshot's: |v| less the first step's |a| dt and kick).

@@ -396,4 +396,11 @@ MUTATIONS = [
          setups=[],
          tests=["unit:test_sph_mpi:SphMpi.HaloBytesReachImportersAndReturnToOwners@2",
                 "unit:test_sph_mpi:SphMpi.HaloBytesReachImportersAndReturnToOwners@3"]),
+    dict(id="watchdog-energy-only-consecutive-steps", file="src/run/watchdog.cpp",
+         find="  if (settings_.energy_tolerance > 0 && have_previous_) {",
+         replace="  static long last_step = -10; const bool consecutive = last_step == step - 1; last_step = step;\n"
+                 "  if (settings_.energy_tolerance > 0 && have_previous_ && consecutive) {",
+         why="the watchdog's energy check only between consecutive steps: never with individual steps",
+         setups=["cmz"],
+         tests=["tests/physics/test_watchdog.py::test_individual_steps_are_energy_checked_at_the_full_synchronisations"]),
 ]

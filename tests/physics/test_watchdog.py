@@ -55,14 +55,15 @@ def test_watchdog_off_lets_the_run_end(tmp_path):
     assert "reached TimeMax" in proc.stdout
 
 
-def energy_jump_run(d, steps=6, args=()):
-    """The clouds at fixed steps of 0.1 Myr to `steps` steps, WatchdogEnergyTolerance 1e-3."""
+def energy_jump_run(d, steps=6, args=(), **extra):
+    """The clouds at fixed steps of 0.1 Myr to `steps` steps, WatchdogEnergyTolerance 1e-3
+    (`extra`: other keys)."""
     d.mkdir(parents=True, exist_ok=True)
     if not (d / "ics.hdf5").exists():
         cmz_clouds(d)
     step = 100 * CMZ_STEP
-    param = cmz_params(d, 6, MaxSizeTimestep=step, MinSizeTimestep=step, TimeMax=repr(steps * step),
-                       TimeBetSnapshot=600 * CMZ_STEP, WatchdogEnergyTolerance=1e-3)
+    param = cmz_params(d, 6, **{"MaxSizeTimestep": step, "MinSizeTimestep": step, "TimeMax": repr(steps * step),
+                                "TimeBetSnapshot": 600 * CMZ_STEP, "WatchdogEnergyTolerance": 1e-3, **extra})
     return run_gcturb(param, setup=SETUP, args=args, check=False, env={"OMP_NUM_THREADS": "1"})
 
 
@@ -109,3 +110,22 @@ def test_restart_before_the_energy_jump_stops_at_the_same_step(tmp_path):
     assert proc.returncode == 1, proc.stdout[-2000:] + proc.stderr[-2000:]
     assert "continuing from the restart files at step 4" in proc.stdout
     assert watchdog_message(proc.stderr) == expected
+
+
+def test_individual_steps_are_energy_checked_at_the_full_synchronisations(tmp_path):
+    """With IndividualTimesteps 1 the watchdog checks at each full synchronisation, against the
+    last one, however many steps lie between: the energy-jump run's clouds with steps of at
+    most 0.1 Myr in bins take 157 steps to reach 0.4 Myr, with a full synchronisation every
+    6-8 of them. The energy residual between two is 1.0e-6 of the scale: WatchdogEnergyTolerance
+    1e-3 passes, 1e-9 stops at the second synchronisation. (A check that asks for consecutive
+    step numbers never ran here: the 1e-9 run ended with exit 0.)"""
+    keys = dict(steps=4, IndividualTimesteps=1, MinSizeTimestep=CMZ_STEP / 10)
+    quiet = energy_jump_run(tmp_path / "quiet", **keys)
+    assert quiet.returncode == 0, quiet.stdout[-2000:] + quiet.stderr[-2000:]
+    steps = (tmp_path / "quiet/out/timings.txt").read_text().count("Step=")
+    synchronisations = len((tmp_path / "quiet/out/timebins.txt").read_text().splitlines())
+    assert steps > 2 * synchronisations > 4  # the checks are steps apart
+    tight = energy_jump_run(tmp_path / "tight", WatchdogEnergyTolerance=1e-9, **keys)
+    message = watchdog_message(tight.stderr)
+    assert tight.returncode == 1 and message is not None, tight.stdout[-2000:] + tight.stderr[-2000:]
+    assert "the energy changed by" in message and "since the last check" in message
