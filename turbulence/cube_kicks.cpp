@@ -111,6 +111,9 @@ void CubeKicks::load(io::RestartReader& r) {
   r.value("driver.next_step", s.next_step);
   r.value("driver.next_tick", s.next_tick);
   r.value("driver.log_length", log_cut_to_);
+  // -1: the log was not opened yet when the set was written (individual steps drive at the
+  // full synchronisations only): the continued run starts it, header first.
+  if (log_cut_to_ < 0) log_cut_to_ = 0;
   cadence_.restore(s);
 }
 

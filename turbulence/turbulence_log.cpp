@@ -33,7 +33,7 @@ TurbulenceLog::TurbulenceLog(const std::string& path, bool write, bool append, s
   }
   file_ = std::fopen(path.c_str(), append ? "a" : "w");
   if (!file_) throw Error("OutTestTurbFile " + path + ": cannot open: " + std::strerror(errno));
-  if (!append) {
+  if (!append || std::filesystem::file_size(path, ec) == 0) {  // a new file, or one cut back to nothing
     std::fprintf(file_, "%s\n", injection_log_header().c_str());
     std::fflush(file_);
   }

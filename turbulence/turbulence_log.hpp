@@ -21,7 +21,8 @@ class TurbulenceLog {
  public:
   // Opened on the writing rank only (write = true there); `append` continues a restarted
   // run's file instead of starting a new one, first cut back to `cut_to` bytes if it is longer
-  // (a restart from restart files: the injections after them are made and logged again).
+  // (a restart from restart files: the injections after them are made and logged again); a
+  // file that is empty then gets the header, as a new one.
   TurbulenceLog(const std::string& path, bool write, bool append, std::int64_t cut_to = -1);
   ~TurbulenceLog();
   TurbulenceLog(const TurbulenceLog&) = delete;

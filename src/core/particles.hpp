@@ -55,6 +55,13 @@ struct ParticleStore {
   // current step began on (unused with a global step) ---
   std::vector<std::uint8_t> time_bin;
   std::vector<std::int64_t> step_begin;
+  // --- gas only: du/dt of the particle's last force computation, split as the energy log
+  // needs it (sph::GasSet::heating_rate, external_work_rate; docs/physics.md, "Energy
+  // budget"). Individual steps integrate them in the particle's own half kicks, which may
+  // come steps after that computation (a wake-up), so they move and restart with it. Last
+  // in the fields: restart files of format version 3 end before them (src/run/restart.cpp).
+  std::vector<double> heating_rate;
+  std::vector<double> external_work_rate;
 
   // Apply f to every per-particle array, in a fixed order. Everything that moves particles
   // around (resize, permute, MPI exchange) goes through this, so a new field is added in
@@ -67,6 +74,7 @@ struct ParticleStore {
     f(entropy); f(entropy_rate); f(hydro_acceleration); f(pressure); f(div_v); f(curl_v);
     f(grad_h_factor); f(max_signal_velocity); f(num_ngb);
     f(time_bin); f(step_begin);
+    f(heating_rate); f(external_work_rate);
   }
   template <class F>
   void for_each_field(F&& f) const {

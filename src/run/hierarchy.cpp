@@ -73,7 +73,7 @@ double Simulation::hierarchical_step() {
     if (!active_[i]) continue;
     const Ticks mid = particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) / 2;
     const double half = time_ - timeline_.time(mid);
-    half_kick(i, half, n_gas, true, heating, work);
+    half_kick(i, half, n_gas, heating, work);
   }
   std::array<double, 2> sums{heating, work};
   MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
@@ -90,18 +90,16 @@ std::vector<long long> Simulation::bin_counts() const {
   return counts;
 }
 
-// One particle's half kick of length `half`: v, the entropy, and (with `rates`) its share of
-// the SPH heating and the work against P_ext (docs/physics.md, "Energy budget").
-void Simulation::half_kick(std::size_t i, double half, std::size_t n_gas, bool rates, double& heating,
-                           double& work) {
+// One particle's half kick of length `half`: v, the entropy, and its share of the SPH heating
+// and the work against P_ext (docs/physics.md, "Energy budget"), at the rates of its last
+// force computation, as its acceleration.
+void Simulation::half_kick(std::size_t i, double half, std::size_t n_gas, double& heating, double& work) {
   frame_.kick(particles_.velocity[i], particles_.position[i],
               particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], half);
   if (i >= n_gas) return;
   if constexpr (config::Eos::entropy_evolves) particles_.entropy[i] += particles_.entropy_rate[i] * half;
-  if (rates) {
-    heating += particles_.mass[i] * hydro_.gas.heating_rate[i] * half;
-    work += particles_.mass[i] * hydro_.gas.external_work_rate[i] * half;
-  }
+  heating += particles_.mass[i] * particles_.heating_rate[i] * half;
+  work += particles_.mass[i] * particles_.external_work_rate[i] * half;
 }
 
 // New bins and opening half kicks of the particles whose step ended now (all at the start):
@@ -123,9 +121,6 @@ void Simulation::begin_steps() {
     if (wanted[i] < smallest) { smallest = wanted[i]; limiting = i; }
   }
   check_min_step(smallest, limiting);
-  // The rates of the forces in the store are those of the last force computation, which the
-  // GasSet still holds (none after a restart: the energy columns miss that half kick's share).
-  const bool rates = hydro_.gas.n_local == n_gas && hydro_.gas.heating_rate.size() >= n_gas;
   double heating = 0, work = 0;
   std::vector<std::uint8_t> bin(particles_.time_bin.begin(), particles_.time_bin.end());
   std::vector<std::uint8_t> begins(n, 0);
@@ -145,13 +140,13 @@ void Simulation::begin_steps() {
   }
   // Saitoh & Makino's limiter: smaller bins for the gas beginning a step, wake-ups of the
   // inactive (src/run/timestep_limiter.cpp).
-  if (timestep_.limited()) limit_bins(bin, begins, next_sync, rates, heating, work);
+  if (timestep_.limited()) limit_bins(bin, begins, next_sync, heating, work);
   for (std::size_t i = 0; i < n; ++i) {
     if (!begins[i]) continue;
     particles_.time_bin[i] = bin[i];
     particles_.step_begin[i] = ti_current_;
     const double half = timeline_.time(ti_current_ + integrate::Timeline::bin_ticks(bin[i]) / 2) - time_;
-    half_kick(i, half, n_gas, rates, heating, work);
+    half_kick(i, half, n_gas, heating, work);
   }
   std::array<double, 2> sums{heating, work};
   MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);

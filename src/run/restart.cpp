@@ -12,7 +12,9 @@
 //               (format version 3; a version-2 file has none, io/restart_file.hpp)
 //   domain.*    the decomposition (box, first_key per rank, key per particle)
 //   particles.* the count, the element size of every field, then every field of
-//               ParticleStore::for_each_field in its order
+//               ParticleStore::for_each_field in its order (format version 4 adds the last
+//               two, the du/dt rates; a file of version 3 or 2 ends before them, and they
+//               are read as 0)
 // A restart on another number of ranks than wrote the files redistributes them: rank r reads
 // files r, r + ranks, ... and the first step decomposes afresh (Gadget-2 refuses; a job that
 // is resubmitted on fewer or more nodes should not need a snapshot restart for that). The
@@ -248,6 +250,8 @@ RunState Simulation::run_state() const {
   s.forces_since_decomposition = forces_since_decomposition_;
   s.forces_total = forces_total_;
   s.timers = timers_;
+  s.log_step_end = log_step_end_;
+  s.last_step = last_step_;
   return s;
 }
 
@@ -270,6 +274,8 @@ void Simulation::restore(const RunState& s) {
   forces_since_decomposition_ = s.forces_since_decomposition;
   forces_total_ = s.forces_total;
   timers_ = s.timers;
+  log_step_end_ = s.log_step_end;
+  last_step_ = s.last_step;
   wall_earlier_jobs_ = s.timers.total;
   // The outputs already written: by index when the schedule is the one the files were written
   // with; else (TimeBetSnapshot or the list changed) every time up to the restart's time.
@@ -290,8 +296,16 @@ void write_run_state(io::RestartWriter& w, RunState s) {
 
 RunState read_run_state(io::RestartReader& r) {
   RunState s;
-  s.for_each_member([&](const char* name, auto& v) { r.value(std::string("state.") + name, v); });
+  s.for_each_member([&](const char* name, auto& v) {
+    if (r.version() >= 4 || !RunState::added_in_version_4(name)) r.value(std::string("state.") + name, v);
+  });
   return s;
+}
+
+// The fields a particle record of a file of format version `version` holds: every field of
+// ParticleStore::for_each_field, but for version 3 and older not the last two (the du/dt rates).
+std::size_t fields_in_version(std::uint32_t version, std::size_t fields) {
+  return version >= 4 ? fields : fields - 2;
 }
 
 }  // namespace
@@ -498,16 +512,18 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
       r.skip_to("particles.count");
       std::uint64_t count = 0;
       r.value("particles.count", count);
-      std::vector<std::uint32_t> sizes;
+      std::vector<std::uint32_t> sizes, expected = field_sizes(sim->particles_);
       r.array("particles.field_sizes", sizes);
-      if (sizes != field_sizes(sim->particles_))
+      expected.resize(fields_in_version(r.version(), expected.size()));
+      if (sizes != expected)
         r.fail("its particles have other fields than those of this gcturb (version " + std::string(config::version) +
                "; the file's: " + headers[i].version + "); start from a snapshot instead (start flag 2)");
-      int k = 0;
+      std::size_t k = 0;
       sim->particles_.for_each_field([&](auto& v) {
         std::remove_reference_t<decltype(v)> part;
-        const std::string field = "particles." + std::to_string(k++);
-        r.array(field, part);
+        const std::string field = "particles." + std::to_string(k);
+        if (k++ < expected.size()) r.array(field, part);
+        else part.resize(count);  // a field the file's version does not hold
         if (part.size() != count)
           r.fail("record '" + field + "' holds " + std::to_string(part.size()) + " particles, not " +
                  std::to_string(count));

@@ -37,6 +37,11 @@ struct RunState {
   double sph_heating = 0, external_work = 0;  // cumulative, all ranks (energy.txt)
   double hydro_heating_rate = 0, hydro_external_work_rate = 0;  // of the forces in the store
   StepTimers timers;                // cumulative over every job of the run (cpu.txt)
+  // Individual steps (format version 4): a set written at TimeMax comes before the bin lines
+  // of the step that ended there (timebins.txt, timings.txt, cpu.txt), which only the
+  // continued run can log, once it has begun the next steps (src/run/time_loop.cpp).
+  bool log_step_end = false;
+  double last_step = 0;             // that step's length (timings.txt's dt)
 
   // Every member with its record name, in file order: a new member is added here too.
   template <class F>
@@ -49,7 +54,10 @@ struct RunState {
     f("have_entropy", have_entropy); f("hydro_predict_dt", hydro_predict_dt); f("hydro_step", hydro_step);
     f("timers", timers); f("sph_heating", sph_heating); f("external_work", external_work);
     f("hydro_heating_rate", hydro_heating_rate); f("hydro_external_work_rate", hydro_external_work_rate);
+    f("log_step_end", log_step_end); f("last_step", last_step);
   }
+  // The members a file of format version 3 or older does not hold (they keep their defaults).
+  static bool added_in_version_4(std::string_view name) { return name == "log_step_end" || name == "last_step"; }
 };
 
 // The keys a restart may change (Gadget-2 begrun.c copies these from the new parameter

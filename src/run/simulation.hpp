@@ -65,7 +65,9 @@ class Simulation {
   void compute_forces();
   // SPH (src/run/simulation_hydro.cpp).
   void setup_hydro();
-  void compute_hydro();
+  // pairs_only: the density pass and the force partners into hydro_.gas and hydro_.lists,
+  // nothing stored in the particles (find_limiter_pairs).
+  void compute_hydro(bool pairs_only = false);
   void sync_internal_energy();
   std::string hydro_progress() const;
   // The time loop (src/run/time_loop.cpp).
@@ -85,15 +87,22 @@ class Simulation {
   // Individual time steps (src/run/hierarchy.cpp).
   double hierarchical_step();  // to the next step end of any particle; returns the system step
   void begin_steps();          // new bins and opening half kicks of the particles whose step ended
-  void half_kick(std::size_t i, double half, std::size_t n_gas, bool rates, double& heating, double& work);
+  void half_kick(std::size_t i, double half, std::size_t n_gas, double& heating, double& work);
   void mark_active();          // active_ and the SPH prediction of this force computation
   bool step_ended(std::size_t i) const;
   // Saitoh & Makino's limiter (src/run/timestep_limiter.cpp): raises `bin` of the gas that
   // `begins` a step now to 2 below its neighbours' largest, wakes (closing kick, begins = 1)
   // the inactive gas whose bin is more than 2 below a neighbour's that begins now.
   void limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uint8_t>& begins,
-                  integrate::Timeline::Ticks next_sync, bool rates, double& heating, double& work);
+                  integrate::Timeline::Ticks next_sync, double& heating, double& work);
   bool limiter_has_pairs() const;  // the pairs of this step's force computation are at hand
+  // The limiter's pairs of the stored positions and h, without changing the particles: for a
+  // continuation from restart files written where no step had begun (TimeMax), whose force
+  // computation the files do not hold (src/run/simulation_hydro.cpp).
+  void find_limiter_pairs();
+  // Individual steps: the bins' line of timings.txt for the bins just begun, and at a full
+  // synchronisation the timebins.txt line (src/run/time_loop.cpp).
+  std::string log_bins();
   std::vector<long long> bin_counts() const;  // particles in each bin 0 .. kMaxBin, all ranks
   // Outputs (src/run/outputs.cpp).
   EnergyBudget energy_budget() const;
@@ -139,6 +148,10 @@ class Simulation {
   std::vector<std::uint8_t> active_;
   bool all_active_ = true;
   long long active_total_ = 0;
+  // The restart set at TimeMax is written before the bins' lines of the step that ended there;
+  // a continuation from it logs them (RunState::log_step_end) with that step's length.
+  bool log_step_end_ = false;
+  double last_step_ = 0;
 
   Start start_ = Start::InitialConditions;
   double time_ = 0;

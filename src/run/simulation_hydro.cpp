@@ -14,6 +14,7 @@
 
 #include "core/error.hpp"
 #include "domain/collective_error.hpp"
+#include "run/run_helpers.hpp"
 #include "run/simulation.hpp"
 #include "sph/neighbour_tree.hpp"
 #include "sph/density.hpp"
@@ -62,7 +63,7 @@ void Simulation::setup_hydro() {
   }
 }
 
-void Simulation::compute_hydro() {
+void Simulation::compute_hydro(bool pairs_only) {
   if (hydro_.total_gas == 0) return;
   using Kernel = config::Kernel;
   using Eos = config::Eos;
@@ -146,6 +147,10 @@ void Simulation::compute_hydro() {
       gas.entropy[i] = Eos::entropy_from_u(particles_.internal_energy[i], gas.density[i]);
   }
   hydro_.ghosts.refresh(gas, hydro_.lists);
+  if (pairs_only) {
+    collectively(comm_, [&] { sph::find_force_partners(gas, hydro_.lists, *grid, active, hydro_.threads); });
+    return;
+  }
 
   sph::ForceConfig fcfg = hydro_.parameters.force;
   fcfg.threads = hydro_.threads;
@@ -166,6 +171,13 @@ void Simulation::compute_hydro() {
 
   sph::store_density(gas, particles_);
   sph::store_forces(gas, particles_);
+  // The du/dt rates of the particles solved now; the inactive keep those of their last solve,
+  // which their half kicks integrate (src/run/hierarchy.cpp).
+  for (std::size_t i = 0; i < n_gas; ++i)
+    if (active.empty() || active[i]) {
+      particles_.heating_rate[i] = gas.heating_rate[i];
+      particles_.external_work_rate[i] = gas.external_work_rate[i];
+    }
   std::array<double, 2> rates{};  // sum_i m_i du_i/dt: heating, work against P_ext
   for (std::size_t i = 0; i < n_gas; ++i) {
     rates[0] += gas.mass[i] * gas.heating_rate[i];
@@ -196,6 +208,16 @@ void Simulation::compute_hydro() {
                "): they keep that h and the density it gives (from t = " + std::to_string(time_) + ")");
     hydro_.isolated_reported = true;
   }
+}
+
+// The pairs of a continuation from restart files written at TimeMax, where every step had
+// ended and none begun: the density pass on the stored positions from the stored h, which it
+// keeps (the h of the force computation at that time, solved then), gives the pairs that
+// computation had, r_ij < max(h_i, h_j), and the limiter needs nothing else of it
+// (src/run/timestep_limiter.cpp). The particles are left as they are.
+void Simulation::find_limiter_pairs() {
+  run_detail::ScopedTimer timer(timers_.hydro);
+  compute_hydro(true);
 }
 
 // u = A rho^(gamma-1)/(gamma-1) (Gadget-2), for the energy log and the snapshots' U block;

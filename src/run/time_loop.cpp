@@ -136,6 +136,12 @@ void Simulation::apply_sources(long count) {
   }
 }
 
+std::string Simulation::log_bins() {
+  const std::vector<long long> counts = bin_counts();
+  if (all_active_) log_->time_bins(time_, counts);
+  return RunLog::bin_line(counts, active_total_, static_cast<long long>(total_particles_));
+}
+
 // The watchdog (src/run/watchdog.hpp) on the synchronised state, before the outputs of the
 // step: with individual steps at the full synchronisations, over the time since the last.
 void Simulation::check_watchdog() {
@@ -165,13 +171,27 @@ Simulation::End Simulation::run() {
     write_outputs_due(timestep_.fixed() ? timestep_.fixed_step() : timestep_.max_step());
   }
   if (timestep_.individual()) {
+    // Restart files written at TimeMax: every step ended there and none began, so the
+    // limiter needs the pairs of that time's force computation, which the files do not hold.
+    if (start_ == Start::RestartFiles && timestep_.limited() && log_step_end_) find_limiter_pairs();
     begin_steps();  // the particles synchronised now begin their steps
-    if (start_ != Start::RestartFiles) log_->time_bins(time_, bin_counts());
+    if (start_ != Start::RestartFiles) {
+      log_->time_bins(time_, bin_counts());
+    } else if (log_step_end_) {
+      // The lines of the step that ended at TimeMax, as the run that never stopped logged them
+      // (its restart set came before them): at TimeMax every particle was active.
+      active_total_ = static_cast<long long>(total_particles_);
+      all_active_ = true;
+      log_->timings(step_, time_, last_step_, active_total_, forces_total_, 1.0, log_bins());
+      log_->cpu(step_, time_, timers_);
+    }
+    log_step_end_ = false;
   }
 
   const double t_max = timestep_.time_max();
   const double time_limit = params_.real("TimeLimitCPU");
   double wall_last = MPI_Wtime(), wall_recent = 0;
+  bool wrote_at_time_max = false;  // individual steps: the set at TimeMax, in the step
   while (time_ < t_max) {
     const double step_wall_start = MPI_Wtime();
     double dt = 0;
@@ -189,9 +209,17 @@ Simulation::End Simulation::run() {
       }
       write_outputs_due(dt);
       begin_steps();
-      const std::vector<long long> counts = bin_counts();
-      bins = RunLog::bin_line(counts, active_total_, static_cast<long long>(total_particles_));
-      if (all_active_) log_->time_bins(time_, counts);
+      if (time_ >= t_max) {
+        // At TimeMax the restart set comes before the bins' lines: no step begins at TimeMax,
+        // so a run continued past it logs the bins it begins then (Gadget-2's rule is the
+        // same as ours otherwise: a set at the end of any step, docs/formats.md).
+        log_step_end_ = true;
+        last_step_ = dt;
+        write_restart_files();
+        log_step_end_ = false;
+        wrote_at_time_max = true;
+      }
+      bins = log_bins();
     } else {
       const double t_next = next_step_end();
       dt = t_next - time_;
@@ -236,7 +264,8 @@ Simulation::End Simulation::run() {
     }
   }
   if (time_ >= t_max) {
-    write_restart_files();  // Gadget-2 too: a restart may go on past TimeMax
+    // Gadget-2 too: a restart may go on past TimeMax (individual steps: written in the step)
+    if (!wrote_at_time_max) write_restart_files();
     log_->info("reached TimeMax " + fmt(t_max) + " after " + std::to_string(step_) + " steps in " +
                format_duration(MPI_Wtime() - wall_start_));
   }

@@ -236,27 +236,57 @@ def test_restart_file_of_another_write_is_not_taken_for_one_of_the_set(tmp_path)
     assert "restart from set out/restart-4.set" in proc.stdout
 
 
-def as_format_version_2(path):
-    """Rewrites restart file `path` as gcturb wrote it before the watchdog's records: format
-    version 2 (docs/formats.md, "Restart files"), the watchdog.* records dropped, the trailer's
-    length and FNV-1a checksum made anew."""
+# The records each format version added (docs/formats.md, "Restart files"): version 3 the
+# watchdog's, version 4 the state of individual steps at TimeMax and the last two particle
+# fields (the du/dt rates).
+ADDED_IN_VERSION = {3: lambda name: name.startswith(b"watchdog."),
+                    4: lambda name: name in (b"state.log_step_end", b"state.last_step")}
+ADDED_PARTICLE_FIELDS = {3: 0, 4: 2}
+
+
+def as_format_version(path, version):
+    """Rewrites restart file `path` as gcturb wrote it at format `version` (docs/formats.md,
+    "Restart files"): the records of the later versions dropped (the particle fields they added
+    and their sizes too), the trailer's length and FNV-1a checksum made anew. Returns the bytes
+    of the records dropped other than particle fields."""
     data = path.read_bytes()
     assert data[:8] == b"GCTURBRS" and data[-24:-16] == b"GCTURBEN"
-    kept, pos, end = [], 16, len(data) - 24
+    later = [v for v in ADDED_IN_VERSION if v > version]
+    fields = sum(ADDED_PARTICLE_FIELDS[v] for v in later)
+    kept, dropped, pos, end = [], 0, 16, len(data) - 24
+    records = []
     while pos < end:
         (n,) = struct.unpack_from("=I", data, pos)
         (count,) = struct.unpack_from("=Q", data, pos + 4 + n)
         stop = pos + 4 + n + 8 + count
-        if not data[pos + 4:pos + 4 + n].startswith(b"watchdog."):
-            kept.append(data[pos:stop])
+        records.append((data[pos + 4:pos + 4 + n], data[pos:stop]))
         pos = stop
     assert pos == end  # the records tile the file
-    body = data[:8] + struct.pack("=I", 2) + data[12:16] + b"".join(kept)
+    names = [name for name, _ in records]
+    n_fields = sum(1 for name in names if name.startswith(b"particles.") and name[10:].isdigit())
+    for name, record in records:
+        if any(ADDED_IN_VERSION[v](name) for v in later):
+            dropped += len(record)
+        elif name.startswith(b"particles.") and name[10:].isdigit() and int(name[10:]) >= n_fields - fields:
+            pass
+        elif name == b"particles.field_sizes" and fields:
+            sizes = record[4 + len(name) + 8:]
+            kept.append(struct.pack("=I", len(name)) + name + struct.pack("=Q", len(sizes) - 4 * fields) +
+                        sizes[:len(sizes) - 4 * fields])
+        else:
+            kept.append(record)
+    body = data[:8] + struct.pack("=I", version) + data[12:16] + b"".join(kept)
     fnv = 14695981039346656037
     for byte in body:
         fnv = ((fnv ^ byte) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
     path.write_bytes(body + b"GCTURBEN" + struct.pack("=QQ", len(body), fnv))
-    return len(data) - 24 - 16 - sum(map(len, kept))
+    return dropped
+
+
+def as_format_version_2(path):
+    """Rewrites restart file `path` as gcturb wrote it before the watchdog's records: format
+    version 2; returns the bytes of the watchdog.* (and version-4) records dropped."""
+    return as_format_version(path, 2)
 
 
 def test_restart_set_of_format_version_2_is_still_read(tmp_path, tmp_path_factory):
@@ -272,6 +302,25 @@ def test_restart_set_of_format_version_2_is_still_read(tmp_path, tmp_path_factor
     assert as_format_version_2(out / f"restart-{newest}.0") > 0  # it held watchdog records
     proc = run_gcturb(params, args=(1,))
     assert f"out/restart-{newest}.0 is of restart format version 2, which holds no watchdog baseline" in proc.stdout
+    assert_same_snapshots(ref, out, SNAPSHOTS)
+    assert (out / "energy.txt").read_text() == (ref / "energy.txt").read_text()
+
+
+def test_restart_set_of_format_version_3_is_still_read(tmp_path, tmp_path_factory):
+    """A set written before the state of individual steps and the du/dt rates were in the
+    restart files (format version 3) continues a fixed-step run bit for bit (the rates are
+    those of individual steps' half kicks only), the watchdog's baseline included (no note)."""
+    ref = reference(tmp_path_factory, 1)
+    params = setup_run(tmp_path)
+    write_parameters(tmp_path / "half.param", dict(COMMON, TimeMax=0.5))
+    run_gcturb(tmp_path / "half.param")
+    out = tmp_path / "out"
+    newest = max(int(p.name[len("restart-"):-len(".set")]) for p in out.glob("restart-*.set"))
+    before = (out / f"restart-{newest}.0").stat().st_size
+    as_format_version(out / f"restart-{newest}.0", 3)
+    assert (out / f"restart-{newest}.0").stat().st_size < before  # it held version-4 records
+    proc = run_gcturb(params, args=(1,))
+    assert "format version" not in proc.stdout
     assert_same_snapshots(ref, out, SNAPSHOTS)
     assert (out / "energy.txt").read_text() == (ref / "energy.txt").read_text()
 
