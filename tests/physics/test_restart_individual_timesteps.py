@@ -11,7 +11,8 @@ at every step (CpuTimeBetRestartFile 1e-9); bins 0 to 5 are occupied, 39 steps. 
 stopped by GCTURB_TEST_RESTART_KILL (io/restart_set.hpp) at the start of write W, so that the
 newest set is that of step W - 1, and continued with start flag 1:
 - W = 5: t = 0.00625, before the first full synchronisation, so before the turbulence log is
-  opened (its header must still be there);
+  opened; the run is first continued to TimeMax and then again from that set, as after a
+  crash past it (turb.txt must be cut back to nothing and begin with its header);
 - W = 25: t = 0.0625, a step after which 10 of the 300 particles move, after the first
   injection and with wake-ups (their SPH heating enters energy.txt);
 - "time_max": a run to TimeMax 0.05, continued to 0.1 (no step begins at TimeMax, so the
@@ -19,19 +20,19 @@ newest set is that of step W - 1, and continued with start flag 1:
 On 2 ranks every file is compared exactly: snapshots (every dataset and the header),
 energy.txt, timebins.txt, timings.txt, turb.txt and cpu.txt's step lines.
 
-From 2 ranks to 1 and 3 ranks the SPH sums change their order with the rank count
-(sph/ghosts.hpp), so the state agrees to round-off only (measured 2e-15 in v, 1.5e-14 in rho;
-tolerance 1e-10 as for the 2-rank Sod tube of test_individual_timesteps.py); the logs (the
-active count and bins of every step, energy.txt's 10 digits, the injections) are still
-identical. Bit for bit across rank counts: gravity alone (GravitySolver direct does not depend
-on the rank count or the particle order), a 64-body Plummer sphere with individual steps.
+From 2 ranks to 1 and 3 ranks (W = 25, and the TimeMax set to 3 ranks) the SPH sums change
+their order with the rank count (sph/ghosts.hpp), so the state agrees to round-off only
+(measured 8.3e-15 to 1 rank, 2.6e-15 to 3, of the largest value; tolerance 1e-10 as for
+the 2-rank Sod tube of test_individual_timesteps.py); the logs (the active count and bins of every step, energy.txt's
+10 digits, the injections) are still identical. Bit for bit across rank counts: gravity
+alone (GravitySolver direct does not depend on the rank count or the particle order), a
+64-body Plummer sphere with individual steps (MaxSizeTimestep 0.2, to 0.4), stopped at write
+12 on 2 ranks and continued on 1 and 3.
 
 Today's code before this test: the heating column of energy.txt (a woken particle's rate was
 the GasSet's entry of another particle, or none after a restart), the first bins after the
 TimeMax set (no neighbour pairs for the limiter) and turb.txt's header (W = 5) differ.
 """
-import shutil
-
 import h5py
 import numpy as np
 import pytest
@@ -97,6 +98,9 @@ def cpu_steps(out):
 
 
 def assert_same_outputs(ref, out, ptype, exact=True):
+    """Every output of `out` as `ref`'s; with exact False the snapshots' reals to round-off.
+    Returns the largest difference of those reals, relative to max(1, |largest value|)."""
+    largest = 0.0
     for name in SNAPSHOTS:
         header_a, a = particles(ref / name, ptype)
         header_b, b = particles(out / name, ptype)
@@ -105,12 +109,14 @@ def assert_same_outputs(ref, out, ptype, exact=True):
             if exact or a[field].dtype.kind != "f":
                 assert np.array_equal(a[field], b[field]), f"{name}: {field} differs"
             else:
-                scale = max(1.0, np.abs(a[field]).max())
-                assert np.abs(a[field] - b[field]).max() < ROUND_OFF * scale, f"{name}: {field}"
+                difference = np.abs(a[field] - b[field]).max() / max(1.0, np.abs(a[field]).max())
+                largest = max(largest, difference)
+                assert difference < ROUND_OFF, f"{name}: {field}"
     for log in LOGS:
         if (ref / log).exists():
             assert (out / log).read_text() == (ref / log).read_text(), log
     assert cpu_steps(out) == cpu_steps(ref)
+    return largest
 
 
 @pytest.fixture(scope="module")
@@ -128,6 +134,17 @@ def stopped_gas_run(tmp_path, stop):
                    setup="driven_cloud")
     else:
         stop_at_write(params, stop, "driven_cloud")
+    if stop == 5:
+        # As after a crash past the set: on to TimeMax (turb.txt gets its lines), then back to
+        # the set of step 4, written before the turbulence log was opened.
+        out = params.parent / "out"
+        saved = {p.name: p.read_bytes() for p in out.glob("restart-*")}
+        run_gcturb(params, ranks=2, setup="driven_cloud", args=(1,))
+        assert (out / "turb.txt").read_text().count("\n") == 3
+        for p in out.glob("restart-*"):
+            p.unlink()
+        for name, data in saved.items():
+            (out / name).write_bytes(data)
     return params
 
 
@@ -150,13 +167,14 @@ def test_restart_at_any_step_continues_bit_for_bit(gas_reference, tmp_path, stop
     assert energy[-1, 32] > 0 and energy[-1, 29] > 0
 
 
-@pytest.mark.parametrize("ranks", [1, 3])
-def test_restart_on_other_rank_counts(gas_reference, tmp_path, ranks):
-    params = stopped_gas_run(tmp_path, 25)
+@pytest.mark.parametrize("stop,ranks", [(25, 1), (25, 3), ("time_max", 3)])
+def test_restart_on_other_rank_counts(gas_reference, tmp_path, stop, ranks):
+    params = stopped_gas_run(tmp_path, stop)
     run_gcturb(params, ranks=ranks, setup="driven_cloud", args=(1,))
     out = params.parent / "out"
     assert f"written by 2 ranks; they are redistributed over {ranks}" in (out / "info.txt").read_text()
-    assert_same_outputs(gas_reference, out, 0, exact=False)
+    largest = assert_same_outputs(gas_reference, out, 0, exact=False)
+    print(f"largest relative difference of the snapshots: {largest:.2g}")
 
 
 @pytest.fixture(scope="module")
