@@ -7,10 +7,11 @@ evaluations (timings.txt's Nf summed: active particle-steps) and the wall time o
 
 The turbulence is injected every TurbTimeBetweenInjections 2 kyr (N_t counts steps, which
 differ between the three), at the first full synchronisation at or after each time.
-Gravity is computed for every particle at every step (the tree walk is not limited to
-the active particles), so the wall time saves only the SPH share of the force evaluations.
+With individual steps the SPH passes and the gravity walk take the active particles only.
 
-    python3 bench/timesteps/run.py [--scale 0.02] [--myr 0.5] [--ranks 1]
+    python3 bench/timesteps/run.py [--scale 0.02] [--myr 0.5] [--ranks 1] [--build DIR]
+
+--build: a directory with gcturb and gcturb-ics of SETUP=cmz (default: build/cmz, made first).
 """
 import argparse
 import json
@@ -41,9 +42,11 @@ def main():
     ap.add_argument("--myr", type=float, default=0.5)
     ap.add_argument("--ranks", type=int, default=1)
     ap.add_argument("--max-kyr", type=float, default=1.0, help="MaxSizeTimestep of the adaptive runs")
+    ap.add_argument("--build", type=Path, help="binaries to use (default: make SETUP=cmz, build/cmz)")
     a = ap.parse_args()
-    build = ROOT / "build/cmz"
-    subprocess.run(["make", "-s", "-j2", "SETUP=cmz"], cwd=ROOT, check=True)
+    build = a.build.resolve() if a.build else ROOT / "build/cmz"
+    if not a.build:
+        subprocess.run(["make", "-s", "-j2", "SETUP=cmz"], cwd=ROOT, check=True)
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

@@ -169,8 +169,9 @@ std::vector<KeySpec> engine_keys() {
           "1: subtract sum m a / M from every particle's tree (or TreePM) self-gravity "
           "acceleration after each evaluation. The exact self-force sums to zero, so the "
           "residual is pure tree error; removing its uniform part makes total momentum exact to "
-          "round-off and changes each force by far less than its own error. 0: Gadget-2's "
-          "behaviour (momentum conserved only to the force error)"),
+          "round-off and changes each force by far less than its own error. With individual "
+          "time steps only where every particle has a new force (full synchronisations). 0: "
+          "Gadget-2's behaviour (momentum conserved only to the force error)"),
       key("TreeDomainUpdateFrequency", Real, "0.1", "-", G::Accuracy, ">= 0",
           "the domain decomposition and tree are rebuilt when the force computations since the "
           "last rebuild exceed this fraction of the particle number (0: every step)"),

@@ -102,7 +102,7 @@ void sum_block(const Sources& src, const double* xi, const double* yi, const dou
 }  // namespace
 
 void direct_summation(ParticleStore& local, const std::vector<double>& softening, double G,
-                      MPI_Comm comm) {
+                      MPI_Comm comm, std::span<const std::uint8_t> active) {
   int rank = 0, ranks = 1;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &ranks);
@@ -112,6 +112,9 @@ void direct_summation(ParticleStore& local, const std::vector<double>& softening
   if (softening.size() != n)
     problem = "direct_summation: " + std::to_string(softening.size()) + " softening lengths for " +
               std::to_string(n) + " local particles";
+  else if (!active.empty() && active.size() != n)
+    problem = "direct_summation: " + std::to_string(active.size()) + " active flags for " + std::to_string(n) +
+              " local particles";
   for (std::size_t i = 0; problem.empty() && i < n; ++i) {
     if (!(softening[i] >= 0) || !std::isfinite(softening[i]))
       problem = "direct_summation: particle ID " + std::to_string(local.id[i]) +
@@ -158,17 +161,21 @@ void direct_summation(ParticleStore& local, const std::vector<double>& softening
     src.hinv[k] = 1.0 / s.h;  // inf for h = 0: then min(1/h_i, 1/h_j) picks the other
   }
 
-  // --- sum, one block of targets at a time ---
-  local.gravity_acceleration.resize(n);
-  local.potential.resize(n);
+  // --- sum, one block of targets at a time (the active ones; each lane is independent of
+  // the others, so a target's result does not depend on which others share its block) ---
+  local.gravity_acceleration.assign(n, Vec3{});
+  local.potential.assign(n, 0.0);
+  std::vector<std::size_t> targets;
+  for (std::size_t i = 0; i < n; ++i)
+    if (active.empty() || active[i]) targets.push_back(i);
+  const std::size_t nt = targets.size();
   const std::size_t first = static_cast<std::size_t>(offsets[rank]);
-  for (std::size_t start = 0; start < n; start += kBlock) {
+  for (std::size_t start = 0; start < nt; start += kBlock) {
     alignas(64) double xi[kBlock], yi[kBlock], zi[kBlock], hi[kBlock], hinvi[kBlock];
     alignas(64) double ax[kBlock], ay[kBlock], az[kBlock], pot[kBlock];
     alignas(64) std::int64_t self[kBlock];
     for (std::size_t k = 0; k < kBlock; ++k) {
-      const bool real = start + k < n;
-      const std::size_t i = real ? start + k : start;  // pad with a copy of the first target
+      const std::size_t i = targets[start + k < nt ? start + k : start];  // pad with a copy of the first
       xi[k] = local.position[i].x;
       yi[k] = local.position[i].y;
       zi[k] = local.position[i].z;
@@ -177,9 +184,9 @@ void direct_summation(ParticleStore& local, const std::vector<double>& softening
       self[k] = sorted_index[first + i];
     }
     sum_block(src, xi, yi, zi, hi, hinvi, self, ax, ay, az, pot);
-    for (std::size_t k = 0; k < kBlock && start + k < n; ++k) {
-      local.gravity_acceleration[start + k] = {-G * ax[k], -G * ay[k], -G * az[k]};
-      local.potential[start + k] = -G * pot[k];
+    for (std::size_t k = 0; k < kBlock && start + k < nt; ++k) {
+      local.gravity_acceleration[targets[start + k]] = {-G * ax[k], -G * ay[k], -G * az[k]};
+      local.potential[targets[start + k]] = -G * pot[k];
     }
   }
 }

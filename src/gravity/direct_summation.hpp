@@ -2,6 +2,8 @@
 // for small N and as the reference the tree is checked against.
 #pragma once
 
+#include <cstdint>
+#include <span>
 #include <vector>
 
 #include <mpi.h>
@@ -19,7 +21,9 @@ namespace gcturb::gravity {
 // removes the self-potential), so 1/2 sum_i m_i phi_i is the pair sum
 // -G sum_{i<j} m_i m_j w(r_ij, max(h_i, h_j)). Throws gcturb::Error on every rank if
 // softening.size() != local.size() or any softening is negative or not finite. Collective.
+// active (individual time steps): the local particles to compute (nonzero = yes), or empty
+// for all; every particle is a source, and the others get zeros.
 void direct_summation(ParticleStore& local, const std::vector<double>& softening, double G,
-                      MPI_Comm comm);
+                      MPI_Comm comm, std::span<const std::uint8_t> active = {});
 
 }  // namespace gcturb::gravity

@@ -191,8 +191,9 @@ struct Sources {
 class Walker {
  public:
   Walker(const Octree& tree, const Sources& sources, const TargetTable& table, const TreeGravityOptions& options,
-         const kernels::SplitTables& split, double G, GravityField& field)
-      : tree_(tree), src_(sources), table_(table), theta2_(options.criterion.error_tol_theta * options.criterion.error_tol_theta),
+         const kernels::SplitTables& split, double G, GravityField& field,
+         std::span<const std::uint32_t> active_before)
+      : tree_(tree), src_(sources), table_(table), active_before_(active_before), theta2_(options.criterion.error_tol_theta * options.criterion.error_tol_theta),
         quadrupole_(options.quadrupole), split_on_(options.split.on()), cut2_(options.split.cut * options.split.cut),
         periodic_(options.periodic()), period_(options.period), split_(split), G_(G),
         max_group_(static_cast<std::uint32_t>(options.max_group_size)), field_(field), passed_(kMaxDepth + 2) {}
@@ -211,6 +212,11 @@ class Walker {
  private:
   static constexpr int kMaxDepth = 64;
   static constexpr std::size_t kPrefetchAhead = 16;
+
+  // Active targets among tree-order particles [first, first + count).
+  std::uint32_t active_in(std::uint32_t first, std::uint32_t count) const {
+    return active_before_.empty() ? count : active_before_[first + count] - active_before_[first];
+  }
 
   TargetBox target_box(std::uint32_t t) const {
     const TreeNode& node = tree_.nodes[t];
@@ -329,6 +335,7 @@ class Walker {
     if (depth + 1 >= static_cast<int>(passed_.size())) passed_.resize(depth + 2);
     const double t0 = omp_get_wtime();
     const TreeNode& tn = tree_.nodes[t];
+    if (active_in(tn.first, tn.count) == 0) return;  // no target here: nothing to walk for
     const TargetBox T = target_box(t);
     const Vec3 target_centre = 0.5 * (T.lower + T.upper);
     const bool group = tn.count <= max_group_ || tn.is_leaf();
@@ -418,15 +425,17 @@ class Walker {
     InteractionLists& I = inherited_;
     InteractionLists& L = local_;
     const int sizes = I.size() + L.size();
-    n_multipole += static_cast<std::uint64_t>(I.multipole.size) * g.count;
-    n_particle += static_cast<std::uint64_t>(I.monopole.size + L.monopole.size) * g.count;
+    const std::uint64_t targets = active_in(g.first, g.count);
+    n_multipole += static_cast<std::uint64_t>(I.multipole.size) * targets;
+    n_particle += static_cast<std::uint64_t>(I.monopole.size + L.monopole.size) * targets;
     const int self_pairs = src_.foreign ? 0 : 1;
-    n_softened += static_cast<std::uint64_t>(I.softened.size + L.softened.size - self_pairs) * g.count;
+    n_softened += static_cast<std::uint64_t>(I.softened.size + L.softened.size - self_pairs) * targets;
     // far beyond any particle, in the lists' units: a massless entry there adds exactly 0
     const auto far = static_cast<float>(1e6 * tree_.root.side);
     I.multipole.pad(far); I.monopole.pad(far); I.softened.pad(far);
     L.monopole.pad(far); L.softened.pad(far);
     for (std::uint32_t k = g.first; k < g.first + g.count; ++k) {
+      if (active_in(k, 1) == 0) continue;
       const Vec3& x = tree_.position[k];
       const float ix = static_cast<float>(x.x - task_origin_.x), iy = static_cast<float>(x.y - task_origin_.y),
                   iz = static_cast<float>(x.z - task_origin_.z);
@@ -479,6 +488,7 @@ class Walker {
   const Octree& tree_;  // the targets
   Sources src_;
   const TargetTable& table_;
+  std::span<const std::uint32_t> active_before_;  // tree order: active targets before k (empty: all)
   double theta2_;
   bool quadrupole_;
   bool split_on_;
@@ -522,11 +532,15 @@ void check_options(const TreeGravityOptions& options, bool first_step) {
 
 // The walk of every target of `tree` against `sources`, added into `field`.
 void walk(const Octree& tree, const Sources& sources, std::span<const double> old_acceleration, double G,
-          const TreeGravityOptions& options, GravityField& field, TreeGravityStats* stats) {
+          const TreeGravityOptions& options, GravityField& field, TreeGravityStats* stats,
+          std::span<const std::uint8_t> active) {
   const std::size_t n = tree.size();
   if (!old_acceleration.empty() && old_acceleration.size() != n)
     throw Error("tree_gravity: " + std::to_string(old_acceleration.size()) + " old accelerations for " +
                 std::to_string(n) + " particles");
+  if (!active.empty() && active.size() != n)
+    throw Error("tree_gravity: " + std::to_string(active.size()) + " active flags for " + std::to_string(n) +
+                " particles");
   check_options(options, old_acceleration.empty());
   if (n == 0 || sources.roots.empty()) return;
 
@@ -536,6 +550,11 @@ void walk(const Octree& tree, const Sources& sources, std::span<const double> ol
     for (std::size_t k = 0; k < n; ++k) old_acc_tree[k] = old_acceleration[tree.particle_index[k]];
   }
   const TargetTable table = make_target_table(tree, old_acc_tree, G, options.criterion);
+  std::vector<std::uint32_t> active_before;  // tree order; empty: every particle a target
+  if (!active.empty()) {
+    active_before.assign(n + 1, 0);
+    for (std::size_t k = 0; k < n; ++k) active_before[k + 1] = active_before[k] + (active[tree.particle_index[k]] ? 1 : 0);
+  }
   const ShortRangeTable split_table(options.split);
   kernels::SplitTables split;
   if (options.split.on()) {
@@ -559,7 +578,7 @@ void walk(const Octree& tree, const Sources& sources, std::span<const double> ol
 #pragma omp parallel reduction(+ : walk_s, eval_s, cpu_s, groups, visited, n_multipole, n_particle, n_softened)
   {
     const double cpu0 = thread_cpu_seconds();
-    Walker walker(tree, sources, table, options, split, G, field);
+    Walker walker(tree, sources, table, options, split, G, field, active_before);
 #pragma omp for schedule(dynamic, 1)
     for (std::int64_t i = 0; i < ntasks; ++i) walker.run_task(tasks[i]);
     walk_s += walker.walk_seconds;
@@ -588,7 +607,8 @@ void walk(const Octree& tree, const Sources& sources, std::span<const double> ol
 }  // namespace
 
 GravityField tree_gravity(const Octree& tree, std::span<const double> old_acceleration, double G,
-                          const TreeGravityOptions& options, TreeGravityStats* stats) {
+                          const TreeGravityOptions& options, TreeGravityStats* stats,
+                          std::span<const std::uint8_t> active) {
   const std::size_t n = tree.size();
   GravityField field;
   field.acceleration.assign(n, Vec3{});
@@ -597,12 +617,13 @@ GravityField tree_gravity(const Octree& tree, std::span<const double> old_accele
   static constexpr std::uint32_t kRoot[1] = {0};
   const Sources self{tree.nodes.data(), tree.position.data(), tree.mass.data(), tree.softening.data(),
                      std::span<const std::uint32_t>(kRoot, tree.nodes.empty() ? 0 : 1), false};
-  walk(tree, self, old_acceleration, G, options, field, stats);
+  walk(tree, self, old_acceleration, G, options, field, stats, active);
   return field;
 }
 
 void add_imported_gravity(const Octree& tree, const ImportedTree& imported, std::span<const double> old_acceleration,
-                          double G, const TreeGravityOptions& options, GravityField& field, TreeGravityStats* stats) {
+                          double G, const TreeGravityOptions& options, GravityField& field, TreeGravityStats* stats,
+                          std::span<const std::uint8_t> active) {
   const std::size_t n = tree.size();
   if (field.acceleration.size() != n || field.potential.size() != n || field.interactions.size() != n)
     throw Error("add_imported_gravity: the field does not match the tree's " + std::to_string(n) + " particles");
@@ -613,7 +634,7 @@ void add_imported_gravity(const Octree& tree, const ImportedTree& imported, std:
     if (r >= imported.nodes.size()) throw Error("add_imported_gravity: root " + std::to_string(r) + " out of range");
   const Sources sources{imported.nodes.data(), imported.position.data(), imported.mass.data(),
                         imported.softening.data(), imported.roots, true};
-  walk(tree, sources, old_acceleration, G, options, field, stats);
+  walk(tree, sources, old_acceleration, G, options, field, stats, active);
 }
 
 }  // namespace gcturb::gravity

@@ -87,8 +87,13 @@ struct GravityField {
 // from its previous force computation (input order, the self-gravity acceleration as
 // Gadget-2's OldAcc), or empty for the first step; used by the relative criterion only.
 // G: the gravitational constant in code units. `stats` may be null.
+// active: which particles (input order, nonzero = yes) are targets; empty: all. The walk is
+// the one for all targets with the groups that hold no active particle skipped and the sums
+// of inactive particles left out, so an active particle's result is bit for bit the one of
+// the full computation; inactive particles get zeros.
 GravityField tree_gravity(const Octree& tree, std::span<const double> old_acceleration, double G,
-                          const TreeGravityOptions& options, TreeGravityStats* stats = nullptr);
+                          const TreeGravityOptions& options, TreeGravityStats* stats = nullptr,
+                          std::span<const std::uint8_t> active = {});
 
 // Source nodes and particles imported from other ranks (tree_gravity_mpi.hpp): pieces of
 // their octrees in the same root cube, each walked from one of `roots`. A node's children
@@ -106,9 +111,9 @@ struct ImportedTree {
 // Adds the gravity of `imported` on the particles of `tree` to `field` (a field of
 // tree_gravity for this tree, or zeros), with the same walk, criteria and softening as
 // tree_gravity; interactions are added too. No self-pair is skipped: the imported
-// particles are other particles.
+// particles are other particles. active: as for tree_gravity.
 void add_imported_gravity(const Octree& tree, const ImportedTree& imported, std::span<const double> old_acceleration,
                           double G, const TreeGravityOptions& options, GravityField& field,
-                          TreeGravityStats* stats = nullptr);
+                          TreeGravityStats* stats = nullptr, std::span<const std::uint8_t> active = {});
 
 }  // namespace gcturb::gravity

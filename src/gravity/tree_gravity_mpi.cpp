@@ -76,13 +76,18 @@ Domain piece_domain(const Octree& tree, std::uint32_t begin, std::uint32_t end, 
 // particles (a few hundred pieces). Measured on the clumpy 1e5 set on 2 ranks
 // (bench_gravity_mpi): one box per rank imported 14994 nodes and 69567 particles in all;
 // pieces import 2107 nodes and 6260 particles, the same forces, half the exchange time.
+// With an active set, only the pieces that hold an active target (each still with the box of
+// all its particles, the box its groups are walked with).
 std::vector<Domain> local_pieces(const Octree& tree, const std::vector<double>& old_acc,
-                                 const TreeGravityOptions& options) {
+                                 const TreeGravityOptions& options, std::span<const std::uint8_t> active) {
   const auto size = std::max<std::size_t>(static_cast<std::size_t>(options.max_group_size), tree.size() / 128);
   std::vector<Domain> pieces;
   for (std::uint32_t n : tree.groups(static_cast<std::uint32_t>(size))) {
     const TreeNode& node = tree.nodes[n];
-    if (node.count > 0) pieces.push_back(piece_domain(tree, node.first, node.first + node.count, old_acc, options.criterion));
+    bool wanted = node.count > 0 && active.empty();
+    for (std::uint32_t k = node.first; !wanted && k < node.first + node.count; ++k)
+      wanted = active[tree.particle_index[k]] != 0;
+    if (wanted) pieces.push_back(piece_domain(tree, node.first, node.first + node.count, old_acc, options.criterion));
   }
   return pieces;
 }
@@ -222,10 +227,13 @@ std::vector<int> displacements(const std::vector<int>& counts) {
 }
 
 void check_input(const ParticleStore& local, const std::vector<double>& h, const std::vector<double>& old_acc,
-                 MPI_Comm comm) {
+                 std::span<const std::uint8_t> active, MPI_Comm comm) {
   std::string problem;
   const std::size_t n = local.size();
-  if (h.size() != n) {
+  if (!active.empty() && active.size() != n) {
+    problem = "tree_gravity_mpi: " + std::to_string(active.size()) + " active flags for " + std::to_string(n) +
+              " particles";
+  } else if (h.size() != n) {
     problem = "tree_gravity_mpi: " + std::to_string(h.size()) + " softening lengths for " + std::to_string(n) +
               " particles";
   } else if (!old_acc.empty() && old_acc.size() != n) {
@@ -249,7 +257,8 @@ void check_input(const ParticleStore& local, const std::vector<double>& h, const
 std::vector<std::uint32_t> tree_gravity_mpi(ParticleStore& local, const std::vector<double>& spline_support,
                                             const std::vector<double>& old_acceleration_magnitude, double G,
                                             const TreeGravityOptions& options, MPI_Comm comm,
-                                            TreeGravityStats* stats, EssentialTreeStats* exchange) {
+                                            TreeGravityStats* stats, EssentialTreeStats* exchange,
+                                            std::span<const std::uint8_t> active) {
   int ranks = 1, rank = 0;
   MPI_Comm_size(comm, &ranks);
   MPI_Comm_rank(comm, &rank);
@@ -258,7 +267,7 @@ std::vector<std::uint32_t> tree_gravity_mpi(ParticleStore& local, const std::vec
     const double t0 = MPI_Wtime();
     const Octree tree = Octree::build(local.position, local.mass, spline_support);
     const double t1 = MPI_Wtime();
-    GravityField field = tree_gravity(tree, old_acceleration_magnitude, G, options, stats);
+    GravityField field = tree_gravity(tree, old_acceleration_magnitude, G, options, stats, active);
     local.gravity_acceleration = std::move(field.acceleration);
     local.potential = std::move(field.potential);
     if (exchange) {
@@ -268,7 +277,7 @@ std::vector<std::uint32_t> tree_gravity_mpi(ParticleStore& local, const std::vec
     return field.interactions;
   }
 
-  check_input(local, spline_support, old_acceleration_magnitude, comm);
+  check_input(local, spline_support, old_acceleration_magnitude, active, comm);
   const double t0 = MPI_Wtime();
   // (global_bounding_box checks positions on every rank)
   const domain::BoundingBox box = domain::global_bounding_box(local, comm);
@@ -284,7 +293,7 @@ std::vector<std::uint32_t> tree_gravity_mpi(ParticleStore& local, const std::vec
   const double t1 = MPI_Wtime();
 
   // Every rank's pieces.
-  const std::vector<Domain> mine = local_pieces(tree, old_acceleration_magnitude, options);
+  const std::vector<Domain> mine = local_pieces(tree, old_acceleration_magnitude, options, active);
   std::vector<int> piece_count(ranks), piece_offset(ranks, 0);
   const int my_doubles = static_cast<int>(mine.size()) * kDomainDoubles;
   MPI_Allgather(&my_doubles, 1, MPI_INT, piece_count.data(), 1, MPI_INT, comm);
@@ -354,8 +363,8 @@ std::vector<std::uint32_t> tree_gravity_mpi(ParticleStore& local, const std::vec
   }
   const double t2 = MPI_Wtime();
 
-  GravityField field = tree_gravity(tree, old_acceleration_magnitude, G, options, stats);
-  add_imported_gravity(tree, imported, old_acceleration_magnitude, G, options, field, stats);
+  GravityField field = tree_gravity(tree, old_acceleration_magnitude, G, options, stats, active);
+  add_imported_gravity(tree, imported, old_acceleration_magnitude, G, options, field, stats, active);
   local.gravity_acceleration = std::move(field.acceleration);
   local.potential = std::move(field.potential);
   if (exchange) {

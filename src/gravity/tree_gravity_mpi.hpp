@@ -28,6 +28,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include <mpi.h>
@@ -56,10 +57,15 @@ struct EssentialTreeStats {
 // counters summed over this rank's threads, `exchange` (may be null) the exchange's.
 // Throws gcturb::Error on every rank for mismatched array sizes, non-finite positions,
 // negative or non-finite masses or softenings. Collective.
+// active (individual time steps): which local particles need their force now (nonzero =
+// yes), or empty for all. Every particle is a source; only the pieces that hold an active
+// particle are sent essential trees, and inactive particles get zero acceleration, potential
+// and cost (the caller keeps their previous ones).
 std::vector<std::uint32_t> tree_gravity_mpi(ParticleStore& local, const std::vector<double>& spline_support,
                                             const std::vector<double>& old_acceleration_magnitude, double G,
                                             const TreeGravityOptions& options, MPI_Comm comm,
                                             TreeGravityStats* stats = nullptr,
-                                            EssentialTreeStats* exchange = nullptr);
+                                            EssentialTreeStats* exchange = nullptr,
+                                            std::span<const std::uint8_t> active = {});
 
 }  // namespace gcturb::gravity

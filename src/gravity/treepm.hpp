@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include <mpi.h>
@@ -18,13 +19,14 @@
 namespace gcturb::gravity {
 
 // As tree_gravity_mpi (same arguments, same result fields, same returned cost), with the
-// mesh's long-range force added. In a periodic box the local positions are first wrapped
+// mesh's long-range force added (to every particle: the mesh is solved whole each call). In a periodic box the local positions are first wrapped
 // into [0, side). options.split and options.period are set from `pm`. Collective.
 std::vector<std::uint32_t> treepm_gravity_mpi(ParticleStore& local, const std::vector<double>& spline_support,
                                               const std::vector<double>& old_acceleration_magnitude, double G,
                                               TreeGravityOptions options, PmLongRange& pm, MPI_Comm comm,
                                               TreeGravityStats* stats = nullptr,
-                                              EssentialTreeStats* exchange = nullptr);
+                                              EssentialTreeStats* exchange = nullptr,
+                                              std::span<const std::uint8_t> active = {});
 
 // The mesh of a run: PMGRID = grid (the build's), ASMTH and RCUT from the parameters, the
 // box BoxSize if PeriodicBoundariesOn is 1. Null for grid 0 (the plain tree). Throws

@@ -2,6 +2,7 @@
 // (self-gravity by the tree, TreePM or direct summation, and the external potential).
 #include <algorithm>
 #include <limits>
+#include <span>
 #include <vector>
 
 #include "domain/decomposition.hpp"
@@ -50,13 +51,14 @@ void Simulation::update_domain() {
 
 void Simulation::compute_forces() {
   update_domain();
-  // Individual steps: the inactive particles keep the forces of their step's beginning. The
-  // SPH passes solve the active gas alone; gravity is computed for every particle (the walk
-  // is not restricted to the active targets yet) and the inactive ones' results dropped.
+  // Individual steps: the inactive particles keep the forces (and the potential, the cost)
+  // of their step's beginning. SPH solves the active gas alone, the gravity solvers take the
+  // active targets against every source (Springel 2005 §5), and the potential is added for
+  // them only.
   struct Kept {
     std::size_t i;
     Vec3 gravity, hydro;
-    double entropy_rate, pressure, max_signal_velocity, old_self_gravity;
+    double potential, entropy_rate, pressure, max_signal_velocity, old_self_gravity, gravity_cost;
   };
   std::vector<Kept> kept;
   if (timestep_.individual()) {
@@ -64,9 +66,13 @@ void Simulation::compute_forces() {
     for (std::size_t i = 0; i < particles_.size(); ++i)
       if (!active_[i])
         kept.push_back({i, particles_.gravity_acceleration[i], particles_.hydro_acceleration[i],
-                        particles_.entropy_rate[i], particles_.pressure[i], particles_.max_signal_velocity[i],
-                        particles_.old_self_gravity[i]});
+                        particles_.potential[i], particles_.entropy_rate[i], particles_.pressure[i],
+                        particles_.max_signal_velocity[i], particles_.old_self_gravity[i],
+                        particles_.gravity_cost[i]});
   }
+  // The gravity targets: all (empty) unless some particle is inactive.
+  const std::span<const std::uint8_t> targets =
+      timestep_.individual() && !all_active_ ? std::span<const std::uint8_t>(active_) : std::span<const std::uint8_t>();
   {
     ScopedTimer timer(timers_.hydro);
     compute_hydro();
@@ -79,14 +85,17 @@ void Simulation::compute_forces() {
         static const std::vector<double> none;
         const auto& old = have_old_acceleration_ ? particles_.old_self_gravity : none;
         const auto cost = pm_ ? gravity::treepm_gravity_mpi(particles_, spline_support_, old, units_.G, tree_options_,
-                                                            *pm_, comm_)  // TreePM hook
+                                                            *pm_, comm_, nullptr, nullptr, targets)  // TreePM hook
                               : gravity::tree_gravity_mpi(particles_, spline_support_, old, units_.G, tree_options_,
-                                                          comm_);
+                                                          comm_, nullptr, nullptr, targets);
         for (std::size_t i = 0; i < particles_.size(); ++i) particles_.gravity_cost[i] = cost[i];
-        // TreeRemoveNetForce hook: the tree's net self-force is pure error (net_force.hpp)
-        if (remove_net_force_) gravity::remove_net_force(particles_.mass, particles_.gravity_acceleration, comm_);
+        // TreeRemoveNetForce hook: the tree's net self-force is pure error (net_force.hpp).
+        // Only where every particle has a new force: the forces of a subset have no reason
+        // to sum to zero.
+        if (remove_net_force_ && targets.empty())
+          gravity::remove_net_force(particles_.mass, particles_.gravity_acceleration, comm_);
       } else {
-        gravity::direct_summation(particles_, spline_support_, units_.G, comm_);
+        gravity::direct_summation(particles_, spline_support_, units_.G, comm_, targets);
       }
       for (std::size_t i = 0; i < particles_.size(); ++i)
         particles_.old_self_gravity[i] = norm(particles_.gravity_acceleration[i]);
@@ -99,12 +108,15 @@ void Simulation::compute_forces() {
   if constexpr (config::Potential::present) {
     ScopedTimer timer(timers_.potential);
     for (std::size_t i = 0; i < particles_.size(); ++i) {
+      if (!targets.empty() && !targets[i]) continue;
       particles_.gravity_acceleration[i] += potential_.acceleration(particles_.position[i]);
       particles_.potential[i] += potential_.potential(particles_.position[i]);
     }
   }
   for (const Kept& k : kept) {
     particles_.gravity_acceleration[k.i] = k.gravity;
+    particles_.potential[k.i] = k.potential;
+    particles_.gravity_cost[k.i] = k.gravity_cost;
     particles_.hydro_acceleration[k.i] = k.hydro;
     particles_.entropy_rate[k.i] = k.entropy_rate;
     particles_.pressure[k.i] = k.pressure;

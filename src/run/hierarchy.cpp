@@ -59,7 +59,19 @@ double Simulation::hierarchical_step() {
   const double dt = t_next - time_;
   log_->begin_step(step_, time_, dt);
 
-  drift(dt);
+  // Snapshots before the step end are written at their own times, every particle drifted to
+  // it (Gadget-2 run.c): the outputs do not shorten anyone's step. One at the step end is
+  // written after the closing kicks (write_outputs_due).
+  while (!outputs_.done()) {
+    const Ticks ti_out = timeline_.ticks_at_or_after(outputs_.next_time());
+    if (ti_out >= ti_next) break;
+    drift(timeline_.time(ti_out) - time_);
+    time_ = timeline_.time(ti_out);
+    ti_current_ = ti_out;
+    write_snapshot();
+    outputs_.advance();
+  }
+  drift(t_next - time_);
   time_ = t_next;
   ti_current_ = ti_next;
   hydro_.step = dt;
@@ -81,6 +93,26 @@ double Simulation::hierarchical_step() {
   external_work_ += sums[1];
   sync_internal_energy();
   return dt;
+}
+
+// What a snapshot shows with individual steps (Gadget-2 io.c): each particle's velocity and
+// entropy predicted from its mid-step to now with its last accelerations and rates (a
+// particle whose step ends now has had its closing kick already); the store is unchanged.
+ParticleStore Simulation::predicted_particles() const {
+  ParticleStore p = particles_;
+  const std::size_t n_gas = p.count_gas();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (step_ended(i)) continue;
+    const Ticks mid = p.step_begin[i] + integrate::Timeline::bin_ticks(p.time_bin[i]) / 2;
+    const double since_mid = time_ - timeline_.time(mid);
+    frame_.kick(p.velocity[i], p.position[i], p.gravity_acceleration[i] + p.hydro_acceleration[i], since_mid);
+    if constexpr (config::Eos::entropy_evolves)
+      if (i < n_gas && hydro_.have_entropy) {
+        p.entropy[i] += p.entropy_rate[i] * since_mid;
+        p.internal_energy[i] = config::Eos::u_from_entropy(p.entropy[i], p.density[i]);
+      }
+  }
+  return p;
 }
 
 std::vector<long long> Simulation::bin_counts() const {
@@ -106,12 +138,11 @@ void Simulation::half_kick(std::size_t i, double half, std::size_t n_gas, bool r
 
 // New bins and opening half kicks of the particles whose step ended now (all at the start):
 // the criteria of particle_timestep, at most MaxSizeTimestep, a larger bin only where ti is
-// its boundary, no step past the next output time or TimeMax; with TimestepLimiter 1 at
-// most 2 bins above the gas neighbours' (and inactive neighbours woken to begin a step now).
+// its boundary, no step past TimeMax; with TimestepLimiter 1 at most 2
+// bins above the gas neighbours' (and inactive neighbours woken to begin a step now).
 void Simulation::begin_steps() {
   ScopedTimer timer(timers_.kick);
-  Ticks next_sync = timeline_.end();
-  if (!outputs_.done()) next_sync = std::min(next_sync, timeline_.ticks_at_or_after(outputs_.next_time()));
+  const Ticks next_sync = timeline_.end();  // TimeMax (outputs are written between step ends)
   if (next_sync <= ti_current_) return;  // at TimeMax: no step begins
   const std::size_t n = particles_.size(), n_gas = particles_.count_gas();
   double smallest = timestep_.max_step();

@@ -70,7 +70,10 @@ void Simulation::write_snapshot() {
   meta.build_flags = config::build_flags;
   const int format = static_cast<int>(params_.integer("SnapFormat"));
   const int files = static_cast<int>(params_.integer("NumFilesPerSnapshot"));
-  io::write_snapshot(base, format, files, particles_, meta, comm_);
+  if (timestep_.individual())
+    io::write_snapshot(base, format, files, predicted_particles(), meta, comm_);
+  else
+    io::write_snapshot(base, format, files, particles_, meta, comm_);
   log_->info("wrote snapshot " + io::snapshot_file_name(base, format, files, 0) +
              (files > 1 ? " (and " + std::to_string(files - 1) + " more files)" : "") + " at t = " + fmt(time_));
   ++snapshot_number_;
@@ -80,7 +83,8 @@ void Simulation::write_snapshot() {
 // two steps is written at the first step after it (the step is not changed), and the log says so.
 void Simulation::write_outputs_due(double dt) {
   const double tol = 1e-9 * std::max(dt, std::numeric_limits<double>::min());
-  // Individual steps end on the output time's tick (begin_steps): compared on the timeline.
+  // Individual steps: an output on this step end's tick (those before it were written within
+  // the step, hierarchical_step): compared on the timeline.
   auto due = [&] {
     return timestep_.individual() ? timeline_.ticks_at_or_after(outputs_.next_time()) <= ti_current_
                                   : outputs_.next_time() <= time_ + tol;

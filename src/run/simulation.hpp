@@ -98,6 +98,7 @@ class Simulation {
   // Outputs (src/run/outputs.cpp).
   EnergyBudget energy_budget() const;
   void write_snapshot();
+  ParticleStore predicted_particles() const;  // individual steps: v and A predicted to now
   void write_outputs_due(double dt);
   void write_statistics_if_due(bool force);
   // Restart files (src/run/restart.cpp): every rank its file of a new set (io/restart_set.hpp).

@@ -179,8 +179,8 @@ Simulation::End Simulation::run() {
     if (timestep_.individual()) {
       dt = hierarchical_step();
       ++step_;
-      // Sources and statistics at the full synchronisations (every MaxSizeTimestep at least);
-      // outputs and TimeMax are such synchronisations (begin_steps).
+      // Sources and statistics at the full synchronisations (every MaxSizeTimestep at least,
+      // and TimeMax); snapshots at their own times (hierarchical_step, write_outputs_due).
       if (all_active_) {
         ++fixed_index_;
         apply_sources(fixed_index_);

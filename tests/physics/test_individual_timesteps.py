@@ -87,6 +87,65 @@ def test_two_ranks_agree_to_the_bit(runs, tmp_path):
     assert np.array_equal(x1, x2) and np.array_equal(v1, v2)
 
 
+def kepler_exact(t, e=0.8, mass_ratio=0.1):
+    """The pair of kepler_pair at time t: Kepler's equation E - e sin E = t + pi (apocentre
+    at t = 0, mean motion 1) solved by Newton's method."""
+    mean = t + math.pi
+    E = mean
+    for _ in range(50):
+        E -= (E - e * math.sin(E) - mean) / (1 - e * math.cos(E))
+    rate = 1 / (1 - e * math.cos(E))
+    root = math.sqrt(1 - e * e)
+    rel_x = -np.array([math.cos(E) - e, root * math.sin(E), 0.0])
+    rel_v = -np.array([-math.sin(E), root * math.cos(E), 0.0]) * rate
+    m2 = mass_ratio / (1 + mass_ratio)
+    m1 = 1 - m2
+    return np.array([-m2 * rel_x, m1 * rel_x]), np.array([-m2 * rel_v, m1 * rel_v])
+
+
+# Snapshots between step ends: every PERIOD/7 (no multiple of MaxSizeTimestep / 2^k), each
+# written at its time with the positions drifted to it and the velocities predicted from
+# mid-step, as Gadget-2 does; the outputs do not shorten any step. Checked at each snapshot:
+# - the positions against the exact Kepler orbit at its time, to 5e-3 (measured 2.4e-3, the
+#   phase error the steps accumulate over 5 orbits); written before the drift to the output
+#   time: 0.23;
+# - the energy from the snapshot's x and v against the initial one, to 1e-3 (the bound of
+#   energy.txt above; measured 1.7e-4); the mid-step velocities written unpredicted: 1.2e-2;
+# - the force evaluations equal those of the run without these outputs (5595). When every
+#   output was a synchronisation, reached with ever smaller steps: 7295.
+def test_snapshots_between_step_ends(runs, tmp_path):
+    d = tmp_path / "snaps"
+    d.mkdir()
+    pos, vel, mass = kepler_pair(0.8, 0.1)
+    write_ics(d / "ics", pos, vel, mass)
+    t_end = ORBITS * PERIOD
+    params = write_parameters(d / "pair.param", {
+        "InitCondFile": "ics.hdf5", "TimeMax": repr(t_end), "TimeBetSnapshot": repr(PERIOD / 7),
+        "TimeOfFirstSnapshot": repr(PERIOD / 7), "TimeBetStatistics": repr(PERIOD / 20),
+        "GravitySolver": "direct", "SofteningHalo": 0.005, **INDIVIDUAL})
+    run_gcturb(params)
+    forces = [int(line.split()[1]) for line in (d / "out/timings.txt").read_text().splitlines()
+              if line.startswith("Nf=")]
+    def energy(x, v):  # the pair is 0.2 or more apart: far beyond the softening's support
+        return 0.5 * (mass * (v ** 2).sum(axis=1)).sum() - mass[0] * mass[1] / np.linalg.norm(x[1] - x[0])
+    e0 = energy(pos, vel)
+    worst_x = worst_e = 0.0
+    snaps = sorted((d / "out").glob("snapshot_*.hdf5"))
+    for snap in snaps:
+        with h5py.File(snap) as f:
+            t = f["Header"].attrs["Time"]
+            order = np.argsort(f["PartType1/ParticleIDs"][:])
+            x, v = f["PartType1/Coordinates"][:][order], f["PartType1/Velocities"][:][order]
+        worst_x = max(worst_x, np.abs(x - kepler_exact(t)[0]).max())
+        worst_e = max(worst_e, abs(energy(x, v) / e0 - 1))
+    print(f"{len(snaps)} snapshots: position error {worst_x:.3g}, energy error {worst_e:.3g}; "
+          f"{sum(forces)} force evaluations (without the outputs: {sum(runs['individual'][3])})")
+    assert len(snaps) == 35
+    assert worst_x < 5e-3
+    assert worst_e < 1e-3
+    assert sum(forces) == sum(runs["individual"][3])
+
+
 # --- SPH: the Sod tube of tests/physics/sod_setup.py (1/48 lattice, SETUP=hydro) ----------
 # Gas particles of different bins: the active ones' density and force passes take the
 # inactive neighbours with their last h, rho, f and their v and A predicted from mid-step

@@ -125,6 +125,38 @@ double relative_error(double value, double expected) { return std::abs(value - e
 
 }  // namespace
 
+// Individual time steps: with an active set (here one particle in 3, by ID) each active
+// particle's result is, bit for bit, the one of the full sum on one rank (every lane of a
+// block sums its own terms in ID order, whichever targets share the block); the others get
+// zeros.
+TEST(DirectSummation, ActiveTargetsGetTheFullResult) {
+  const double G = 1.7;
+  const Cluster all = make_cluster(1500, 42);
+  Cluster local = share(all, MPI_COMM_WORLD);
+  std::vector<std::uint8_t> active;
+  for (std::uint64_t id : local.particles.id) active.push_back(id % 3 == 0 ? 1 : 0);
+  direct_summation(local.particles, local.softening, G, MPI_COMM_WORLD, active);
+  const auto part = gather_results(local.particles, MPI_COMM_WORLD);
+  Cluster serial = all;
+  direct_summation(serial.particles, serial.softening, G, MPI_COMM_SELF);
+  const auto reference = gather_results(serial.particles, MPI_COMM_SELF);
+  std::size_t differing = 0, nonzero_inactive = 0, targets = 0;
+  for (const auto& [id, expected] : reference) {
+    const Result& got = part.at(id);
+    if (id % 3 != 0) {
+      nonzero_inactive += gcturb::norm(got.acceleration) != 0.0 || got.potential != 0.0;
+      continue;
+    }
+    ++targets;
+    if (std::memcmp(&got.acceleration, &expected.acceleration, sizeof(Vec3)) != 0 ||
+        std::memcmp(&got.potential, &expected.potential, sizeof(double)) != 0)
+      ++differing;
+  }
+  EXPECT_GT(targets, 400u);
+  EXPECT_EQ(differing, 0u) << size_of(MPI_COMM_WORLD) << " ranks";
+  EXPECT_EQ(nonzero_inactive, 0u);
+}
+
 // The result on this run's ranks equals, bit for bit, direct_summation over the whole
 // gathered set on one rank; and agrees with an independent plain double loop to round-off.
 TEST(DirectSummation, BitForBitIndependentOfRankCount) {

@@ -100,7 +100,9 @@ struct Outcome {
 
 // The set on the first `ranks` ranks of MPI_COMM_WORLD, placed as asked; tree and direct
 // forces, gathered on every world rank. first_step: no old accelerations (Barnes-Hut).
-Outcome run(const Set& s, int ranks, Placement placement, const TreeGravityOptions& options, bool first_step) {
+// is_active (null: all): the tree's targets, by ID; the direct sum is for all.
+Outcome run(const Set& s, int ranks, Placement placement, const TreeGravityOptions& options, bool first_step,
+            bool (*is_active)(std::uint64_t) = nullptr) {
   const int world_rank = rank_of(MPI_COMM_WORLD);
   MPI_Comm comm;
   MPI_Comm_split(MPI_COMM_WORLD, world_rank < ranks ? 0 : MPI_UNDEFINED, world_rank, &comm);
@@ -127,7 +129,10 @@ Outcome run(const Set& s, int ranks, Placement placement, const TreeGravityOptio
     if (!first_step)
       for (const Vec3& a : local.gravity_acceleration) old.push_back(norm(a));
     std::fill(local.gravity_acceleration.begin(), local.gravity_acceleration.end(), Vec3{});
-    interactions = tree_gravity_mpi(local, h, old, s.G, options, comm, nullptr, &ex);
+    std::vector<std::uint8_t> active;
+    if (is_active)
+      for (std::uint64_t id : local.id) active.push_back(is_active(id) ? 1 : 0);
+    interactions = tree_gravity_mpi(local, h, old, s.G, options, comm, nullptr, &ex, active);
     MPI_Comm_free(&comm);
   }
   Outcome r;
@@ -293,6 +298,54 @@ TEST(TreeGravityMpi, RemovingTheNetForceConservesMomentumToRoundOff) {
     EXPECT_GT(norm(removed), 0.0);
     EXPECT_LT(largest_change, 1e-3) << k << " ranks";
     MPI_Comm_free(&comm);
+  }
+}
+
+// Individual time steps: the active particles alone are targets (here one in 97 scattered,
+// and every particle of one cloud, as the bins of a collapsing clump). On one rank each
+// active particle's force and potential equal the full computation's bit for bit (the same
+// walk with the inactive groups skipped); on several, fewer pieces ask for essential trees,
+// so the imported nodes differ and the forces agree to within their error (p99 below the
+// full tree's bound); inactive particles get zeros, and no interactions.
+bool every_seventh_or_one_cloud(std::uint64_t id) {
+  const std::uint64_t i = (id - 1) * 244002641u % 4294967296u;  // make_set's index (inverse multiplier)
+  return i % 97 == 0 || i / 800 == 3;
+}
+
+TEST(TreeGravityMpi, ActiveTargetsOnly) {
+  const Set s = clumpy();
+  TreeGravityOptions options;
+  for (int k : rank_counts()) {
+    const Outcome full = run(s, k, Placement::Decomposed, options, false);
+    const Outcome part = run(s, k, Placement::Decomposed, options, false, every_seventh_or_one_cloud);
+    std::vector<double> err, err_full;
+    std::size_t active = 0, differ = 0, nonzero_inactive = 0;
+    for (const auto& [id, e] : full.exact) {
+      const Result& x = part.tree.at(id);
+      if (!every_seventh_or_one_cloud(id)) {
+        nonzero_inactive += norm(x.a) != 0.0 || x.phi != 0.0 || x.interactions != 0;
+        continue;
+      }
+      ++active;
+      const Result& y = full.tree.at(id);
+      differ += !(x.a.x == y.a.x && x.a.y == y.a.y && x.a.z == y.a.z && x.phi == y.phi);
+      err.push_back(norm(x.a - e.a) / norm(e.a));
+      err_full.push_back(norm(y.a - e.a) / norm(e.a));
+    }
+    const double p99 = percentile(err, 0.99), p99_full = percentile(err_full, 0.99);
+    if (rank_of(MPI_COMM_WORLD) == 0)
+      std::printf("clumpy 10x800, %zu active, %d ranks: p99 %.2e (all targets: %.2e); %zu differ from the full "
+                  "walk; imported %llu nodes (all targets: %llu)\n",
+                  active, k, p99, p99_full, differ, static_cast<unsigned long long>(part.exchange.nodes_received),
+                  static_cast<unsigned long long>(full.exchange.nodes_received));
+    EXPECT_GT(active, 800u);
+    EXPECT_LT(active, 1000u);
+    EXPECT_EQ(nonzero_inactive, 0u) << k << " ranks";
+    if (k == 1) {
+      EXPECT_EQ(differ, 0u);
+    }
+    EXPECT_LT(p99, 0.01) << k << " ranks";
+    EXPECT_LT(p99, 1.1 * p99_full) << k << " ranks";
   }
 }
 
