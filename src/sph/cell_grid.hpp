@@ -39,6 +39,7 @@ class CellGrid {
   // any center), the cap of an isolated particle's h; periodic: max_search_radius().
   double max_useful_radius() const { return useful_radius_; }
   const ImageShifts& shifts() const { return shifts_; }
+  const Box& box() const { return box_; }
   // Mean interparticle spacing in the cell holding x: (cell volume / particles)^(1/3), for a
   // first guess of h.
   double spacing_at(const Vec3& x) const;

@@ -29,6 +29,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -36,6 +37,7 @@
 #include "core/error.hpp"
 #include "sph/external_pressure.hpp"
 #include "sph/gas_set.hpp"
+#include "sph/neighbour_tree.hpp"
 #include "sph/neighbours.hpp"
 #include "sph/simd.hpp"
 #include "sph/threads.hpp"
@@ -225,6 +227,22 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
     pair_i.resize(m);
     pair_entry.resize(m);
   };
+  // Individual time steps with few active particles: a j without a density list (inactive)
+  // looks for its partners among the active ones only, in a tree of their positions, instead
+  // of finding all its neighbours in the whole set and dropping the inactive (which costs the
+  // same whatever the active count). The same pairs result, and the sort below puts them in
+  // the same order.
+  std::vector<std::uint32_t> active_index;
+  std::optional<NeighbourTree> active_tree;
+  if (!active.empty()) {
+    std::vector<Vec3> active_x;
+    for (std::uint32_t i = 0; i < n_local; ++i)
+      if (active[i]) {
+        active_index.push_back(i);
+        active_x.push_back(x[i]);
+      }
+    if (2 * active_index.size() < n_local) active_tree.emplace(active_x, finder.box());
+  }
   std::vector<Candidates> cands(static_cast<std::size_t>(std::max(threads, 1)));
   parallel_chunks(threads, chunks, [&](int t, std::size_t chunk) {
     EntryVector& pair_i = chunk_i[chunk];
@@ -243,11 +261,16 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
         // rounding of r computed from j's side rather than i's), so only larger h_i matter.
         transpose_list(lists.entries.data() + lists.begin[j], lists.count[j], ju, h2[j] * (1 + 1e-12), pair_i,
                        pair_entry);
-      } else if (hj > 0) {
+      } else if (hj > 0 && !(active_tree && active_index.empty())) {
         cand.clear();
-        finder.find(gas.position[j], std::min<double>(hj, finder.max_search_radius()), cand);
+        const double radius = std::min<double>(hj, finder.max_search_radius());
+        if (active_tree)
+          active_tree->find(gas.position[j], radius, cand);
+        else
+          finder.find(gas.position[j], radius, cand);
         for (std::size_t k = 0; k < cand.n; ++k) {
-          const std::uint32_t i = neighbour_index(cand.packed[k]);
+          const std::uint32_t i =
+              active_tree ? active_index[neighbour_index(cand.packed[k])] : neighbour_index(cand.packed[k]);
           const int code_from_j = neighbour_image(cand.packed[k]);
           if (!wanted(i) || (i == ju && code_from_j == kNoImage)) continue;
           const int code_from_i = opposite_image(code_from_j);

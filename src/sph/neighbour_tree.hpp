@@ -46,6 +46,7 @@ class NeighbourTree {
   double max_search_radius() const { return limits_.max_radius; }
   double max_useful_radius() const { return limits_.useful_radius; }
   const ImageShifts& shifts() const { return shifts_; }
+  const Box& box() const { return box_; }
   // Mean interparticle spacing around x: (box volume / particles)^(1/3) of the smallest
   // node holding x with at least 64 particles, for a first guess of h.
   double spacing_at(const Vec3& x) const;

@@ -144,6 +144,7 @@ concept NeighbourFinder = requires(const F& f, const Vec3& x, double radius, Can
   { f.max_search_radius() } -> std::convertible_to<double>;  // largest radius find() accepts
   { f.max_useful_radius() } -> std::convertible_to<double>;  // beyond it no new particle enters
   { f.shifts() } -> std::convertible_to<const ImageShifts&>;
+  { f.box() } -> std::convertible_to<const Box&>;
 };
 
 // A finder that can also search for a group of particles at once: groups() groups of nearby
