@@ -9,9 +9,11 @@ The turbulence is injected every TurbTimeBetweenInjections 2 kyr (N_t counts ste
 differ between the three), at the first full synchronisation at or after each time.
 With individual steps the SPH passes and the gravity walk take the active particles only.
 
-    python3 bench/timesteps/run.py [--scale 0.02] [--myr 0.5] [--ranks 1] [--build DIR]
+    python3 bench/timesteps/run.py [--scale 0.02] [--myr 0.5] [--ranks 1] [--build DIR] [--start SNAP]
 
 --build: a directory with gcturb and gcturb-ics of SETUP=cmz (default: build/cmz, made first).
+--start: begin from this snapshot (an evolved state, e.g. a quick run's 5-Myr output) at its
+time instead of from new ICs.
 """
 import argparse
 import json
@@ -43,6 +45,7 @@ def main():
     ap.add_argument("--ranks", type=int, default=1)
     ap.add_argument("--max-kyr", type=float, default=1.0, help="MaxSizeTimestep of the adaptive runs")
     ap.add_argument("--build", type=Path, help="binaries to use (default: make SETUP=cmz, build/cmz)")
+    ap.add_argument("--start", type=Path, help="a snapshot to begin from (default: new ICs at t = 0)")
     a = ap.parse_args()
     build = a.build.resolve() if a.build else ROOT / "build/cmz"
     if not a.build:
@@ -50,14 +53,21 @@ def main():
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        subprocess.run([str(build / "gcturb-ics"), "cmz", "--scale", str(a.scale), "--cube-points", "32",
-                        "-o", str(tmp / "ics")], check=True, capture_output=True)
-        t_end = a.myr * 1000 * KYR
+        t_begin = 0.0
+        if a.start:
+            import h5py
+            with h5py.File(a.start) as f:
+                t_begin = float(f["Header"].attrs["Time"])
+            (tmp / "ics.hdf5").symlink_to(a.start.resolve())
+        else:
+            subprocess.run([str(build / "gcturb-ics"), "cmz", "--scale", str(a.scale), "--cube-points", "32",
+                            "-o", str(tmp / "ics")], check=True, capture_output=True)
+        t_end = t_begin + a.myr * 1000 * KYR
         for name, overrides in runs(a.max_kyr * KYR).items():
             d = tmp / name.replace(" ", "_")
             d.mkdir()
             values = read_parameters(ROOT / "paramfiles/cmz/cmz_fiducial_quick.param")
-            values.update(InitCondFile=str(tmp / "ics.hdf5"), OutputDir="out", TimeMax=repr(t_end),
+            values.update(InitCondFile=str(tmp / "ics.hdf5"), OutputDir="out", TimeBegin=repr(t_begin), TimeMax=repr(t_end),
                           TimeBetSnapshot=repr(t_end), TimeBetStatistics=repr(t_end), TurbLibraryPoints="16",
                           TurbStepsBetweenInjections="0", TurbTimeBetweenInjections=repr(2 * KYR))
             values.update({k: str(v) for k, v in overrides.items()})
@@ -71,9 +81,13 @@ def main():
             lines = (d / "out/timings.txt").read_text().splitlines()
             forces = sum(int(line.split()[1]) for line in lines if line.startswith("Nf="))
             steps = sum(1 for line in lines if line.startswith("Step="))
-            results[name] = dict(steps=steps, force_evaluations=forces, wall_seconds=wall)
-            print(f"{name:16s} {steps:7d} steps {forces:11d} force evaluations {wall:8.1f} s", flush=True)
+            cpu = [float(v) for v in (d / "out/cpu.txt").read_text().splitlines()[-1].split()]
+            results[name] = dict(steps=steps, force_evaluations=forces, wall_seconds=wall,
+                                 gravity_seconds=cpu[1], hydro_seconds=cpu[2])
+            print(f"{name:16s} {steps:7d} steps {forces:11d} force evaluations {wall:8.1f} s "
+                  f"(gravity {cpu[1]:.1f} s, SPH {cpu[2]:.1f} s)", flush=True)
     print("BENCH " + json.dumps({"bench": "timesteps", "scale": a.scale, "myr": a.myr, "ranks": a.ranks,
+                                 "start": str(a.start) if a.start else None,
                                  "max_kyr": a.max_kyr,
                                  "runs": results}))
 
