@@ -87,6 +87,20 @@ def test_two_ranks_agree_to_the_bit(runs, tmp_path):
     assert np.array_equal(x1, x2) and np.array_equal(v1, v2)
 
 
+# The same pair with the tree (two particles: the walk opens the leaf, an exact pair force
+# in single-precision separations) and TreeRemoveNetForce 1: at a step where only the light
+# body is active, the "net force" of the new forces is the light body's own pull, which is no
+# error; removed, the body would coast through half of its steps. Energy to 1e-3 as above
+# (measured 3.5e-4, and positions within 6e-4 of the fixed step); with the net force removed
+# at every step: 0.46 and 0.25.
+def test_tree_pair_with_individual_steps(runs, tmp_path):
+    _, x_fixed, _, _ = runs["fixed"]
+    error, x, _, _ = run_pair(tmp_path / "tree", {**INDIVIDUAL, "GravitySolver": "tree", "TreeRemoveNetForce": 1})
+    print(f"tree: energy error {error:.3g}, position difference {np.abs(x - x_fixed).max():.3g}")
+    assert error < 1e-3
+    assert np.abs(x - x_fixed).max() < 2e-3
+
+
 def kepler_exact(t, e=0.8, mass_ratio=0.1):
     """The pair of kepler_pair at time t: Kepler's equation E - e sin E = t + pi (apocentre
     at t = 0, mean motion 1) solved by Newton's method."""
