@@ -138,8 +138,8 @@ void Simulation::half_kick(std::size_t i, double half, std::size_t n_gas, bool r
 
 // New bins and opening half kicks of the particles whose step ended now (all at the start):
 // the criteria of particle_timestep, at most MaxSizeTimestep, a larger bin only where ti is
-// its boundary, no step past TimeMax; with TimestepLimiter 1 at most 2
-// bins above the gas neighbours' (and inactive neighbours woken to begin a step now).
+// its boundary, no step past TimeMax; with TimestepLimiter 1 at most 2 bins above the gas
+// neighbours' (and inactive neighbours woken to begin a step now).
 void Simulation::begin_steps() {
   ScopedTimer timer(timers_.kick);
   const Ticks next_sync = timeline_.end();  // TimeMax (outputs are written between step ends)
