@@ -80,15 +80,16 @@ def measure_snapshot(path):
 
 
 def injected_energy(run_dir, t_myr, myr_per_code_time, erg_per_code_energy):
-    """(energy injected by the kicks up to t_myr, in erg; None without energy.txt)."""
+    """(energy injected by the kicks up to t_myr in erg, the last time of energy.txt in Myr);
+    (None, None) without energy.txt."""
     path = Path(run_dir) / "output" / "energy.txt"
     if not path.exists():
-        return None
+        return None, None
     e = np.loadtxt(path, ndmin=2)
     if e.shape[1] <= E_TURB:
-        return None
+        return None, None
     k = np.searchsorted(e[:, E_TIME] * myr_per_code_time, t_myr * (1 + 1e-9), side="right") - 1
-    return float(e[max(k, 0), E_TURB]) * erg_per_code_energy
+    return float(e[max(k, 0), E_TURB]) * erg_per_code_energy, float(e[-1, E_TIME]) * myr_per_code_time
 
 
 def run_series(run_dir):
@@ -147,9 +148,9 @@ def collect(runs_root, runs=RUNS):
     for label, v in out.items():
         myr, erg = energy_units(v["dir"])
         nt, dt = turb_steps(v["dir"])
-        e_in = injected_energy(v["dir"], t_common, myr, erg)
+        e_in, t_reached = injected_energy(v["dir"], t_common, myr, erg)
         injections = int(round(t_common / (dt * myr) + 1e-6)) // nt
-        v["energy"] = {"injected_erg": e_in, "injections": injections,
+        v["energy"] = {"injected_erg": e_in, "injections": injections, "t_reached_myr": t_reached,
                        "ratio": e_in / (injections * TURB_ENERGY_ERG) if e_in is not None and injections else None}
     return out, t_common
 
@@ -189,8 +190,10 @@ def table(runs, t_common):
         return verdict(lambda label, x: "yes" if lo <= x <= hi else "no")
 
     rows = []
-    rows.append("| time reached (Myr of %g) | - | %s | - | - |"
+    rows.append("| last snapshot (Myr of %g) | - | %s | - | - |"
                 % (T_MAX_MYR, " | ".join(fmt(runs[label]["rows"][-1]["time_myr"], 4) for label in labels)))
+    rows.append("| simulated time reached, energy.txt (Myr of %g) | - | %s | - | - |"
+                % (T_MAX_MYR, " | ".join(fmt(runs[label]["energy"]["t_reached_myr"], 4) for label in labels)))
     v = {label: at[label]["n_ave_cm3"] for label in labels}
     rows.append(line("n_ave = mass-weighted mean n (cm^-3) at t_c", "~1e3-1e4 (§2.9, Fig. 2.12, N_t = 2)", v, fmt,
                      in_range(1e3, 1e4)))

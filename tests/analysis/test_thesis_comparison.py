@@ -151,6 +151,7 @@ def test_injected_energy_read_at_the_common_time(result):
         e = data["runs"][LABELS[name]]["energy"]
         assert e["injections"] == 500
         assert e["ratio"] == pytest.approx(ratios[0], rel=1e-6)
+        assert e["t_reached_myr"] == pytest.approx(2.0, rel=1e-9)
 
 
 def test_markdown_rows_and_seed_spread(result):
