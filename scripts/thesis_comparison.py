@@ -19,7 +19,9 @@ read as far as they got) and measures, per snapshot, with the analysis package:
     l scaled to the thesis's 1e6 particles (100 clouds of 1e4, §2.5) for the level of Fig. 2.6.
 From energy.txt it adds the energy the kicks injected (docs/formats.md, energy.txt) over the
 injections' nominal total, which tells the amplitude modes apart (docs/parameters.md,
-TurbAmplitudeMode).
+TurbAmplitudeMode), and from the turbulence log (turb.txt) the angular momentum the kicks
+added, sum m x cross dv, over L_z(0) = sum m j_z (inertial): the part of the change of l that
+the kicks made (the rest is the bar's torque and the pressure forces).
 
 The table is taken at the latest time every run has reached (the latest common time), with
 each run's own latest time stated; the seed spread is |exact seed 1 - exact seed 2|. A time
@@ -52,6 +54,8 @@ TURB_ENERGY_ERG = 1e47         # Delta E_in of the fiducial run
 T_MAX_MYR = 50.0               # the runs' TimeMax
 # energy.txt columns (docs/formats.md, 0-based): time, kinetic energy, injected by the kicks
 E_TIME, E_KIN, E_TURB = 0, 3, 29
+# turbulence log columns (turbulence/turbulence_log.cpp): time, the z component of sum m x cross dv
+T_TIME, T_DLZ = 0, 12
 
 
 def snapshot_paths(run_dir):
@@ -76,7 +80,8 @@ def measure_snapshot(path):
             "n_median_cm3": d["n_median_cm3"], "n0_cm3": d["n0_cm3"], "fit_mu": d["fit_mu"],
             "fit_sigma": d["fit_sigma"], "fit_converged": bool(d["fit_converged"]),
             "m30_msun": m30, "cavity_filling": m30 / float(m_msun.sum()),
-            "l_inertial": float(j_in[:, 2].sum()), "l_rotating": float(j_rot[:, 2].sum())}
+            "l_inertial": float(j_in[:, 2].sum()), "l_rotating": float(j_rot[:, 2].sum()),
+            "Lz_inertial_msun_km_s_pc": float(np.sum(m_msun * j_in[:, 2]))}
 
 
 def injected_energy(run_dir, t_myr, myr_per_code_time, erg_per_code_energy):
@@ -92,6 +97,19 @@ def injected_energy(run_dir, t_myr, myr_per_code_time, erg_per_code_energy):
     return float(e[max(k, 0), E_TURB]) * erg_per_code_energy, float(e[-1, E_TIME]) * myr_per_code_time
 
 
+def kick_angular_momentum(run_dir, t_myr, units):
+    """The z angular momentum the kicks added up to t_myr (turbulence log, sum m x cross dv
+    about the origin), in Msun km/s pc; None without the log."""
+    path = Path(run_dir) / "output" / "turb.txt"
+    if not path.exists():
+        return None
+    t = np.loadtxt(path, ndmin=2)
+    if t.size == 0:
+        return 0.0
+    sel = t[:, T_TIME] * units.myr <= t_myr * (1 + 1e-9)
+    return float(t[sel, T_DLZ].sum()) * units.msun * units.pc * units.km_s
+
+
 def run_series(run_dir):
     """Every snapshot's measurement, with the changes of l since the first snapshot, and the
     run's N_t, units and injected energy at each time."""
@@ -105,11 +123,10 @@ def run_series(run_dir):
     return rows
 
 
-def energy_units(run_dir):
-    """(Myr per code time, erg per code energy) from the run's first snapshot."""
+def run_units(run_dir):
+    """The units of the run's first snapshot."""
     first = snapshot_paths(run_dir)[0]
-    u = common.load(str(first), pdf.build_parser().parse_args([str(first)]), (0,)).units
-    return u.myr, u.mass_g * u.velocity_cm_per_s ** 2
+    return common.load(str(first), pdf.build_parser().parse_args([str(first)]), (0,)).units
 
 
 def turb_steps(run_dir):
@@ -146,9 +163,12 @@ def collect(runs_root, runs=RUNS):
         raise SystemExit("no snapshots under %s for any of %s" % (runs_root, ", ".join(n for _, n in runs)))
     t_common = min(v["rows"][-1]["time_myr"] for v in out.values())
     for label, v in out.items():
-        myr, erg = energy_units(v["dir"])
+        u = run_units(v["dir"])
+        myr, erg = u.myr, u.mass_g * u.velocity_cm_per_s ** 2
         nt, dt = turb_steps(v["dir"])
         e_in, t_reached = injected_energy(v["dir"], t_common, myr, erg)
+        dlz = kick_angular_momentum(v["dir"], t_common, u)
+        v["kicks_dLz_over_Lz0"] = None if dlz is None else dlz / v["rows"][0]["Lz_inertial_msun_km_s_pc"]
         injections = int(round(t_common / (dt * myr) + 1e-6)) // nt
         v["energy"] = {"injected_erg": e_in, "injections": injections, "t_reached_myr": t_reached,
                        "ratio": e_in / (injections * TURB_ENERGY_ERG) if e_in is not None and injections else None}
@@ -229,6 +249,9 @@ def table(runs, t_common):
     rows.append(line("change of l = sum j_z, inertial frame, t = 0 to t_c", "-3% from 50 to 250 Myr (Fig. 2.6, "
                      "§2.6.2)", v, pct,
                      verdict(lambda label, x: "decreases" if x < 0 else "does not decrease")))
+    v = {label: runs[label]["kicks_dLz_over_Lz0"] for label in labels}
+    rows.append(line("of which the kicks (turbulence log, sum m x cross dv, over L_z(0))", "~0 by the sign "
+                     "alternation (§2.8)", v, pct, lambda _: "-"))
     v = {label: at[label]["dl_rotating"] for label in labels}
     rows.append(line("change of l, rotating (bar) frame, t = 0 to t_c", "- (the thesis's frame: inertial, "
                      "docs/physics.md)", v, pct, lambda _: "-"))
@@ -289,7 +312,8 @@ def main(argv=None):
         print(text)
     if args.json:
         common.write_json(args.json, {"t_common_myr": t_common,
-                                      "runs": {k: {"dir": v["dir"], "rows": v["rows"], "energy": v["energy"]}
+                                      "runs": {k: {"dir": v["dir"], "rows": v["rows"], "energy": v["energy"],
+                                                   "kicks_dLz_over_Lz0": v["kicks_dLz_over_Lz0"]}
                                                for k, v in runs.items()}})
     return 0
 

@@ -80,6 +80,10 @@ def result(tmp_path_factory):
         injections = np.arange(5) * 250                              # one per 2 steps of 1000 yr
         rows[:, 29] = np.where(np.arange(5) <= 2, ratios[0], ratios[1]) * injections * 1e47 / ERG
         np.savetxt(out / "energy.txt", rows)
+        log = np.zeros((3, 15))
+        log[:, 0] = np.array([0.5, 1.0, 1.5]) / MYR
+        log[:, 10:13] = [[1e9, 2e9, -3e8], [1e9, 2e9, -2e8], [1e9, 2e9, -7e8]]   # dL x, y, z (Msun pc km/s)
+        np.savetxt(out / "turb.txt", log, header=" time injection sign ...")
     md = root / "table.md"
     md.write_text("# Thesis comparison\n\n## Intro\n\nkept\n\n## %s\n\nold rows\n\n## Reading the table\n\nkept too\n"
                   % thesis_comparison.SECTION)
@@ -152,6 +156,16 @@ def test_injected_energy_read_at_the_common_time(result):
         assert e["injections"] == 500
         assert e["ratio"] == pytest.approx(ratios[0], rel=1e-6)
         assert e["t_reached_myr"] == pytest.approx(2.0, rel=1e-9)
+
+
+def test_kicks_angular_momentum_to_the_common_time(result):
+    """The turbulence log's z angular momentum summed over the injections up to t_c = 1 Myr
+    (-5e8 Msun km/s pc; the one at 1.5 Myr, -7e8, must be left out) over L_z(0) = m l(0),
+    to 1e-3 of the quotient (the quantile sums of l, as above)."""
+    data, _ = result
+    for name, (snaps, _) in RUNS.items():
+        lz0 = M_PART * l_sums(*snaps[0][1:4])[0]
+        assert data["runs"][LABELS[name]]["kicks_dLz_over_Lz0"] == pytest.approx(-5e8 / lz0, rel=1e-3)
 
 
 def test_markdown_rows_and_seed_spread(result):
