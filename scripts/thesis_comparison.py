@@ -167,8 +167,19 @@ def collect(runs_root, runs=RUNS):
         myr, erg = u.myr, u.mass_g * u.velocity_cm_per_s ** 2
         nt, dt = turb_steps(v["dir"])
         e_in, t_reached = injected_energy(v["dir"], t_common, myr, erg)
+        lz0 = v["rows"][0]["Lz_inertial_msun_km_s_pc"]
         dlz = kick_angular_momentum(v["dir"], t_common, u)
-        v["kicks_dLz_over_Lz0"] = None if dlz is None else dlz / v["rows"][0]["Lz_inertial_msun_km_s_pc"]
+        v["kicks_dLz_over_Lz0"] = None if dlz is None else dlz / lz0
+        # the late rates: from the last snapshot at or before t_c/2 to t_c (the thesis's -3% is
+        # from 50 to 250 Myr, after the settling; the early change is mostly the settling's)
+        early = at_time(v["rows"], 0.5 * t_common)
+        late = at_time(v["rows"], t_common)
+        span = late["time_myr"] - early["time_myr"]
+        v["late_window_myr"] = (early["time_myr"], late["time_myr"])
+        v["late_dl_per_myr"] = (late["l_inertial"] - early["l_inertial"]) / v["rows"][0]["l_inertial"] / span \
+            if span > 0 else None
+        dlz_early = kick_angular_momentum(v["dir"], early["time_myr"], u)
+        v["late_kicks_dLz_per_myr"] = (dlz - dlz_early) / lz0 / span if span > 0 and dlz is not None else None
         injections = int(round(t_common / (dt * myr) + 1e-6)) // nt
         v["energy"] = {"injected_erg": e_in, "injections": injections, "t_reached_myr": t_reached,
                        "ratio": e_in / (injections * TURB_ENERGY_ERG) if e_in is not None and injections else None}
@@ -252,6 +263,14 @@ def table(runs, t_common):
     v = {label: runs[label]["kicks_dLz_over_Lz0"] for label in labels}
     rows.append(line("of which the kicks (turbulence log, sum m x cross dv, over L_z(0))", "~0 by the sign "
                      "alternation (§2.8)", v, pct, lambda _: "-"))
+    window = runs[labels[0]]["late_window_myr"]
+    v = {label: runs[label]["late_dl_per_myr"] for label in labels}
+    rows.append(line("rate of change of l (inertial) from t = %s to %s Myr, per Myr, over l(0)"
+                     % (fmt(window[0], 3), fmt(window[1], 3)), "-0.017%/Myr (1.45e10 to 1.4e10 from 50 to 250 "
+                     "Myr, Fig. 2.6)", v, pct, verdict(lambda label, x: "-" if x is None else
+                                                       ("within 2x" if -0.034e-2 <= x <= -0.0085e-2 else "no"))))
+    v = {label: runs[label]["late_kicks_dLz_per_myr"] for label in labels}
+    rows.append(line("of which the kicks, per Myr", "-", v, pct, lambda _: "-"))
     v = {label: at[label]["dl_rotating"] for label in labels}
     rows.append(line("change of l, rotating (bar) frame, t = 0 to t_c", "- (the thesis's frame: inertial, "
                      "docs/physics.md)", v, pct, lambda _: "-"))
@@ -313,7 +332,10 @@ def main(argv=None):
     if args.json:
         common.write_json(args.json, {"t_common_myr": t_common,
                                       "runs": {k: {"dir": v["dir"], "rows": v["rows"], "energy": v["energy"],
-                                                   "kicks_dLz_over_Lz0": v["kicks_dLz_over_Lz0"]}
+                                                   "kicks_dLz_over_Lz0": v["kicks_dLz_over_Lz0"],
+                                                   "late_window_myr": v["late_window_myr"],
+                                                   "late_dl_per_myr": v["late_dl_per_myr"],
+                                                   "late_kicks_dLz_per_myr": v["late_kicks_dLz_per_myr"]}
                                                for k, v in runs.items()}})
     return 0
 

@@ -5,9 +5,11 @@ orbits at speed V in the bar's frame (FRAME=rotating, OmegaBar 40 km/s/kpc), wit
 the exact quantiles of a lognormal, mass-weighted ln n ~ N(m, s^2). Then
   n_ave = exp(m + s^2/2) (mass-weighted mean), the fit of eq. 2.17 about the volume-weighted
   mean n0 = exp(m - s^2/2) has mu = s^2/2 and sigma = s;
-  M(<30 pc)/M_gas = (30/A)^2 for a disk of radius A (cylinders: the z offsets must not count);
+  M(<30 pc)/M_gas = (30^2 - a^2)/(b^2 - a^2) for an annulus a..b (cylinders: the z offsets must
+  not count);
   l = sum j_z = N V <R> in the rotating frame, plus Omega N <R^2> in the inertial one.
-The third run stops a snapshot earlier, so the table is at its last time (1 Myr), and the
+The third run stops a snapshot earlier, so the table is at its last time (1 Myr; the late rates
+are from the snapshot at 0.5 Myr), and the
 energy.txt of each run holds a different ratio after that time, so the row must be read at t_c.
 """
 import json
@@ -34,12 +36,13 @@ PROTON_MASS_G, PC_CM = 1.67262192369e-24, 3.0856775814913673e18
 # per run: snapshots (t in Myr, inner and outer radius in pc, V km/s, m = mean of ln n, s),
 # and energy.txt's kick energy over the nominal at 1 Myr and at 2 Myr
 ANNULUS0 = (0.0, 30.0, 100.0, 100.0, np.log(2e4), 0.5)
+HALF = (0.5, 10.0, 100.0, 98.0, np.log(1e4), 0.7)
 RUNS = {
-    "cmz_long_exact_seed1": ([ANNULUS0, (1.0, 0.0, 100.0, 95.0, np.log(5e3), 1.0),
+    "cmz_long_exact_seed1": ([ANNULUS0, HALF, (1.0, 0.0, 100.0, 95.0, np.log(5e3), 1.0),
                               (2.0, 0.0, 100.0, 90.0, np.log(3e3), 1.2)], (1.0, 1.0)),
-    "cmz_long_thesis_seed1": ([ANNULUS0, (1.0, 0.0, 80.0, 110.0, np.log(2e4), 0.8),
+    "cmz_long_thesis_seed1": ([ANNULUS0, HALF, (1.0, 0.0, 80.0, 110.0, np.log(2e4), 0.8),
                                (2.0, 0.0, 90.0, 100.0, np.log(1e4), 0.7)], (37.0, 50.0)),
-    "cmz_long_exact_seed2": ([ANNULUS0, (1.0, 0.0, 100.0, 97.0, np.log(4e3), 0.9)], (1.0, 1.0)),
+    "cmz_long_exact_seed2": ([ANNULUS0, HALF, (1.0, 0.0, 100.0, 97.0, np.log(4e3), 0.9)], (1.0, 1.0)),
 }
 LABELS = {"cmz_long_exact_seed1": "exact s1", "cmz_long_thesis_seed1": "thesis s1",
           "cmz_long_exact_seed2": "exact s2"}
@@ -119,12 +122,12 @@ def test_density_statistics(result, name):
 
 @pytest.mark.parametrize("name", list(RUNS))
 def test_cavity_filling_in_cylinders(result, name):
-    """M(<30 pc) = (30/A)^2 M_gas for a disk of radius A (0 for the annulus from 30 pc), within
-    one particle: the z = +-20 pc offsets would put 55% of those particles outside a sphere."""
+    """M(<30 pc)/M_gas = (30^2 - a^2)/(b^2 - a^2) for an annulus a..b (0 for the one from 30 pc),
+    within one particle: the z = +-20 pc offsets would put about half of them outside a sphere."""
     data, _ = result
     for t, r_in, r_out, _, _, _ in RUNS[name][0]:
         r = row_at(data, name, t)
-        want = 0.0 if r_in >= 30.0 else (30.0 / r_out) ** 2
+        want = max(0.0, (30.0 ** 2 - r_in ** 2) / (r_out ** 2 - r_in ** 2))
         assert r["cavity_filling"] == pytest.approx(want, abs=1.0 / N)
         assert r["m30_msun"] == pytest.approx(want * N * M_PART, abs=M_PART)
 
@@ -165,7 +168,21 @@ def test_kicks_angular_momentum_to_the_common_time(result):
     data, _ = result
     for name, (snaps, _) in RUNS.items():
         lz0 = M_PART * l_sums(*snaps[0][1:4])[0]
-        assert data["runs"][LABELS[name]]["kicks_dLz_over_Lz0"] == pytest.approx(-5e8 / lz0, rel=1e-3)
+        run = data["runs"][LABELS[name]]
+        assert run["kicks_dLz_over_Lz0"] == pytest.approx(-5e8 / lz0, rel=1e-3)
+
+
+def test_late_rates_from_half_the_common_time(result):
+    """The late rates are taken from the last snapshot at or before t_c/2 (0.5 Myr here) to t_c:
+    the change of l over l(0) per Myr, and the kicks' -2e8 Msun km/s pc between the two over
+    L_z(0) per Myr (1e-3: the quantile sums of l, as above)."""
+    data, _ = result
+    for name, (snaps, _) in RUNS.items():
+        run = data["runs"][LABELS[name]]
+        l0, l_half, l1 = (l_sums(*snaps[k][1:4])[0] for k in range(3))
+        assert run["late_window_myr"] == pytest.approx([0.5, 1.0])
+        assert run["late_dl_per_myr"] == pytest.approx((l1 - l_half) / l0 / 0.5, abs=1e-3)
+        assert run["late_kicks_dLz_per_myr"] == pytest.approx(-2e8 / (M_PART * l0) / 0.5, rel=1e-3)
 
 
 def test_markdown_rows_and_seed_spread(result):
