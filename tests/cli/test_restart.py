@@ -283,6 +283,15 @@ def as_format_version(path, version):
     return dropped
 
 
+def stopped_half_way(tmp_path):
+    """The run's parameter file, OutputDir and newest restart set after it ran to t = 0.5."""
+    params = setup_run(tmp_path)
+    write_parameters(tmp_path / "half.param", dict(COMMON, TimeMax=0.5))
+    run_gcturb(tmp_path / "half.param")
+    out = tmp_path / "out"
+    return params, out, max(int(p.name[len("restart-"):-len(".set")]) for p in out.glob("restart-*.set"))
+
+
 def as_format_version_2(path):
     """Rewrites restart file `path` as gcturb wrote it before the watchdog's records: format
     version 2; returns the bytes of the watchdog.* (and version-4) records dropped."""
@@ -294,11 +303,7 @@ def test_restart_set_of_format_version_2_is_still_read(tmp_path, tmp_path_factor
     continues: the run ends bit for bit as the one that never stopped (the watchdog only reads
     the state), and info.txt says that the job's first step is not energy-checked."""
     ref = reference(tmp_path_factory, 1)
-    params = setup_run(tmp_path)
-    write_parameters(tmp_path / "half.param", dict(COMMON, TimeMax=0.5))
-    run_gcturb(tmp_path / "half.param")
-    out = tmp_path / "out"
-    newest = max(int(p.name[len("restart-"):-len(".set")]) for p in out.glob("restart-*.set"))
+    params, out, newest = stopped_half_way(tmp_path)
     assert as_format_version_2(out / f"restart-{newest}.0") > 0  # it held watchdog records
     proc = run_gcturb(params, args=(1,))
     assert f"out/restart-{newest}.0 is of restart format version 2, which holds no watchdog baseline" in proc.stdout
@@ -311,11 +316,7 @@ def test_restart_set_of_format_version_3_is_still_read(tmp_path, tmp_path_factor
     restart files (format version 3) continues a fixed-step run bit for bit (the rates are
     those of individual steps' half kicks only), the watchdog's baseline included (no note)."""
     ref = reference(tmp_path_factory, 1)
-    params = setup_run(tmp_path)
-    write_parameters(tmp_path / "half.param", dict(COMMON, TimeMax=0.5))
-    run_gcturb(tmp_path / "half.param")
-    out = tmp_path / "out"
-    newest = max(int(p.name[len("restart-"):-len(".set")]) for p in out.glob("restart-*.set"))
+    params, out, newest = stopped_half_way(tmp_path)
     before = (out / f"restart-{newest}.0").stat().st_size
     as_format_version(out / f"restart-{newest}.0", 3)
     assert (out / f"restart-{newest}.0").stat().st_size < before  # it held version-4 records
