@@ -31,6 +31,11 @@ bool Simulation::step_ended(std::size_t i) const {
          particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) == ti_current_;
 }
 
+// The middle of particle i's current step, where its velocity is between its half kicks.
+double Simulation::mid_step_time(std::size_t i) const {
+  return timeline_.time(particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) / 2);
+}
+
 // Which local particles compute forces now, and how far SPH predicts each gas particle's v
 // and A: from its mid-step to now (zero for a particle that has not begun a step).
 void Simulation::mark_active() {
@@ -43,8 +48,7 @@ void Simulation::mark_active() {
   hydro_.predict_dt_of.assign(n_gas, 0.0);
   if (steps_begun_)
     for (std::size_t i = 0; i < n_gas; ++i) {
-      const Ticks mid = particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) / 2;
-      hydro_.predict_dt_of[i] = timeline_.time(ti_current_) - timeline_.time(mid);
+      hydro_.predict_dt_of[i] = timeline_.time(ti_current_) - mid_step_time(i);
     }
 }
 
@@ -83,9 +87,7 @@ double Simulation::hierarchical_step() {
   double heating = 0, work = 0;
   for (std::size_t i = 0; i < particles_.size(); ++i) {
     if (!active_[i]) continue;
-    const Ticks mid = particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) / 2;
-    const double half = time_ - timeline_.time(mid);
-    half_kick(i, half, n_gas, heating, work);
+    half_kick(i, time_ - mid_step_time(i), n_gas, heating, work);
   }
   std::array<double, 2> sums{heating, work};
   MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
@@ -103,8 +105,7 @@ ParticleStore Simulation::predicted_particles() const {
   const std::size_t n_gas = p.count_gas();
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (step_ended(i)) continue;
-    const Ticks mid = p.step_begin[i] + integrate::Timeline::bin_ticks(p.time_bin[i]) / 2;
-    const double since_mid = time_ - timeline_.time(mid);
+    const double since_mid = time_ - mid_step_time(i);
     frame_.kick(p.velocity[i], p.position[i], p.gravity_acceleration[i] + p.hydro_acceleration[i], since_mid);
     if constexpr (config::Eos::entropy_evolves)
       if (i < n_gas && hydro_.have_entropy) {

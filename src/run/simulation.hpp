@@ -90,6 +90,7 @@ class Simulation {
   void half_kick(std::size_t i, double half, std::size_t n_gas, double& heating, double& work);
   void mark_active();          // active_ and the SPH prediction of this force computation
   bool step_ended(std::size_t i) const;
+  double mid_step_time(std::size_t i) const;  // the time between particle i's half kicks
   // Saitoh & Makino's limiter (src/run/timestep_limiter.cpp): raises `bin` of the gas that
   // `begins` a step now to 2 below its neighbours' largest, wakes (closing kick, begins = 1)
   // the inactive gas whose bin is more than 2 below a neighbour's that begins now.

@@ -70,8 +70,7 @@ void Simulation::limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uin
       // Wake-up: close the step at the present time. The opening half kick gave a dt_old / 2
       // of it; this one adds a (t - t_mid), so that the step's kicks total a (t - t_begin),
       // the time that passed (Durier & Dalla Vecchia 2012 section 3).
-      const Ticks mid = particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) / 2;
-      half_kick(i, time_ - timeline_.time(mid), n_gas, heating, work);
+      half_kick(i, time_ - mid_step_time(i), n_gas, heating, work);
       const int wanted = std::max(static_cast<int>(bound[i]), timeline_.bin_for(particle_timestep(i)));
       // old bin kMaxBin: the smallest bin from `wanted` of which ti is a boundary
       bin[i] = static_cast<std::uint8_t>(
