@@ -6,6 +6,7 @@
 #include <string>
 #include <utility>
 
+#include "integrate/timeline.hpp"
 #include "integrate/timestep.hpp"
 #include "io/restart_file.hpp"
 #include "turbulence/driving_config.hpp"
@@ -35,17 +36,33 @@ std::int64_t CubeKicks::TimeLine::tick(double time) const {
 }
 
 CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& units, MPI_Comm comm) {
-  const DrivingConfig c = driving_config_from_params(p, units);
+  DrivingConfig c = driving_config_from_params(p, units);
   const integrate::Timestep step = integrate::Timestep::from_params(p);
+  const long steps_given = c.steps_between_injections;
   TimeLine line;
   line.begin = step.time_begin();
-  // Fixed steps: one tick per step, so "every dt" is a whole number of steps and never slips
-  // by a rounding. Adaptive steps: 2^20 ticks per injection interval, so that injection k is
-  // due at exactly k 2^20 ticks (a tick rounded from the run's length would put it up to k/2
-  // ticks off); in step mode the ticks are not used.
-  const double interval = c.steps_between_injections == 0 ? c.time_between_injections : 1.0;
-  line.tick_duration = step.fixed() ? step.fixed_step() : std::ldexp(interval, -20);
-  line.slack = 1e-9 * c.time_between_injections;
+  if (step.individual()) {
+    // Individual steps: the engine's timeline (integrate/timeline.hpp), whose ticks the time
+    // loop stops at to inject (src/run/hierarchy.cpp); step mode counts SourceTimestep steps.
+    if (steps_given > 0) {
+      if (!(step.source_step() > 0))
+        throw Error(p.where("SourceTimestep") +
+                    ": SourceTimestep: individual time steps with TurbStepsBetweenInjections > 0 need the step "
+                    "the injections count in (the thesis's fixed step); give it, or inject by "
+                    "TurbTimeBetweenInjections");
+      c.time_between_injections = static_cast<double>(steps_given) * step.source_step();
+      c.steps_between_injections = 0;
+    }
+    line.tick_duration = integrate::Timeline(step.time_begin(), step.time_max(), step.max_step()).tick();
+  } else {
+    // Fixed steps: one tick per step, so "every dt" is a whole number of steps and never slips
+    // by a rounding. Adaptive steps: 2^20 ticks per injection interval, so that injection k is
+    // due at exactly k 2^20 ticks (a tick rounded from the run's length would put it up to k/2
+    // ticks off); in step mode the ticks are not used.
+    const double interval = c.steps_between_injections == 0 ? c.time_between_injections : 1.0;
+    line.tick_duration = step.fixed() ? step.fixed_step() : std::ldexp(interval, -20);
+    line.slack = 1e-9 * c.time_between_injections;
+  }
   std::unique_ptr<CubeKicks> made;
   try {
     made = make_cube_kicks(c, comm, line.tick_duration);
@@ -61,7 +78,11 @@ CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& uni
   std::ostringstream d;
   d << "turbulence driving: dE_in " << p.real("TurbEnergyIn") << " erg per injection, "
     << (c.steps_between_injections > 0 ? "every " + std::to_string(c.steps_between_injections) + " steps"
-                                       : "every " + std::to_string(c.time_between_injections) + " (code time)")
+                                       : "every " + std::to_string(c.time_between_injections) + " (code time" +
+                                             (steps_given > 0 ? ", " + std::to_string(steps_given) +
+                                                                    " x SourceTimestep)"
+                                                              : std::string(")")))
+    << (step.individual() ? " at its own time, on every gas particle whatever its time bin" : "")
     << ", F(rho) DensityDepenTurb " << p.integer("DensityDepenTurb") << ", " << to_string(c.kick.amplitude_mode)
     << " amplitude" << (c.kick.remove_cube_mean ? ", cube means removed" : "") << "; " << c.tiling.cubes_x << " x "
     << c.tiling.cubes_y << " x " << c.tiling.cubes_z << " cubes of " << c.tiling.cube_size << " ("

@@ -10,7 +10,9 @@
 // with fixed steps one tick is one step (TurbTimeBetweenInjections is rounded to whole steps);
 // with adaptive steps one tick is 2^-20 of the interval, and an injection happens at the
 // first step end at or after its time. In step mode (TurbStepsBetweenInjections = N_t)
-// adaptive steps inject every N_t steps whatever their length.
+// adaptive steps inject every N_t steps whatever their length. With individual steps the
+// ticks are the engine's (integrate/timeline.hpp), step mode injects every N_t SourceTimestep,
+// and the time loop stops at each injection's tick (next_tick()) to inject there.
 //
 // Library-level use (tests, bench/): the constructor, due(step, tick) and inject().
 //
@@ -67,6 +69,8 @@ class CubeKicks {
   double last_kick_speed() const { return last_kick_speed_; }
 
   bool due(long step, std::int64_t tick) const { return cadence_.due(step, tick); }
+  // Individual time steps (time mode on the engine's timeline): the tick of the next injection.
+  std::int64_t next_tick() const { return cadence_.state().next_tick; }
 
   // The injection due at (step, tick): kicks, advances the cadence, returns the record
   // (with a warning if it was not applied or if scheduled injections were passed).

@@ -6,6 +6,7 @@
 //   double drive(ParticleStore&, long step, double time, MPI_Comm, RunLog&);
 //       after the closing kick of each step: injects if due; the energy added, all ranks
 //   double last_kick_speed() const;              max |dv| of the last injection (0: none yet)
+//   std::int64_t next_tick() const;             individual steps: the next injection's tick
 //   void save(io::RestartWriter&) const;        its state into the restart files (cadence
 //   void load(io::RestartReader&);              counters; sign and random stream follow from them)
 // Outflow interface (filled by turbulence::NscOutflow, OUTFLOW=1):
@@ -15,6 +16,9 @@
 #pragma once
 
 #include <mpi.h>
+
+#include <cstdint>
+#include <limits>
 
 #include "core/params.hpp"
 #include "core/particles.hpp"
@@ -34,6 +38,7 @@ struct NoDriving {
   static NoDriving from_params(const params::ParameterSet&, const Units&, MPI_Comm) { return {}; }
   double drive(ParticleStore&, long, double, MPI_Comm, RunLog&) { return 0.0; }
   double last_kick_speed() const { return 0.0; }
+  std::int64_t next_tick() const { return std::numeric_limits<std::int64_t>::max(); }
   void save(io::RestartWriter&) const {}
   void load(io::RestartReader&) {}
 };

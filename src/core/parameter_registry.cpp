@@ -134,6 +134,11 @@ std::vector<KeySpec> engine_keys() {
           "with MaxSizeTimestep > MinSizeTimestep: 1 individual (hierarchical) steps, each particle "
           "in a power-of-two bin MaxSizeTimestep / 2^k of its own criteria (Gadget-2); 0 one global "
           "step, the smallest particle's criterion"),
+      key("SourceTimestep", Real, "0", "code time", G::Accuracy, ">= 0",
+          "with IndividualTimesteps 1: the step the per-step sources count in (the thesis's fixed "
+          "step): the turbulence driving's step mode injects every TurbStepsBetweenInjections x "
+          "SourceTimestep and the NSC outflow acts every SourceTimestep, on every particle whatever "
+          "its bin; required by those modules then (0: not given); ignored otherwise"),
       key("WatchdogOn", Integer, "1", "-", G::Accuracy, "0,1",
           "1: after every step check the energy budget, the speeds and for NaN/Inf, and stop the run "
           "with a message naming the particle (docs/physics.md, \"The watchdog\"); 0: no checks"),

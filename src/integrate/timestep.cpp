@@ -16,6 +16,9 @@ Timestep Timestep::from_params(const params::ParameterSet& p) {
   s.eta_ = p.real("ErrTolIntAccuracy");
   s.t_begin_ = p.real("TimeBegin");
   s.t_max_ = p.real("TimeMax");
+  s.source_step_ = p.real("SourceTimestep");
+  if (!(s.source_step_ >= 0) || !std::isfinite(s.source_step_))
+    throw Error(p.where("SourceTimestep") + ": SourceTimestep: must be a non-negative time");
   if (!(s.max_ > 0)) throw Error(p.where("MaxSizeTimestep") + ": MaxSizeTimestep: must be positive");
   if (s.min_ < 0) throw Error(p.where("MinSizeTimestep") + ": MinSizeTimestep: must not be negative");
   if (s.min_ > s.max_)
@@ -49,7 +52,8 @@ std::string Timestep::describe() const {
       << ") of min(sqrt(2 ErrTolIntAccuracy epsilon / |a|), the Courant step, module limits) (ErrTolIntAccuracy "
       << eta_ << "), not below MinSizeTimestep " << min_
       << (limited_ ? "; no gas particle's step above 4 times its SPH neighbours' smallest (TimestepLimiter 1)" : "")
-      << "; all particles synchronise at every multiple of MaxSizeTimestep, output time and TimeMax";
+      << "; all particles synchronise at every multiple of MaxSizeTimestep and at TimeMax; snapshots and "
+         "the sources (every SourceTimestep " << source_step_ << ") act at their own times on every particle";
   } else {
     o << "adaptive global time step: min over particles of sqrt(2 ErrTolIntAccuracy epsilon / |a|) "
       << "(ErrTolIntAccuracy " << eta_ << ") and module limits, between MinSizeTimestep " << min_

@@ -29,6 +29,8 @@ class Timestep {
   double max_step() const { return max_; }
   double min_step() const { return min_; }
   double accuracy() const { return eta_; }
+  // SourceTimestep: with individual steps the interval of the per-step sources (0: not given).
+  double source_step() const { return source_step_; }
   // A sentence for the info log saying which step is used and why.
   std::string describe() const;
 
@@ -46,7 +48,7 @@ class Timestep {
 
  private:
   bool fixed_ = false, individual_ = false, limited_ = false;
-  double max_ = 0, min_ = 0, eta_ = 0, t_begin_ = 0, t_max_ = 0;
+  double max_ = 0, min_ = 0, eta_ = 0, t_begin_ = 0, t_max_ = 0, source_step_ = 0;
 };
 
 }  // namespace gcturb::integrate

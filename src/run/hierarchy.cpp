@@ -6,10 +6,12 @@
 // from there (simulation_hydro.cpp), so inactive neighbours enter with predicted values and
 // their last h, rho, f and P.
 //
-// One step: drift all to the next step end of any particle, forces of the active particles
-// (those whose step ends there), their closing half kicks; at a full synchronisation the
-// sources, statistics and outputs (src/run/time_loop.cpp); then the active particles' new
-// bins and opening half kicks (begin_steps).
+// One step: drift all to the next step end of any particle, stopping at the snapshots' and the
+// sources' times on the way (src/run/sources.cpp); forces of the active particles (those whose
+// step ends there), their closing half kicks, the sources due then; at a full synchronisation
+// the statistics (src/run/time_loop.cpp); then the new bins and opening half kicks of the
+// particles whose step ended and of those a source woke (begin_steps). A source that wakes
+// particles ends the step at its tick, with no forces.
 #include <algorithm>
 #include <array>
 #include <limits>
@@ -36,6 +38,14 @@ double Simulation::mid_step_time(std::size_t i) const {
   return timeline_.time(particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) / 2);
 }
 
+Vec3 Simulation::predicted_velocity(std::size_t i) const {
+  Vec3 v = particles_.velocity[i];
+  if (!step_ended(i))
+    frame_.kick(v, particles_.position[i], particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i],
+                time_ - mid_step_time(i));
+  return v;
+}
+
 // Which local particles compute forces now, and how far SPH predicts each gas particle's v
 // and A: from its mid-step to now (zero for a particle that has not begun a step).
 void Simulation::mark_active() {
@@ -59,41 +69,66 @@ double Simulation::hierarchical_step() {
   Ticks ti_next = local;
   MPI_Allreduce(&local, &ti_next, 1, MPI_INT64_T, MPI_MIN, comm_);
   // TimeMax exactly at the timeline's end (the loop stops there).
-  const double t_next = ti_next == timeline_.end() ? timestep_.time_max() : timeline_.time(ti_next);
-  const double dt = t_next - time_;
-  log_->begin_step(step_, time_, dt);
+  const double time_before = time_;
 
-  // Snapshots before the step end are written at their own times, every particle drifted to
-  // it (Gadget-2 run.c): the outputs do not shorten anyone's step. One at the step end is
-  // written after the closing kicks (write_outputs_due).
-  while (!outputs_.done()) {
-    const Ticks ti_out = timeline_.ticks_at_or_after(outputs_.next_time());
-    if (ti_out >= ti_next) break;
-    drift(timeline_.time(ti_out) - time_);
-    time_ = timeline_.time(ti_out);
-    ti_current_ = ti_out;
-    write_snapshot();
-    outputs_.advance();
+  // Snapshots and sources before the step end act at their own times, every particle drifted
+  // to them (Gadget-2 run.c for the snapshots): they do not shorten anyone's step, unless a
+  // source wakes particles. Those at the step end come after the closing kicks (sources) and
+  // after the sources (write_outputs_due).
+  ended_without_forces_ = false;
+  for (;;) {
+    const Ticks ti_out = outputs_.done() ? timeline_.end() : timeline_.ticks_at_or_after(outputs_.next_time());
+    const Ticks ti_source = next_source_tick();
+    const Ticks ti = std::min(ti_out, ti_source);
+    if (ti >= ti_next) break;
+    drift(timeline_.time(ti) - time_);
+    time_ = timeline_.time(ti);
+    ti_current_ = ti;
+    if (ti_source == ti && apply_sources_now()) {
+      ti_next = ti;
+      ended_without_forces_ = true;
+    }
+    if (ti_out == ti) {
+      write_snapshot();
+      outputs_.advance();
+    }
+    if (ended_without_forces_) {
+      log_->begin_step(step_, time_before, time_ - time_before);
+      active_.assign(particles_.size(), 0);
+      active_total_ = 0;
+      all_active_ = false;
+      return time_ - time_before;
+    }
   }
+  const double t_next = ti_next == timeline_.end() ? timestep_.time_max() : timeline_.time(ti_next);
+  const double dt = t_next - time_before;
+  log_->begin_step(step_, time_before, dt);
   drift(t_next - time_);
   time_ = t_next;
   ti_current_ = ti_next;
   hydro_.step = dt;
   compute_forces();  // marks the active particles (forces.cpp)
 
-  // Closing half kicks: from each active particle's mid-step to now (Springel 2005 eq. 23).
-  ScopedTimer timer(timers_.kick);
-  const std::size_t n_gas = particles_.count_gas();
-  double heating = 0, work = 0;
-  for (std::size_t i = 0; i < particles_.size(); ++i) {
-    if (!active_[i]) continue;
-    half_kick(i, time_ - mid_step_time(i), n_gas, heating, work);
+  {
+    // Closing half kicks: from each active particle's mid-step to now (Springel 2005 eq. 23).
+    ScopedTimer timer(timers_.kick);
+    const std::size_t n_gas = particles_.count_gas();
+    double heating = 0, work = 0;
+    for (std::size_t i = 0; i < particles_.size(); ++i) {
+      if (!active_[i]) continue;
+      half_kick(i, time_ - mid_step_time(i), n_gas, heating, work);
+    }
+    std::array<double, 2> sums{heating, work};
+    MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
+    sph_heating_ += sums[0];
+    external_work_ += sums[1];
+    sync_internal_energy();
   }
-  std::array<double, 2> sums{heating, work};
-  MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
-  sph_heating_ += sums[0];
-  external_work_ += sums[1];
-  sync_internal_energy();
+  if (sources_due_now()) {
+    apply_sources_now();
+  } else {
+    source_woken_.clear();  // of a source inside the step: the particles may have moved ranks
+  }
   return dt;
 }
 
@@ -106,7 +141,7 @@ ParticleStore Simulation::predicted_particles() const {
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (step_ended(i)) continue;
     const double since_mid = time_ - mid_step_time(i);
-    frame_.kick(p.velocity[i], p.position[i], p.gravity_acceleration[i] + p.hydro_acceleration[i], since_mid);
+    p.velocity[i] = predicted_velocity(i);
     if constexpr (config::Eos::entropy_evolves)
       if (i < n_gas && hydro_.have_entropy) {
         p.entropy[i] += p.entropy_rate[i] * since_mid;
@@ -123,6 +158,14 @@ std::vector<long long> Simulation::bin_counts() const {
   return counts;
 }
 
+int Simulation::wake_up(std::size_t i, int wanted, Ticks next_sync, double& heating, double& work) {
+  // The opening half kick gave a dt_old / 2 of the step; this one adds a (t - t_mid), so that
+  // the step's kicks total a (t - t_begin), the time that passed (Durier & Dalla Vecchia 2012
+  // section 3). Old bin kMaxBin: the smallest bin from `wanted` of which ti is a boundary.
+  half_kick(i, time_ - mid_step_time(i), particles_.count_gas(), heating, work);
+  return integrate::Timeline::allowed_bin(ti_current_, integrate::Timeline::kMaxBin, wanted, next_sync);
+}
+
 // One particle's half kick of length `half`: v, the entropy, and its share of the SPH heating
 // and the work against P_ext (docs/physics.md, "Energy budget"), at the rates of its last
 // force computation, as its acceleration.
@@ -135,10 +178,11 @@ void Simulation::half_kick(std::size_t i, double half, std::size_t n_gas, double
   work += particles_.mass[i] * particles_.external_work_rate[i] * half;
 }
 
-// New bins and opening half kicks of the particles whose step ended now (all at the start):
-// the criteria of particle_timestep, at most MaxSizeTimestep, a larger bin only where ti is
-// its boundary, no step past TimeMax; with TimestepLimiter 1 at most 2 bins above the gas
-// neighbours' (and inactive neighbours woken to begin a step now).
+// New bins and opening half kicks of the particles whose step ended now (all at the start)
+// and of those a source woke: the criteria of particle_timestep (with the signal speed a kick
+// of now in their signal speed), at most MaxSizeTimestep, a larger bin only where ti is its boundary, no step
+// past TimeMax; with TimestepLimiter 1, after a force computation, at most 2 bins above the
+// gas neighbours' (and inactive neighbours woken to begin a step now).
 void Simulation::begin_steps() {
   ScopedTimer timer(timers_.kick);
   const Ticks next_sync = timeline_.end();  // TimeMax (outputs are written between step ends)
@@ -147,8 +191,9 @@ void Simulation::begin_steps() {
   double smallest = timestep_.max_step();
   std::size_t limiting = n;
   std::vector<double> wanted(n, 0.0);
+  const auto woken_by_source = [&](std::size_t i) { return source_woken_.size() == n && source_woken_[i] != 0; };
   for (std::size_t i = 0; i < n; ++i) {
-    if (!step_ended(i)) continue;
+    if (!step_ended(i) && !woken_by_source(i)) continue;
     wanted[i] = particle_timestep(i);
     if (wanted[i] < smallest) { smallest = wanted[i]; limiting = i; }
   }
@@ -157,7 +202,7 @@ void Simulation::begin_steps() {
   std::vector<std::uint8_t> bin(particles_.time_bin.begin(), particles_.time_bin.end());
   std::vector<std::uint8_t> begins(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    if (!step_ended(i)) continue;
+    if (!step_ended(i) && !woken_by_source(i)) continue;
     const int wanted_bin = timeline_.bin_for(wanted[i]);
     if (wanted_bin > integrate::Timeline::kMaxBin) {
       const Vec3 x = particles_.position[i];
@@ -166,13 +211,18 @@ void Simulation::begin_steps() {
                   " is below the timeline's smallest, MaxSizeTimestep / 2^" +
                   std::to_string(integrate::Timeline::kMaxBin) + "; set MinSizeTimestep to stop such runs sooner");
     }
-    const int old_bin = steps_begun_ ? particles_.time_bin[i] : integrate::Timeline::kMaxBin;
-    bin[i] = static_cast<std::uint8_t>(integrate::Timeline::allowed_bin(ti_current_, old_bin, wanted_bin, next_sync));
+    if (woken_by_source(i) && !step_ended(i)) {
+      bin[i] = static_cast<std::uint8_t>(wake_up(i, wanted_bin, next_sync, heating, work));
+    } else {
+      const int old_bin = steps_begun_ ? particles_.time_bin[i] : integrate::Timeline::kMaxBin;
+      bin[i] = static_cast<std::uint8_t>(integrate::Timeline::allowed_bin(ti_current_, old_bin, wanted_bin, next_sync));
+    }
     begins[i] = 1;
   }
+  source_woken_.clear();
   // Saitoh & Makino's limiter: smaller bins for the gas beginning a step, wake-ups of the
-  // inactive (src/run/timestep_limiter.cpp).
-  if (timestep_.limited()) limit_bins(bin, begins, next_sync, heating, work);
+  // inactive (src/run/timestep_limiter.cpp), from the pairs of this tick's force computation.
+  if (timestep_.limited() && !ended_without_forces_) limit_bins(bin, begins, next_sync, heating, work);
   for (std::size_t i = 0; i < n; ++i) {
     if (!begins[i]) continue;
     particles_.time_bin[i] = bin[i];

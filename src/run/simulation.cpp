@@ -54,8 +54,19 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
       start_(start) {
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &ranks_);
-  if (timestep_.individual())
+  if (timestep_.individual()) {
     timeline_ = integrate::Timeline(timestep_.time_begin(), timestep_.time_max(), timestep_.max_step());
+    // The outflow acts every SourceTimestep (eq. 4.7 is a push per thesis step), on its ticks.
+    if constexpr (config::Outflow::present) {
+      const double ticks = std::nearbyint(timestep_.source_step() / timeline_.tick());
+      if (!(ticks >= 1))
+        throw Error(params_.where("SourceTimestep") +
+                    ": SourceTimestep: individual time steps with the NSC outflow need the step it acts every "
+                    "(the thesis's fixed step), at least MaxSizeTimestep / 2^" +
+                    std::to_string(integrate::Timeline::kMaxBin));
+      source_ticks_ = static_cast<integrate::Timeline::Ticks>(ticks);
+    }
+  }
   for (int t = 0; t < kNumTypes; ++t) {
     softening_[t] = params_.real(kSofteningKeys[t]);
     if (softening_[t] < 0)

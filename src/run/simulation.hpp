@@ -79,8 +79,9 @@ class Simulation {
   void drift(double dt);
   double adaptive_step() const;
   // The step particle i asks for: the acceleration criterion, the Courant step, the
-  // potential's limit (at most MaxSizeTimestep).
-  double particle_timestep(std::size_t i) const;
+  // potential's limit (at most MaxSizeTimestep). extra_signal: a signal speed to add to its
+  // last one (a source's kick since its force computation).
+  double particle_timestep(std::size_t i, double extra_signal = 0) const;
   // Throws on the rank that holds the particle asking for less than MinSizeTimestep (the
   // others wait for its abort); `smallest` is this rank's smallest step, of particle `limiting`.
   void check_min_step(double smallest, std::size_t limiting) const;
@@ -91,6 +92,15 @@ class Simulation {
   void mark_active();          // active_ and the SPH prediction of this force computation
   bool step_ended(std::size_t i) const;
   double mid_step_time(std::size_t i) const;  // the time between particle i's half kicks
+  Vec3 predicted_velocity(std::size_t i) const;  // from its mid-step to now (its v if its step ended)
+  // Durier & Dalla Vecchia's wake-up of particle i, inside its step: its step is closed now
+  // and it begins one in the bin from `wanted` that the present tick allows; returns that bin.
+  int wake_up(std::size_t i, int wanted, integrate::Timeline::Ticks next_sync, double& heating, double& work);
+  // The sources at their own ticks (src/run/sources.cpp): the first tick after now at which
+  // one acts, whether one acts now, and their action now (true: a particle was woken).
+  integrate::Timeline::Ticks next_source_tick() const;
+  bool sources_due_now() const;
+  bool apply_sources_now();
   // Saitoh & Makino's limiter (src/run/timestep_limiter.cpp): raises `bin` of the gas that
   // `begins` a step now to 2 below its neighbours' largest, wakes (closing kick, begins = 1)
   // the inactive gas whose bin is more than 2 below a neighbour's that begins now.
@@ -150,6 +160,13 @@ class Simulation {
   std::vector<std::uint8_t> active_;
   bool all_active_ = true;
   long long active_total_ = 0;
+  // Sources at their own ticks: SourceTimestep in ticks (the outflow's interval), and per local
+  // particle whether a source of this tick woke it, for the bins begun at this tick;
+  // ended_without_forces_: the step was cut short at a source's tick to wake particles, and no
+  // forces were computed.
+  integrate::Timeline::Ticks source_ticks_ = 0;
+  std::vector<std::uint8_t> source_woken_;
+  bool ended_without_forces_ = false;
   // The restart set at TimeMax is written before the bins' lines of the step that ended there;
   // a continuation from it logs them (RunState::log_step_end) with that step's length.
   bool log_step_end_ = false;

@@ -39,7 +39,7 @@ void Simulation::drift(double dt) {
 }
 
 // The step particle i asks for (Springel 2005 eq. 34, the Courant step, the potential's limit).
-double Simulation::particle_timestep(std::size_t i) const {
+double Simulation::particle_timestep(std::size_t i, double extra_signal) const {
   const bool gas = particles_.type[i] == kGasType;
   double eps = softening_[particles_.type[i]];
   const bool courant_only = gas && eps == 0;  // gas without self-gravity: the Courant step alone
@@ -54,7 +54,7 @@ double Simulation::particle_timestep(std::size_t i) const {
                                  eps, norm(particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i]));
   if (gas)  // Gadget-2's Courant criterion from the signal velocity
     dt = std::min(dt, sph::courant_timestep(hydro_.parameters.courant_fac, particles_.smoothing_length[i],
-                                            particles_.max_signal_velocity[i]));
+                                            particles_.max_signal_velocity[i] + extra_signal));
   if constexpr (config::Potential::present)
     dt = std::min(dt, potential_.timestep(particles_.position[i], particles_.velocity[i]));
   return std::min(dt, timestep_.max_step());
@@ -118,9 +118,9 @@ void Simulation::global_step(double t_next) {
   sync_internal_energy();
 }
 
-// The sources on the synchronised x and v after the closing kick: the outflow, then the
-// turbulence driving, whose N_t cadence counts `count` (global steps: the step count;
-// individual steps: the full synchronisations).
+// Global steps: the sources on the synchronised x and v after the closing kick, the outflow,
+// then the turbulence driving, whose N_t cadence counts `count` (the step count). Individual
+// steps: at their own times (src/run/sources.cpp).
 void Simulation::apply_sources(long count) {
   if constexpr (config::Outflow::present) {
     // Thesis eq. 4.7, on the synchronised velocities after the kick.
@@ -199,11 +199,10 @@ Simulation::End Simulation::run() {
     if (timestep_.individual()) {
       dt = hierarchical_step();
       ++step_;
-      // Sources and statistics at the full synchronisations (every MaxSizeTimestep at least,
-      // and TimeMax); snapshots at their own times (hierarchical_step, write_outputs_due).
+      // Statistics at the full synchronisations (every MaxSizeTimestep at least, and TimeMax);
+      // snapshots and sources at their own times (hierarchical_step, write_outputs_due).
       if (all_active_) {
         ++fixed_index_;
-        apply_sources(fixed_index_);
         check_watchdog();
         write_statistics_if_due(time_ >= t_max);
       }

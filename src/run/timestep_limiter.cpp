@@ -67,14 +67,9 @@ void Simulation::limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uin
         bin[i] = bound[i];
         continue;
       }
-      // Wake-up: close the step at the present time. The opening half kick gave a dt_old / 2
-      // of it; this one adds a (t - t_mid), so that the step's kicks total a (t - t_begin),
-      // the time that passed (Durier & Dalla Vecchia 2012 section 3).
-      half_kick(i, time_ - mid_step_time(i), n_gas, heating, work);
+      // Wake-up: close the step at the present time.
       const int wanted = std::max(static_cast<int>(bound[i]), timeline_.bin_for(particle_timestep(i)));
-      // old bin kMaxBin: the smallest bin from `wanted` of which ti is a boundary
-      bin[i] = static_cast<std::uint8_t>(
-          integrate::Timeline::allowed_bin(ti_current_, integrate::Timeline::kMaxBin, wanted, next_sync));
+      bin[i] = static_cast<std::uint8_t>(wake_up(i, wanted, next_sync, heating, work));
       begins[i] = 1;
     }
     MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_LONG_LONG, MPI_SUM, comm_);

@@ -4,7 +4,7 @@ bit for bit (docs/formats.md, "Restart files"): every output file equals the one
 that never stopped.
 
 The run: SETUP=driven_cloud (self-gravitating isothermal SPH, GravitySolver direct, the
-turbulence driving at the full synchronisations), 300 gas particles in a sphere of radius 1
+turbulence driving every 2 x SourceTimestep 0.0125, at its own times), 300 gas particles in a sphere of radius 1
 concentrated to the centre (rho ~ 1/r), Gaussian velocities of dispersion 1 (shocks: the
 limiter wakes gas up), MaxSizeTimestep 0.05, TimeMax 0.1, snapshots every 0.05, a restart set
 at every step (CpuTimeBetRestartFile 1e-9); bins 0 to 5 are occupied, 39 steps. A run is
@@ -13,7 +13,7 @@ newest set is that of step W - 1, and continued with start flag 1:
 - W = 5: t = 0.00625, before the first full synchronisation, so before the turbulence log is
   opened; the run is first continued to TimeMax and then again from that set, as after a
   crash past it (turb.txt must be cut back to nothing and begin with its header);
-- W = 25: t = 0.0625, a step after which 10 of the 300 particles move, after the first
+- W = 25: t = 0.0625, a step after which 2 of the 300 particles move, after the first
   injection and with wake-ups (their SPH heating enters energy.txt);
 - "time_max": a run to TimeMax 0.05, continued to 0.1 (no step begins at TimeMax, so the
   continued run chooses the bins, limiter included, and logs their lines).
@@ -46,7 +46,8 @@ DRIVING = {"TurbEnergyIn": 0.01, "DensityDepenTurb": 1, "TurbCubeSize": 0.5, "Tu
            "TurbStepsBetweenInjections": 2}
 INDIVIDUAL = {"MaxSizeTimestep": 0.05, "MinSizeTimestep": 1e-7, "IndividualTimesteps": 1, "TimeMax": 0.1,
               "TimeBetSnapshot": 0.05, "CpuTimeBetRestartFile": 1e-9, "GravitySolver": "direct"}
-GAS = {"InitCondFile": "ics.hdf5", "SofteningGas": 0.02, "DesNumNgb": 32, **INDIVIDUAL, **DRIVING}
+GAS = {"InitCondFile": "ics.hdf5", "SofteningGas": 0.02, "DesNumNgb": 32, **INDIVIDUAL, **DRIVING,
+       "SourceTimestep": 0.0125}
 STARS = {"InitCondFile": "ics.hdf5", "SofteningHalo": 0.05, **INDIVIDUAL, "MaxSizeTimestep": 0.2, "TimeMax": 0.4,
          "TimeBetSnapshot": 0.2}
 SNAPSHOTS = [f"snapshot_{n:03d}.hdf5" for n in range(3)]
@@ -140,7 +141,7 @@ def stopped_gas_run(tmp_path, stop):
         out = params.parent / "out"
         saved = {p.name: p.read_bytes() for p in out.glob("restart-*")}
         run_gcturb(params, ranks=2, setup="driven_cloud", args=(1,))
-        assert (out / "turb.txt").read_text().count("\n") == 3
+        assert (out / "turb.txt").read_text().count("\n") == 5  # header, injections at 0.025 ... 0.1
         for p in out.glob("restart-*"):
             p.unlink()
         for name, data in saved.items():
@@ -159,7 +160,7 @@ def test_restart_at_any_step_continues_bit_for_bit(gas_reference, tmp_path, stop
         # not a full synchronisation: the step after the set moves part of the gas only
         assert "step 24, t = 0.0625)" in info
         lines = (gas_reference / "timings.txt").read_text().splitlines()
-        assert "Nf= 10 " in lines[lines.index("Step= 25  t= 0.065625  dt= 0.003125") + 1]
+        assert "Nf= 2 " in lines[lines.index("Step= 25  t= 0.0640625  dt= 0.0015625") + 1]
     assert_same_outputs(gas_reference, out, 0)
     assert (out / "turb.txt").read_text().startswith("# time injection")
     # what is compared is there: the SPH heating (column 33) and the injected energy (30)

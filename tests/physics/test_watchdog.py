@@ -119,7 +119,7 @@ def test_individual_steps_are_energy_checked_at_the_full_synchronisations(tmp_pa
     6-8 of them. The energy residual between two is 1.0e-6 of the scale: WatchdogEnergyTolerance
     1e-3 passes, 1e-9 stops at the second synchronisation. (A check that asks for consecutive
     step numbers never ran here: the 1e-9 run ended with exit 0.)"""
-    keys = dict(steps=4, IndividualTimesteps=1, MinSizeTimestep=CMZ_STEP / 10)
+    keys = dict(steps=4, IndividualTimesteps=1, MinSizeTimestep=CMZ_STEP / 10, SourceTimestep=CMZ_STEP)
     quiet = energy_jump_run(tmp_path / "quiet", **keys)
     assert quiet.returncode == 0, quiet.stdout[-2000:] + quiet.stderr[-2000:]
     steps = (tmp_path / "quiet/out/timings.txt").read_text().count("Step=")

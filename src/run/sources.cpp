@@ -1,0 +1,81 @@
+// The sources at their own times with individual time steps (docs/physics.md, "Sources with
+// individual time steps"): the NSC outflow every SourceTimestep (thesis eq. 4.7) and the
+// turbulence injections (thesis eq. 4.4) at their ticks of the integer timeline, on every gas
+// particle they concern whatever its bin. The time loop drifts every particle to the tick
+// (src/run/hierarchy.cpp); a source then acts on the velocities of that time: a particle
+// inside its step has its velocity predicted from its mid-step with its last acceleration, as
+// for a snapshot, and the impulse dv is added to the velocity it drifts and kicks with. So the
+// exact-energy solve of the kicks uses the velocities of now, and the energy a source adds is
+// 1/2 sum m (|v_now + dv|^2 - |v_now|^2) exactly.
+//
+// A kick can call for a shorter step than the particle's bin (the Courant step of its raised
+// signal speed): a particle whose step would then be more than 4 times its criterion's (the
+// limiter's factor) is woken, Durier & Dalla Vecchia (2012) as for the limiter: its step is cut
+// short at the source's tick, where the system step then ends without forces, and it begins a
+// new one.
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "run/run_helpers.hpp"
+#include "run/simulation.hpp"
+
+namespace gcturb {
+
+using run_detail::ScopedTimer;
+
+integrate::Timeline::Ticks Simulation::next_source_tick() const {
+  integrate::Timeline::Ticks next = std::numeric_limits<integrate::Timeline::Ticks>::max();
+  if constexpr (config::Driver::present) next = driver_.next_tick();
+  if (source_ticks_ > 0) next = std::min(next, (ti_current_ / source_ticks_ + 1) * source_ticks_);
+  return next;
+}
+
+bool Simulation::sources_due_now() const {
+  bool due = false;
+  if constexpr (config::Driver::present) due = driver_.next_tick() <= ti_current_;
+  if (source_ticks_ > 0) due = due || ti_current_ % source_ticks_ == 0;
+  return due;
+}
+
+bool Simulation::apply_sources_now() {
+  ScopedTimer timer(timers_.sources);
+  const std::size_t n = particles_.size(), n_gas = particles_.count_gas();
+  // The sources act on the gas: its velocities of now in the store while they act.
+  std::vector<Vec3> now(n_gas), stored(particles_.velocity.begin(),
+                                       particles_.velocity.begin() + static_cast<std::ptrdiff_t>(n_gas));
+  for (std::size_t i = 0; i < n_gas; ++i) now[i] = predicted_velocity(i);
+  std::copy(now.begin(), now.end(), particles_.velocity.begin());
+  if constexpr (config::Outflow::present) {
+    if (source_ticks_ > 0 && ti_current_ % source_ticks_ == 0) {
+      double added = outflow_.apply(particles_, units_), total = 0;
+      MPI_Allreduce(&added, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
+      injected_outflow_ += total;
+    }
+  }
+  if constexpr (config::Driver::present) injected_turbulence_ += driver_.drive(particles_, step_, time_, comm_, *log_);
+
+  // The impulses onto the stored velocities, and the wake-ups they call for: the signal speed
+  // v_sig = c_i + c_j - 3 w_ij of a pair (Monaghan 1997) rises by at most 3 |dv_i| when only
+  // i is kicked. A particle that begins a step now (its step ended, or it is woken) chooses
+  // its bin with that raised speed, which its next force computation replaces.
+  source_woken_.assign(n, 0);
+  long long woken = 0;
+  for (std::size_t i = 0; i < n_gas; ++i) {
+    const Vec3 dv = particles_.velocity[i] - now[i];
+    particles_.velocity[i] = stored[i] + dv;
+    if (dv.x == 0 && dv.y == 0 && dv.z == 0) continue;
+    const double raised = 3 * norm(dv);
+    if (!step_ended(i)) {
+      if (timeline_.bin_for(particle_timestep(i, raised)) <= particles_.time_bin[i] + 2) continue;
+      source_woken_[i] = 1;
+      ++woken;
+    }
+    particles_.max_signal_velocity[i] += raised;
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &woken, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+  return woken > 0;
+}
+
+}  // namespace gcturb
