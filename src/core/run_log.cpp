@@ -136,11 +136,12 @@ std::string RunLog::bin_line(const std::vector<long long>& counts, long long act
   return line;
 }
 
-void RunLog::time_bins(double time, const std::vector<long long>& counts) {
+void RunLog::time_bins(double time, const std::vector<long long>& counts, std::span<const long long> forces_per_bin) {
   if (rank_ != 0) return;
   if (!bins_) bins_ = open_log(paths_[4], "timebins.txt", append_);
   std::fprintf(bins_, "%.10g", time);
   for (long long n : counts) std::fprintf(bins_, " %lld", n);
+  for (long long n : forces_per_bin) std::fprintf(bins_, " %lld", n);
   std::fprintf(bins_, "\n");
   std::fflush(bins_);
 }

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdint>
 #include <map>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -67,8 +68,9 @@ class RunLog {
   // particles per bin (index k) after the new bins and the active count of the step.
   static std::string bin_line(const std::vector<long long>& counts, long long active, long long total);
   // Individual steps, at each full synchronisation: a line of timebins.txt in OutputDir, the
-  // time and the particles in each bin 0 .. counts.size() - 1 (opened at the first line).
-  void time_bins(double time, const std::vector<long long>& counts);
+  // time, the particles in each bin 0 .. counts.size() - 1, then each bin's force
+  // evaluations since the previous line (opened at the first line).
+  void time_bins(double time, const std::vector<long long>& counts, std::span<const long long> forces_per_bin);
   void cpu(long step, double time, const StepTimers& t);
   // The progress line on stdout: step, time, dt, wall seconds per step, time to TimeMax.
   void progress(long step, double time, double dt, double wall_per_step, double eta_seconds,

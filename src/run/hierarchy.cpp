@@ -108,6 +108,15 @@ double Simulation::hierarchical_step() {
   ti_current_ = ti_next;
   hydro_.step = dt;
   compute_forces();  // marks the active particles (forces.cpp)
+  {
+    // The cost per bin (timebins.txt): the active particles by the bin of the step they end.
+    std::array<long long, integrate::Timeline::kMaxBin + 1> active_per_bin{};
+    for (std::size_t i = 0; i < particles_.size(); ++i)
+      if (active_[i]) ++active_per_bin[particles_.time_bin[i]];
+    MPI_Allreduce(MPI_IN_PLACE, active_per_bin.data(), static_cast<int>(active_per_bin.size()), MPI_LONG_LONG,
+                  MPI_SUM, comm_);
+    for (std::size_t k = 0; k < active_per_bin.size(); ++k) forces_per_bin_[k] += active_per_bin[k];
+  }
 
   {
     // Closing half kicks: from each active particle's mid-step to now (Springel 2005 eq. 23).

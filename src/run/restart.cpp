@@ -252,6 +252,7 @@ RunState Simulation::run_state() const {
   s.timers = timers_;
   s.log_step_end = log_step_end_;
   s.last_step = last_step_;
+  s.forces_per_bin = forces_per_bin_;
   return s;
 }
 
@@ -276,6 +277,7 @@ void Simulation::restore(const RunState& s) {
   timers_ = s.timers;
   log_step_end_ = s.log_step_end;
   last_step_ = s.last_step;
+  forces_per_bin_ = s.forces_per_bin;
   wall_earlier_jobs_ = s.timers.total;
   // The outputs already written: by index when the schedule is the one the files were written
   // with; else (TimeBetSnapshot or the list changed) every time up to the restart's time.
@@ -297,7 +299,7 @@ void write_run_state(io::RestartWriter& w, RunState s) {
 RunState read_run_state(io::RestartReader& r) {
   RunState s;
   s.for_each_member([&](const char* name, auto& v) {
-    if (r.version() >= 4 || !RunState::added_in_version_4(name)) r.value(std::string("state.") + name, v);
+    if (r.version() >= RunState::version_added(name)) r.value(std::string("state.") + name, v);
   });
   return s;
 }

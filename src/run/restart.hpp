@@ -8,6 +8,7 @@
 // the particles, the decomposition, the parameters and the modules' own state.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -42,6 +43,9 @@ struct RunState {
   // continued run can log, once it has begun the next steps (src/run/time_loop.cpp).
   bool log_step_end = false;
   double last_step = 0;             // that step's length (timings.txt's dt)
+  // Individual steps (format version 5): the force evaluations of each bin since the last
+  // timebins.txt line.
+  std::array<long long, 31> forces_per_bin{};
 
   // Every member with its record name, in file order: a new member is added here too.
   template <class F>
@@ -54,10 +58,13 @@ struct RunState {
     f("have_entropy", have_entropy); f("hydro_predict_dt", hydro_predict_dt); f("hydro_step", hydro_step);
     f("timers", timers); f("sph_heating", sph_heating); f("external_work", external_work);
     f("hydro_heating_rate", hydro_heating_rate); f("hydro_external_work_rate", hydro_external_work_rate);
-    f("log_step_end", log_step_end); f("last_step", last_step);
+    f("log_step_end", log_step_end); f("last_step", last_step); f("forces_per_bin", forces_per_bin);
   }
-  // The members a file of format version 3 or older does not hold (they keep their defaults).
-  static bool added_in_version_4(std::string_view name) { return name == "log_step_end" || name == "last_step"; }
+  // The format version that added a member (older files do not hold it: it keeps its default).
+  static std::uint32_t version_added(std::string_view name) {
+    if (name == "forces_per_bin") return 5;
+    return name == "log_step_end" || name == "last_step" ? 4 : 0;
+  }
 };
 
 // The keys a restart may change (Gadget-2 begrun.c copies these from the new parameter

@@ -167,6 +167,8 @@ class Simulation {
   integrate::Timeline::Ticks source_ticks_ = 0;
   std::vector<std::uint8_t> source_woken_;
   bool ended_without_forces_ = false;
+  // The force evaluations of each bin since the last timebins.txt line, all ranks.
+  std::array<long long, integrate::Timeline::kMaxBin + 1> forces_per_bin_{};
   // The restart set at TimeMax is written before the bins' lines of the step that ended there;
   // a continuation from it logs them (RunState::log_step_end) with that step's length.
   bool log_step_end_ = false;

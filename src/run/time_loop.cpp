@@ -138,7 +138,10 @@ void Simulation::apply_sources(long count) {
 
 std::string Simulation::log_bins() {
   const std::vector<long long> counts = bin_counts();
-  if (all_active_) log_->time_bins(time_, counts);
+  if (all_active_) {
+    log_->time_bins(time_, counts, forces_per_bin_);
+    forces_per_bin_.fill(0);
+  }
   return RunLog::bin_line(counts, active_total_, static_cast<long long>(total_particles_));
 }
 
@@ -176,7 +179,7 @@ Simulation::End Simulation::run() {
     if (start_ == Start::RestartFiles && timestep_.limited() && log_step_end_) find_limiter_pairs();
     begin_steps();  // the particles synchronised now begin their steps
     if (start_ != Start::RestartFiles) {
-      log_->time_bins(time_, bin_counts());
+      log_->time_bins(time_, bin_counts(), forces_per_bin_);
     } else if (log_step_end_) {
       // The lines of the step that ended at TimeMax, as the run that never stopped logged them
       // (its restart set came before them): at TimeMax every particle was active.

@@ -6,7 +6,10 @@ The total energy (thermal + kinetic + potential, energy.txt columns 2-4) must st
 of its initial value: the entropy-conserving grad-h SPH with symmetric forces conserves
 energy up to the time integration, the viscous heating returning what viscosity takes.
 make test runs a small version (N_TEST particles, direct-summation gravity so the force
-errors are not the tree's, to T_TEST through the maximum compression at t ~ 1); the
+errors are not the tree's, to T_TEST through the maximum compression at t ~ 1), with the
+global step and with individual steps (IndividualTimesteps 1, the limiter, MaxSizeTimestep
+0.1; measured max |dE/E| 0.41% against 0.28% with the global step of the same MaxSizeTimestep,
+and 0.33% with the example's 0.01); the
 full-size run (2e4 particles, the tree, to t = 3, with the energy plot) is
 `bench/hydro/full_size.py evrard`.
 """
@@ -21,14 +24,14 @@ T_TEST = 1.3
 TOLERANCE = 0.01  # total energy conserved to 1%
 
 
-def run_evrard(workdir, n, t_max=3.0, ranks=1, solver="tree", setup="generic"):
-    """Runs the collapse of about n particles in `workdir`; returns the energy log (rows of
-    energy.txt) and the process."""
+def run_evrard(workdir, n, t_max=3.0, ranks=1, solver="tree", setup="generic", extra=None):
+    """Runs the collapse of about n particles in `workdir` (`extra`: more parameters); returns
+    the energy log (rows of energy.txt) and the process."""
     ics = hydro_tests.evrard_ics(n)
     hydro_tests.write_gas(workdir / "evrard_ics", ics)
     params = read_parameters(ROOT / "paramfiles/examples/evrard.param")
     params.update(InitCondFile="evrard_ics.hdf5", OutputDir="out", TimeMax=repr(t_max), GravitySolver=solver,
-                  TimeBetSnapshot=repr(t_max))
+                  TimeBetSnapshot=repr(t_max), **(extra or {}))
     proc = run_gcturb(write_parameters(workdir / "evrard.param", params), ranks=ranks, setup=setup)
     return np.loadtxt(workdir / "out/energy.txt", ndmin=2), proc
 
@@ -65,5 +68,20 @@ def test_energy_conserved(collapse):
     assert energy[0, 2] == pytest.approx(-2.0 / 3.0, rel=0.03)
     assert energy[0, 1] == pytest.approx(0.05, rel=1e-6)
     # the collapse happened: the gas heated well above its start by the bounce
+    assert energy[:, 1].max() > 0.5
+    assert change < TOLERANCE
+
+
+@pytest.fixture(scope="module")
+def collapse_individual(tmp_path_factory):
+    return run_evrard(tmp_path_factory.mktemp("evrard_individual"), N_TEST, t_max=T_TEST, ranks=2, solver="direct",
+                      extra={"IndividualTimesteps": 1, "MaxSizeTimestep": 0.1})
+
+
+def test_energy_conserved_with_individual_steps(collapse_individual):
+    energy, _ = collapse_individual
+    text, change = summary(energy)
+    print(f"\nEvrard, {N_TEST} particles, direct gravity, individual steps, 2 ranks: {text}")
+    assert energy[-1, 0] == pytest.approx(T_TEST)
     assert energy[:, 1].max() > 0.5
     assert change < TOLERANCE

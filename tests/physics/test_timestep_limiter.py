@@ -142,8 +142,9 @@ def test_limited_bins_do_not_depend_on_the_rank_count(warm_blasts):
 # in bin k is active at tick T exactly when T is a multiple of its step, MaxSizeTimestep /
 # 2^k = 2^(30-k) ticks, so Nf of step s+1 is the sum of step s's counts over those bins (exact
 # integers: counts taken before the limiter or the wake-ups would not give it).
-# timebins.txt: one line per full synchronisation (t = 0, 0.03, 0.06), each summing to N and
-# the same as that step's "bins:" line.
+# timebins.txt: one line per full synchronisation (t = 0, 0.03, 0.06), its counts summing to N
+# and the same as that step's "bins:" line, and its cost per bin summing to the Nf since the
+# line before.
 def test_bin_counts_in_the_logs(warm_blasts):
     run = warm_blasts[2]
     n = len(run["density"])
@@ -156,7 +157,17 @@ def test_bin_counts_in_the_logs(warm_blasts):
         assert nf_next == sum(c for k, c in counts.items() if ticks % 2 ** (30 - k) == 0), t_next
     rows = run["timebins"]
     assert [round(t, 9) for t in rows[:, 0]] == [0.0, 0.03, 0.06]
-    assert (rows[:, 1:].sum(axis=1) == n).all()
+    counts, cost = rows[:, 1:32], rows[:, 32:]
+    assert (counts.sum(axis=1) == n).all()
     by_time = {round(t, 9): counts for t, (_, _, counts) in zip(run["times"], run["bins"])}
     for row in rows[1:]:
-        assert {k: int(c) for k, c in enumerate(row[1:]) if c} == by_time[round(row[0], 9)]
+        assert {k: int(c) for k, c in enumerate(row[1:32]) if c} == by_time[round(row[0], 9)]
+    # the cost per bin: the force evaluations since the previous line, all bins, are the Nf of
+    # those steps; the first interval's are by the bins of the steps that ended in it
+    times, forces = np.array(run["times"]), np.array(run["forces"])
+    assert cost[0].sum() == 0
+    for previous, row, c in zip(rows[:-1, 0], rows[1:, 0], cost[1:]):
+        assert c.sum() == forces[(times > previous + 1e-12) & (times <= row + 1e-12)].sum()
+    first = [counts for t, (_, _, counts) in zip(run["times"], run["bins"]) if t <= 0.03 + 1e-12]
+    occupied = {k for step_counts in first for k in step_counts} | set(np.flatnonzero(counts[0]))
+    assert set(np.flatnonzero(cost[1])) <= occupied
