@@ -44,7 +44,7 @@ struct AdiabaticGas {
   }
 };
 
-// gamma = 5/3, the default (monatomic gas; every adiabatic test of issue 4).
+// gamma = 5/3, the default (monatomic gas; every adiabatic test in tests/physics).
 using Adiabatic = AdiabaticGas<5, 3>;
 
 struct Isothermal {

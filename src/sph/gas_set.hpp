@@ -1,6 +1,5 @@
 // The gas one rank's SPH kernels work on: its local gas particles, then the neighbours
-// imported from other ranks (design.md: "physics code is written for a local set of particles
-// plus imported neighbours"). Structure of arrays, copied from and back to the particle store
+// imported from other ranks (docs/architecture.md). Structure of arrays, copied from and back to the particle store
 // once per pass: the pair loops then read contiguous, spatially ordered data.
 //
 // Indices [0, n_local) are local, [n_local, size()) imported. The density pass reads

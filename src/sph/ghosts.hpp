@@ -1,5 +1,5 @@
-// The MPI layer of SPH: the gas of other ranks that this rank's pair sums need (design.md:
-// "physics code is written for a local set of particles plus imported neighbours").
+// The MPI layer of SPH: the gas of other ranks that this rank's pair sums need (the physics
+// code works on a local set of particles plus imported neighbours, docs/architecture.md).
 //
 // Halo import around patches of each rank's local gas: the local particles in Morton order,
 // cut into runs of kPatchSize, each with its tight box and its own margin (1.3 times the

@@ -1,4 +1,4 @@
-// A neighbour finder for clustered gas (issue 4, acceptance 7: the clumpy CMZ-like set):
+// A neighbour finder for clustered gas (the CMZ's clouds; bench/hydro measures it):
 // a binary tree over the particles in Morton order, with tight bounding boxes and leaves of
 // at most `leaf_size` particles. A uniform grid sized by the mean density puts a whole
 // cloud of the clumpy set into a few cells, so every search there returns ~1000 candidates

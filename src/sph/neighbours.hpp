@@ -1,7 +1,7 @@
 // Neighbour finding for SPH: the interface the density and force passes are written against,
 // the stored neighbour lists, and the encoding of periodic images.
 //
-// One list per particle serves both passes (issue 4, acceptance 7): the density pass finds
+// One list per particle serves both passes: the density pass finds
 // candidates once per group of nearby particles within a radius a little beyond their h,
 // iterates each h on that candidate set without searching again (unless h outgrows it), and
 // stores the neighbours within the converged h_i. The force pass needs every j with r_ij < max(h_i, h_j); the
@@ -12,7 +12,7 @@
 // A list entry packs the neighbour's index into the GasSet (27 bits) with the periodic image
 // it is seen in (5 bits): code = (sx+1) + 3 (sy+1) + 9 (sz+1), s in {-1, 0, 1}^3, the image
 // of j being x_j + s * L. Every neighbour image within h is found, even when h exceeds half
-// the box (the thin 0.125-wide Sod box of issue 4 needs it), which bounds h below L.
+// the box (the thin 0.125-wide Sod box of tests/physics/test_sod.py needs it), which bounds h below L.
 #pragma once
 
 #include <array>

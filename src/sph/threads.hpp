@@ -1,4 +1,4 @@
-// Threads within a rank for the SPH passes (issue 4: "threads within a rank"). Every pass is
+// Threads within a rank for the SPH passes. Every pass is
 // gather-only (each particle writes only its own results), so work is cut into chunks that
 // threads take in turn; results do not depend on the thread count or on which thread took a
 // chunk. std::thread needs no compiler flag; with threads <= 1 everything runs inline.
