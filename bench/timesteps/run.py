@@ -6,8 +6,11 @@ steps (IndividualTimesteps 1), both with MaxSizeTimestep 1 kyr (--max-kyr). Prin
 evaluations (timings.txt's Nf summed: active particle-steps) and the wall time of each.
 
 The turbulence is injected every TurbTimeBetweenInjections 2 kyr (N_t counts steps, which
-differ between the three), at the first full synchronisation at or after each time.
-With individual steps the SPH passes and the gravity walk take the active particles only.
+differ between the three): with the global step at the first step end at or after each time,
+with individual steps at each time on every particle (docs/physics.md, "Sources with
+individual time steps"). With individual steps the SPH passes and the gravity walk take the
+active particles only. The run time against the error of what the thesis measures:
+bench/timesteps/time_vs_error.py.
 
     python3 bench/timesteps/run.py [--scale 0.02] [--myr 0.5] [--ranks 1] [--build DIR] [--start SNAP]
 

@@ -24,6 +24,7 @@ injects every N_t x SourceTimestep with SourceTimestep = the fixed step (docs/ph
     python3 bench/timesteps/time_vs_error.py --scene cmz [--start SNAP] [--myr 0.5] [--json F]
     python3 bench/timesteps/time_vs_error.py --scene cmz --start SNAP --alternate fixed_seed_1 eta_0.025_max_32x
     python3 bench/timesteps/time_vs_error.py --plot F.json [F2.json ...] --png docs/figures/x.png
+    python3 bench/timesteps/time_vs_error.py --table F.json
 
 --build: binaries of the scene's setup (default build/<setup>, made first). The machine is
 shared: wall times of one invocation are comparable only as ratios to its own reference.
@@ -207,6 +208,26 @@ def plot(files, png):
     common.save_figure(fig, png)
 
 
+def table(path):
+    """A markdown table of one results file: every setting's cost and errors, and the seed spread."""
+    d = json.loads(Path(path).read_text())
+    runs = d["runs"]
+    ref = runs["fixed seed 1"]
+    lines = [f"{d['scene']}, from t = {d['t_begin'] / KYR / 1000:.3g} Myr for {d['myr']} Myr, {d['ranks']} rank(s):",
+             "",
+             "| setting | steps | force evaluations | fewer than fixed | wall / fixed | mu | sigma (rel.) | "
+             "M(<R)/M_gas | L_z (rel.) | rms log10 N |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for name, r in runs.items():
+        e = r["errors"]
+        label = "seed spread (fixed, TurbSeed 2)" if name == "fixed seed 2" else name
+        lines.append(f"| {label} | {r['steps']} | {r['force_evaluations']:,} | "
+                     f"{ref['force_evaluations'] / r['force_evaluations']:.1f}x | "
+                     f"{r['wall_seconds'] / ref['wall_seconds']:.2f} | {e['mu']:.2g} | {e['sigma']:.2g} | "
+                     f"{e['m_in']:.2g} | {e['lz']:.2g} | {e['log_n_rms']:.3g} |")
+    return "\n".join(lines)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scene", choices=sorted(SCENES), default="cmz")
@@ -223,8 +244,11 @@ def main():
                     help="instead: run these two settings (e.g. fixed_seed_1 eta_0.025_max_32x) alternately")
     ap.add_argument("--repeat", type=int, default=3, help="pairs of --alternate runs")
     ap.add_argument("--png", default="docs/figures/time_vs_error.png")
+    ap.add_argument("--table", help="print the markdown table of this results file instead of running")
     a = ap.parse_args()
-    if a.plot:
+    if a.table:
+        print(table(a.table))
+    elif a.plot:
         plot(a.plot, a.png)
     else:
         run_all(a)
