@@ -57,7 +57,8 @@ std::string Timestep::describe() const {
   } else {
     o << "adaptive global time step: min over particles of sqrt(2 ErrTolIntAccuracy epsilon / |a|) "
       << "(ErrTolIntAccuracy " << eta_ << ") and module limits, between MinSizeTimestep " << min_
-      << " and MaxSizeTimestep " << max_ << ", ending on output times";
+      << " and MaxSizeTimestep " << max_ << ", ending on output times (Gadget-2's individual steps, which take "
+         "far fewer force evaluations: IndividualTimesteps 1)";
   }
   return o.str();
 }
