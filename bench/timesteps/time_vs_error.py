@@ -54,7 +54,9 @@ SCENES = {
                 ics=["cmz", "--scale", "0.02", "--cube-points", "32"]),
     "ring": dict(setup="ring", param="paramfiles/ring/SBLT_quick.param", step=KYR, radius_pc=100.0,
                  ics=["ring", "--omega-bar", "40", "--sound-speed", "0.6", "--scale", "0.04"]),
-    "cnd": dict(setup="cnd_lts", param="paramfiles/cnd/LTS-t5-49_quick.param", step=0.1 * KYR, radius_pc=2.0,
+    # STS-t100-47: kicks every 100 yr, so the seed spread grows within a short run (LTS-t5-49
+    # injects every 0.1 Myr) and the sources' cost with individual steps shows
+    "cnd": dict(setup="cnd", param="paramfiles/cnd/STS-t100-47_quick.param", step=0.1 * KYR, radius_pc=2.0,
                 ics=["cnd", "--scale", "0.03"]),
 }
 ETAS = (0.0125, 0.025, 0.05)

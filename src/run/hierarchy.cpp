@@ -188,10 +188,10 @@ void Simulation::half_kick(std::size_t i, double half, std::size_t n_gas, double
 }
 
 // New bins and opening half kicks of the particles whose step ended now (all at the start)
-// and of those a source woke: the criteria of particle_timestep (with the signal speed a kick
-// of now in their signal speed), at most MaxSizeTimestep, a larger bin only where ti is its boundary, no step
-// past TimeMax; with TimestepLimiter 1, after a force computation, at most 2 bins above the
-// gas neighbours' (and inactive neighbours woken to begin a step now).
+// and of those a source woke: the criteria of particle_timestep (the signal speed raised by a
+// kick of now, src/run/sources.cpp), at most MaxSizeTimestep, a larger bin only where ti is
+// its boundary, no step past TimeMax; with TimestepLimiter 1, after a force computation, at
+// most 2 bins above the gas neighbours' (and inactive neighbours woken to begin a step now).
 void Simulation::begin_steps() {
   ScopedTimer timer(timers_.kick);
   const Ticks next_sync = timeline_.end();  // TimeMax (outputs are written between step ends)
@@ -220,7 +220,7 @@ void Simulation::begin_steps() {
                   " is below the timeline's smallest, MaxSizeTimestep / 2^" +
                   std::to_string(integrate::Timeline::kMaxBin) + "; set MinSizeTimestep to stop such runs sooner");
     }
-    if (woken_by_source(i) && !step_ended(i)) {
+    if (woken_by_source(i)) {  // inside its step (sources.cpp wakes no other)
       bin[i] = static_cast<std::uint8_t>(wake_up(i, wanted_bin, next_sync, heating, work));
     } else {
       const int old_bin = steps_begun_ ? particles_.time_bin[i] : integrate::Timeline::kMaxBin;

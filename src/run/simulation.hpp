@@ -178,7 +178,7 @@ class Simulation {
   double time_ = 0;
   long step_ = 0;
   // fixed steps: time_ = TimeBegin + fixed_index_ * dt; individual steps: the number of full
-  // synchronisations (the driver's step count)
+  // synchronisations
   std::int64_t fixed_index_ = 0;
   int snapshot_number_ = 0;
   double statistics_every_ = 0;
