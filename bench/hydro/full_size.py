@@ -9,7 +9,8 @@ prints its numbers and PASS/FAIL against the criterion:
             density) within 3% of R(t) = 1.1517 (E t^2/rho)^(1/5) at t = 0.02, 0.04, 0.06;
             the density-peak radius, the peak density, each estimator's bias on the
             kernel-smoothed exact solution and the energy change beside it.
-  evrard    2e4 particles (--n), tree gravity, 2 ranks, to t = 3: total energy within 1%;
+  evrard    2e4 particles (--n), tree gravity, 2 ranks, to t = 3: total energy within 1%
+            (--individual: individual time steps, MaxSizeTimestep 0.1);
             the energy plot (bench/hydro/plot_energy.py) as evrard_energy.png in --dir.
   pressure  uniform isothermal sphere, 2e4 particles (--n): R90 within 2% for 10
             sound-crossing times with P_ext = P; expanding with 0, contracting with 10 P
@@ -45,16 +46,21 @@ def sedov(d, n, ranks, ics="glass"):
     return ok
 
 
-def evrard(d, n, ranks):
+def evrard(d, n, ranks, individual=False):
     import test_evrard as t
     import plot_energy
 
-    energy, _ = t.run_evrard(d, n or 20000, t_max=3.0, ranks=ranks, solver="tree")
+    extra = {"IndividualTimesteps": 1, "MaxSizeTimestep": 0.1} if individual else None
+    energy, _ = t.run_evrard(d, n or 20000, t_max=3.0, ranks=ranks, solver="tree", extra=extra)
     text, change = t.summary(energy)
     png = d / "evrard_energy.png"
-    plot_energy.plot(d / "out/energy.txt", png, title=f"Evrard collapse, {n or 20000} particles")
+    steps = "individual steps (MaxSizeTimestep 0.1)" if individual else "the global step"
+    plot_energy.plot(d / "out/energy.txt", png, title=f"Evrard collapse, {n or 20000} particles, {steps}")
+    lines = (d / "out/timings.txt").read_text().splitlines()
+    forces = sum(int(line.split()[1]) for line in lines if line.startswith("Nf="))
     ok = change < t.TOLERANCE
-    print(f"Evrard, {n or 20000} particles, tree, {ranks} ranks: {text}\nplot: {png}\n"
+    print(f"Evrard, {n or 20000} particles, tree, {ranks} ranks, {steps}: {text}; {forces} force evaluations\n"
+          f"plot: {png}\n"
           f"energy within {t.TOLERANCE:.0%}: {'PASS' if ok else 'FAIL'}")
     return ok
 
@@ -91,14 +97,17 @@ def main(argv=None):
     ap.add_argument("--ranks", type=int, default=2)
     ap.add_argument("--ics", choices=("glass", "lattice"), default="glass", help="sedov: particle arrangement")
     ap.add_argument("--dir", help="run directory, kept (default: a new temporary one, kept)")
+    ap.add_argument("--individual", action="store_true", help="evrard: individual time steps")
     a = ap.parse_args(argv)
     d = Path(a.dir or tempfile.mkdtemp(prefix=f"full_size_{a.problem}_"))
     d.mkdir(parents=True, exist_ok=True)
     print(f"run directory: {d}")
     if a.problem == "sedov":
         ok = sedov(d, a.n, a.ranks, a.ics)
+    elif a.problem == "evrard":
+        ok = evrard(d, a.n, a.ranks, a.individual)
     else:
-        ok = {"evrard": evrard, "pressure": pressure}[a.problem](d, a.n, a.ranks)
+        ok = pressure(d, a.n, a.ranks)
     return 0 if ok else 1
 
 
