@@ -35,7 +35,8 @@ std::int64_t CubeKicks::TimeLine::tick(double time) const {
 }
 
 CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& units, MPI_Comm comm) {
-  const DrivingConfig c = driving_config_from_params(p, units);
+  DrivingConfig c = driving_config_from_params(p, units);
+  c.kick.exact_sums = p.integer("RankCountInvariant") != 0;  // an engine key: the run's choice
   const integrate::Timestep step = integrate::Timestep::from_params(p);
   TimeLine line;
   line.begin = step.time_begin();

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "domain/exact_sum.hpp"
 #include "turbulence/injection_cadence.hpp"
 
 namespace gcturb::turbulence {
@@ -66,8 +67,52 @@ class MemberCache {
 // union's order. Neighbouring particles share cells, so a direct-mapped cache of recent
 // cells drops most repeats before the sort and answers most slot lookups (sorting all 1e5
 // cells and a binary search per particle cost as much as the kick itself).
+// Per cell the exact sums of (m, m u_x, m u_y, m u_z) over all ranks, in place of the plain
+// ones in `sums` (4 per cell of the union, this rank's terms given by slot/index/u). Each
+// term is rounded to a fixed point of 2^-100 of the largest term of its kind over all ranks
+// (so to far below double precision of any cell whose sum is not itself at round-off of the
+// largest) and the integers added exactly, in three 42-bit chunks so that one MPI_SUM of
+// int64 adds them on any number of ranks.
+__extension__ using Int128 = __int128;  // GCC and Clang: exact sums of up to 2^26 terms below 2^100
+
+void exact_cell_sums(const std::vector<std::size_t>& index, const std::vector<std::uint32_t>& slot,
+                     std::span<const double> mass, const std::vector<Vec3>& u, std::vector<double>& sums,
+                     MPI_Comm comm) {
+  const std::size_t cells = sums.size() / 4;
+  const auto term = [&](std::size_t k, int kind) {
+    const double m = mass[index[k]];
+    return kind == 0 ? m : m * u[k][kind - 1];
+  };
+  std::array<double, 4> largest{};
+  for (std::size_t k = 0; k < index.size(); ++k)
+    for (int kind = 0; kind < 4; ++kind) largest[kind] = std::max(largest[kind], std::abs(term(k, kind)));
+  MPI_Allreduce(MPI_IN_PLACE, largest.data(), 4, MPI_DOUBLE, MPI_MAX, comm);
+  std::array<int, 4> shift{};  // term x 2^shift: an integer below 2^100 in magnitude
+  for (int kind = 0; kind < 4; ++kind) shift[kind] = largest[kind] > 0 ? 100 - (std::ilogb(largest[kind]) + 1) : 0;
+  std::vector<Int128> total(4 * cells, 0);
+  for (std::size_t k = 0; k < index.size(); ++k)
+    for (int kind = 0; kind < 4; ++kind)
+      total[4 * std::size_t{slot[k]} + static_cast<std::size_t>(kind)] +=
+          static_cast<Int128>(std::nearbyint(std::ldexp(term(k, kind), shift[kind])));
+  constexpr int kChunk = 42;
+  constexpr std::int64_t kMask = (std::int64_t{1} << kChunk) - 1;
+  std::vector<std::int64_t> chunks(3 * total.size());
+  for (std::size_t j = 0; j < total.size(); ++j) {
+    const Int128 v = total[j];  // |v| < 2^126: the chunks of its two's complement, the top one signed
+    chunks[3 * j] = static_cast<std::int64_t>(v & kMask);
+    chunks[3 * j + 1] = static_cast<std::int64_t>((v >> kChunk) & kMask);
+    chunks[3 * j + 2] = static_cast<std::int64_t>(v >> (2 * kChunk));
+  }
+  MPI_Allreduce(MPI_IN_PLACE, chunks.data(), static_cast<int>(chunks.size()), MPI_INT64_T, MPI_SUM, comm);
+  for (std::size_t j = 0; j < total.size(); ++j) {
+    const Int128 v = static_cast<Int128>(chunks[3 * j]) + (static_cast<Int128>(chunks[3 * j + 1]) << kChunk) +
+                       (static_cast<Int128>(chunks[3 * j + 2]) << (2 * kChunk));
+    sums[j] = std::ldexp(static_cast<double>(v), -shift[j % 4]);
+  }
+}
+
 void remove_cell_means(const std::vector<std::size_t>& index, const std::vector<std::uint32_t>& cell,
-                       std::span<const double> mass, std::vector<Vec3>& u, MPI_Comm comm) {
+                       std::span<const double> mass, std::vector<Vec3>& u, MPI_Comm comm, bool exact) {
   constexpr std::uint32_t empty = ~std::uint32_t{0};  // no cell has this index (CubeTiling)
   std::array<std::uint32_t, kCellCacheSlots> seen;
   seen.fill(empty);
@@ -115,7 +160,10 @@ void remove_cell_means(const std::vector<std::size_t>& index, const std::vector<
     s[2] += m * u[k].y;
     s[3] += m * u[k].z;
   }
-  if (ranks > 1) MPI_Allreduce(MPI_IN_PLACE, sums.data(), static_cast<int>(sums.size()), MPI_DOUBLE, MPI_SUM, comm);
+  if (exact)
+    exact_cell_sums(index, slot, mass, u, sums, comm);
+  else if (ranks > 1)
+    MPI_Allreduce(MPI_IN_PLACE, sums.data(), static_cast<int>(sums.size()), MPI_DOUBLE, MPI_SUM, comm);
   for (std::size_t k = 0; k < cell.size(); ++k) {
     const double* s = &sums[4 * std::size_t{slot[k]}];
     if (s[0] > 0) u[k] -= Vec3{s[1], s[2], s[3]} * (1.0 / s[0]);
@@ -178,10 +226,18 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
   // a = 1/2 sum m |u|^2, b = sum m u.v over all ranks (thesis eq. 2.16, unequal masses),
   // each rank's sum compensated and sent with its carry; summed as u is interpolated unless
   // the cell means are removed first.
+  // (exact_sums: exact, so the same on any rank count.)
   CompensatedSum sum_a, sum_b;
+  std::array<domain::ExactSum, 2> exact_ab;
   auto accumulate = [&](std::size_t i, const Vec3& ui) {
-    sum_a.add(0.5 * gas.mass[i] * norm2(ui));
-    sum_b.add(gas.mass[i] * dot(ui, gas.velocity[i]));
+    const double ai = 0.5 * gas.mass[i] * norm2(ui), bi = gas.mass[i] * dot(ui, gas.velocity[i]);
+    if (kick_.exact_sums) {
+      exact_ab[0].add(ai);
+      exact_ab[1].add(bi);
+    } else {
+      sum_a.add(ai);
+      sum_b.add(bi);
+    }
   };
   std::string bad_density;
   double bad_count = 0;
@@ -228,7 +284,7 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
   }
 
   if (kick_.remove_cube_mean) {
-    remove_cell_means(index, cell, gas.mass, u, comm);
+    remove_cell_means(index, cell, gas.mass, u, comm, kick_.exact_sums);
     for (std::size_t k = 0; k < index.size(); ++k) accumulate(index[k], u[k]);
   }
 
@@ -241,7 +297,12 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
     throw Error("turbulence injection " + std::to_string(injection) + ": " + std::to_string(long(reduced[5])) +
                 " particle(s) on other ranks have densities F(rho) cannot use");
   }
-  const double a = reduced[0] + reduced[1], b = reduced[2] + reduced[3];
+  double a = reduced[0] + reduced[1], b = reduced[2] + reduced[3];
+  if (kick_.exact_sums) {
+    const std::vector<double> ab = domain::exact_global_sums(exact_ab, comm);
+    a = ab[0];
+    b = ab[1];
+  }
   const double kicked_total = reduced[4];
 
   const AmplitudeSolution solution = kick_.amplitude_mode == AmplitudeMode::Unbiased

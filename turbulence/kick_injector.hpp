@@ -34,6 +34,9 @@ struct KickParams {
   double gravity_constant = 0;      // G in code units, for F = sqrt(G rho)
   AmplitudeMode amplitude_mode = AmplitudeMode::Exact;
   bool remove_cube_mean = false;
+  // Sums over ranks exact (RankCountInvariant 1): a, b and the cube means are then the same
+  // bits on any rank count; the measured energy and momenta of the record stay plain sums.
+  bool exact_sums = false;
   void check() const;  // throws gcturb::Error
 };
 

@@ -23,7 +23,9 @@ Vec3 net_force(const std::vector<double>& mass, const std::vector<Vec3>& acceler
 // a_i -= (sum_j m_j a_j) / (sum_j m_j) for every local particle, sums over all ranks (one
 // MPI_Allreduce of 4 doubles). Apply it to the self-gravity acceleration only: an external
 // potential's force is not an error and has no reason to sum to zero. Returns the uniform
-// acceleration removed (zero if the total mass is zero). Collective.
-Vec3 remove_net_force(const std::vector<double>& mass, std::vector<Vec3>& acceleration, MPI_Comm comm);
+// acceleration removed (zero if the total mass is zero). exact: the sums of m_j a_j and m_j
+// exact (domain/exact_sum.hpp), so the result does not depend on the rank count. Collective.
+Vec3 remove_net_force(const std::vector<double>& mass, std::vector<Vec3>& acceleration, MPI_Comm comm,
+                      bool exact = false);
 
 }  // namespace gcturb::gravity

@@ -63,6 +63,9 @@ struct TreeGravityOptions {
   // Zeros: vacuum.
   Vec3 period{};
   bool periodic() const { return period.x > 0; }
+  // tree_gravity_mpi: one octree of all particles on every rank, so that the forces do not
+  // depend on the rank count (tree_gravity_replicated.hpp); false: the essential-tree exchange.
+  bool rank_invariant = false;
 };
 
 // Where the time went, for benchmarks and the timings log (CPU seconds summed over threads).

@@ -13,6 +13,7 @@
 #include "domain/collective_error.hpp"
 #include "domain/decomposition.hpp"
 #include "gravity/octree.hpp"
+#include "gravity/tree_gravity_replicated.hpp"
 
 namespace gcturb::gravity {
 namespace {
@@ -259,6 +260,13 @@ std::vector<std::uint32_t> tree_gravity_mpi(ParticleStore& local, const std::vec
                                             const TreeGravityOptions& options, MPI_Comm comm,
                                             TreeGravityStats* stats, EssentialTreeStats* exchange,
                                             std::span<const std::uint8_t> active) {
+  if (options.rank_invariant) {
+    const double t0 = MPI_Wtime();
+    auto cost = tree_gravity_replicated(local, spline_support, old_acceleration_magnitude, G, options, comm, stats,
+                                        active);
+    if (exchange) exchange->walk_seconds += MPI_Wtime() - t0;
+    return cost;
+  }
   int ranks = 1, rank = 0;
   MPI_Comm_size(comm, &ranks);
   MPI_Comm_rank(comm, &rank);

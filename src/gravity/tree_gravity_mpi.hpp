@@ -25,6 +25,8 @@
 // walk; they are not bit-for-bit independent of the rank count (direct_summation is).
 //
 // One rank: exactly tree_gravity on a tree of the local particles, nothing else.
+// options.rank_invariant: instead the replicated tree of tree_gravity_replicated.hpp, whose
+// forces are the same bit for bit on any number of ranks.
 #pragma once
 
 #include <cstdint>

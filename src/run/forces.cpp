@@ -93,7 +93,7 @@ void Simulation::compute_forces() {
         // Only where every particle has a new force: the forces of a subset have no reason
         // to sum to zero.
         if (remove_net_force_ && targets.empty())
-          gravity::remove_net_force(particles_.mass, particles_.gravity_acceleration, comm_);
+          gravity::remove_net_force(particles_.mass, particles_.gravity_acceleration, comm_, rank_invariant_);
       } else {
         gravity::direct_summation(particles_, spline_support_, units_.G, comm_, targets);
       }

@@ -54,7 +54,7 @@ constexpr std::string_view kMayChange[] = {
     "NumFilesWrittenInParallel", "OutputAcceleration", "OutputPotential", "OutputInDoublePrecision",
     "TimeMax", "TimeBetSnapshot", "TimeOfFirstSnapshot", "TimeBetStatistics", "TimeLimitCPU",
     "CpuTimeBetRestartFile", "ResubmitOn", "ResubmitCommand", "ErrTolIntAccuracy", "MaxRMSDisplacementFac",
-    "ErrTolForceAcc", "TreeRemoveNetForce", "TypeOfTimestepCriterion", "TypeOfOpeningCriterion", "TreeDomainUpdateFrequency",
+    "ErrTolForceAcc", "TreeRemoveNetForce", "RankCountInvariant", "TypeOfTimestepCriterion", "TypeOfOpeningCriterion", "TreeDomainUpdateFrequency",
     "MaxNumNgbDeviation", "ArtBulkViscConst", "CourantFac", "PartAllocFactor", "TreeAllocFactor", "BufferSize"};
 
 using run_detail::fmt;

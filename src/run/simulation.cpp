@@ -68,6 +68,8 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
   domain_update_frequency_ = params_.real("TreeDomainUpdateFrequency");
   tree_gravity_ = params_.string("GravitySolver") == "tree";
   remove_net_force_ = params_.integer("TreeRemoveNetForce") != 0;
+  rank_invariant_ = params_.integer("RankCountInvariant") != 0;
+  tree_options_.rank_invariant = rank_invariant_;
   tree_options_.criterion.type = params_.integer("TypeOfOpeningCriterion") == 0
                                      ? gravity::OpeningCriterion::Type::BarnesHut
                                      : gravity::OpeningCriterion::Type::Relative;

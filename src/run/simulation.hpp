@@ -136,6 +136,7 @@ class Simulation {
   std::array<double, kNumTypes> softening_{};  // Plummer-equivalent, per type
   std::vector<double> spline_support_;          // per particle: 2.8 x softening
   bool tree_gravity_ = true;                    // GravitySolver tree (else direct summation)
+  bool rank_invariant_ = false;                 // RankCountInvariant: results independent of the rank count
   bool remove_net_force_ = true;                // TreeRemoveNetForce: subtract the tree's net self-force
   gravity::TreeGravityOptions tree_options_{};
   std::unique_ptr<gravity::PmLongRange> pm_;    // TreePM mesh (builds with PMGRID > 0), else null

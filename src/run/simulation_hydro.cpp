@@ -14,6 +14,7 @@
 
 #include "core/error.hpp"
 #include "domain/collective_error.hpp"
+#include "domain/exact_sum.hpp"
 #include "run/run_helpers.hpp"
 #include "run/simulation.hpp"
 #include "sph/neighbour_tree.hpp"
@@ -97,7 +98,14 @@ void Simulation::compute_hydro(bool pairs_only) {
     }
   }
   mass_count[1] = static_cast<double>(n_gas);
-  MPI_Allreduce(MPI_IN_PLACE, mass_count.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
+  if (rank_invariant_) {  // the mean mass enters every h: the same bits on any rank count
+    domain::ExactSum total;
+    for (std::size_t i = 0; i < n_gas; ++i) total.add(particles_.mass[i]);
+    mass_count[0] = domain::exact_global_sums(std::span<domain::ExactSum>(&total, 1), comm_)[0];
+    MPI_Allreduce(MPI_IN_PLACE, mass_count.data() + 1, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  } else {
+    MPI_Allreduce(MPI_IN_PLACE, mass_count.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
+  }
   MPI_Allreduce(MPI_IN_PLACE, bounds.data(), 6, MPI_DOUBLE, MPI_MAX, comm_);
   double volume = 1, diagonal2 = 0;
   for (std::size_t k = 0; k < 3; ++k) {
@@ -107,6 +115,7 @@ void Simulation::compute_hydro(bool pairs_only) {
   }
   sph::DensityConfig dcfg = hydro_.parameters.density;
   dcfg.threads = hydro_.threads;
+  dcfg.canonical_order = rank_invariant_;
   // Individual steps: the passes solve the active gas; the inactive keep h, rho, f, div v and
   // curl v from the store (their last solve) and enter as neighbours with those.
   const bool some_inactive = timestep_.individual() && steps_begun_ && !all_active_;
@@ -154,6 +163,7 @@ void Simulation::compute_hydro(bool pairs_only) {
 
   sph::ForceConfig fcfg = hydro_.parameters.force;
   fcfg.threads = hydro_.threads;
+  fcfg.canonical_order = rank_invariant_;
   // Gadget-2's viscosity limiter with the step that just ended (none before the first step).
   hydro_.step_lengths.assign(gas.size(), hydro_.step);
   // Individual steps: the local particles' own steps; imported neighbours 0, so that a pair

@@ -51,6 +51,10 @@ struct ForceConfig {
                                               // viscosity limiter uses max(dt_i, dt_j); empty: off
   std::span<const std::uint8_t> active = {};  // local particles to compute (empty: all)
   int threads = 1;                            // threads of this rank (results do not depend on it)
+  // Pairs summed in (ID, image) order (RankCountInvariant 1): the density lists come sorted
+  // (DensityConfig::canonical_order), the force partners are sorted here, so a particle's
+  // sums do not depend on which particles its rank holds.
+  bool canonical_order = false;
 };
 
 struct ForceReport {
@@ -360,6 +364,13 @@ ForceReport compute_forces(GasSet& gas, NeighbourLists& lists, const Finder& fin
       const std::size_t n_partner = lists.partner_begin[i + 1] - lists.partner_begin[i];
       const std::size_t n = n_list + n_partner, padded = (n + kLanes - 1) / kLanes * kLanes;
       b.ensure(padded);
+      if (cfg.canonical_order) {  // i's own range of the partners: no other thread touches it
+        const auto key = [&](std::uint32_t e) {
+          return (gas.id[neighbour_index(e)] << 5) | static_cast<std::uint64_t>(neighbour_image(e));
+        };
+        std::uint32_t* first = lists.partner_entries.data() + lists.partner_begin[i];
+        std::sort(first, first + n_partner, [&](std::uint32_t x, std::uint32_t y) { return key(x) < key(y); });
+      }
 
       // Gather: the list, then the partners.
       const auto gather = [&](const std::uint32_t* __restrict entries, std::size_t count, std::size_t offset) {

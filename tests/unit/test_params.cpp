@@ -215,7 +215,7 @@ TEST(Params, ThesisEraGadgetFileParses) {
   EXPECT_EQ(p.where("InitCondFile"), "cmz.param:3");
   // Every Gadget-2 and thesis key is in the file; only gcturb's own keys take defaults: the
   // output switches, the mean molecular weight, the Balsara switch, the choice of individual
-  // time steps and their limiter, the Zhao bar's parameters, the watchdog's and the P_ext
+  // time steps and their limiter, RankCountInvariant, the Zhao bar's parameters, the watchdog's and the P_ext
   // density floor's keys, and the driving's Turb* keys (hard-coded in the thesis code; their
   // defaults are the thesis's values).
   std::set<std::string> defaulted;
@@ -226,7 +226,7 @@ TEST(Params, ThesisEraGadgetFileParses) {
                                               "OutputInDoublePrecision", "GravitySolver", "BarAlpha", "BarB20", "BarB22",
                                               "BarRho0", "BarR0", "BarCoreRadius", "BarBlackHoleMass",
                                               "BarBlackHoleSoftening", "BarTimestepFactor", "ASMTH", "RCUT", "BalsaraSwitch",
-                                              "TreeRemoveNetForce", "ExternalPressureDensityFloor", "WatchdogOn",
+                                              "TreeRemoveNetForce", "RankCountInvariant", "ExternalPressureDensityFloor", "WatchdogOn",
                                               "WatchdogEnergyTolerance", "WatchdogSpeedFactor"}));
 }
 
@@ -635,7 +635,7 @@ TEST(Registry, EveryKeyIsDocumentedAndItsDefaultPasses) {
   EXPECT_EQ(find_key("ExternalPressure")->module, "EXTERNALPRESSURE=1");
   EXPECT_EQ(find_key("OmegaBar")->module, "FRAME=rotating");
   EXPECT_EQ(find_key("NoSuchKey"), nullptr);
-  EXPECT_EQ(registry().size(), 121u) << "a key was added or removed: update this count";
+  EXPECT_EQ(registry().size(), 122u) << "a key was added or removed: update this count";
 }
 
 // docs/parameters.md is the generated page, byte for byte (the tests run from the repo root).

@@ -1,0 +1,107 @@
+"""RankCountInvariant 1 (docs/architecture.md, "Results independent of the rank count"): a
+driven, self-gravitating SPH run with the tree gives the same snapshots bit for bit on 1, 2, 3
+and 4 ranks and with 1 or 2 threads, and a restart set written on 2 ranks continues on 3
+ranks to the same bits.
+
+The run: SETUP=driven_cloud (isothermal SPH, tree gravity with Gadget-2's relative
+criterion after the first step, the turbulence driving with F = sqrt(G rho) and the exact
+amplitude solve, TreeRemoveNetForce 1), 400 gas particles in a sphere of radius 1
+concentrated to the centre (rho ~ 1/r) with Gaussian velocities of dispersion 1 (shocks,
+two time bins, the smaller one holding up to 25 particles), IndividualTimesteps 1 with the
+limiter, MaxSizeTimestep 0.01 to TimeMax 1.8: 200 steps or more, 90 injections; snapshots at
+0, 0.9 and 1.8, in double precision. Every dataset of every snapshot is compared exactly,
+and timebins.txt (the bins' occupation at every step) too; the energy log's sums
+(diagnostics, plain MPI sums) are not compared.
+
+Without RankCountInvariant the same runs differ after the first step (the tree's essential
+trees and the SPH sums depend on the rank count: measured 1e-16 relative after one step),
+and chaos amplifies that: the last check shows that the comparison can fail."""
+import h5py
+import numpy as np
+import pytest
+
+from support import run_gcturb, write_parameters
+from analysis import snapshot
+
+DRIVING = {"TurbEnergyIn": 0.01, "DensityDepenTurb": 1, "TurbCubeSize": 0.5, "TurbCubesX": 4, "TurbCubesY": 4,
+           "TurbCubesZ": 4, "TurbLibraryCubes": 4, "TurbLibraryPoints": 16, "TurbKMax": 8,
+           "TurbStepsBetweenInjections": 2, "TurbRemoveCubeMean": 1}
+RUN = {"InitCondFile": "ics.hdf5", "SofteningGas": 0.02, "DesNumNgb": 32, "MaxSizeTimestep": 0.01,
+       "MinSizeTimestep": 1e-7, "IndividualTimesteps": 1, "TimestepLimiter": 1, "TimeMax": 1.8,
+       "TimeBetSnapshot": 0.9, "OutputInDoublePrecision": 1, "GravitySolver": "tree", "RankCountInvariant": 1,
+       "CpuTimeBetRestartFile": 1e-9, **DRIVING}
+SNAPSHOTS = [f"snapshot_{n:03d}.hdf5" for n in range(3)]
+
+
+def write_gas(d):
+    rng = np.random.default_rng(8)
+    n = 400
+    r = rng.uniform(0, 1, n) ** 0.5
+    direction = rng.normal(size=(n, 3))
+    direction /= np.linalg.norm(direction, axis=1)[:, None]
+    gas = dict(Coordinates=direction * r[:, None], Velocities=rng.normal(0, 1.0, (n, 3)), Masses=np.full(n, 1.0 / n),
+               ParticleIDs=np.arange(1, n + 1, dtype=np.uint32), InternalEnergy=np.full(n, 0.04))
+    snapshot.write_snapshot(str(d / "ics"), {0: gas}, fmt=3, double_precision=True)
+
+
+def run(d, ranks, values=RUN, env=None, args=(), check=True):
+    if not d.exists():
+        d.mkdir(parents=True)
+        write_gas(d)
+    params = write_parameters(d / "run.param", values)
+    return run_gcturb(params, ranks=ranks, setup="driven_cloud", env=env, args=args, check=check, timeout=600)
+
+
+def particles(path):
+    with h5py.File(path) as f:
+        g = f["PartType0"]
+        order = np.argsort(g["ParticleIDs"][:])
+        return {k: g[k][:][order] for k in g}
+
+
+def differing(ref, out):
+    """The datasets of the snapshots that differ between two output directories."""
+    bad = []
+    for name in SNAPSHOTS:
+        a, b = particles(ref / name), particles(out / name)
+        bad += [f"{name}: {k}" for k in a if not np.array_equal(a[k], b[k])]
+    return bad
+
+
+def bins(out):
+    return (out / "timebins.txt").read_text()
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    d = tmp_path_factory.mktemp("one_rank") / "run"
+    run(d, 1, env={"OMP_NUM_THREADS": "1"})
+    out = d / "out"
+    steps = (out / "timings.txt").read_text().count("Step=")
+    assert steps >= 200, f"{steps} steps"
+    assert sum(line.split()[2] != "0" for line in bins(out).splitlines()) > 20, "the small bin should be used"
+    assert len(np.loadtxt(out / "turb.txt", ndmin=2)) > 10, "the driving should have kicked"
+    return out
+
+
+@pytest.mark.parametrize("ranks,threads", [(1, 2), (2, 1), (3, 1), (4, 1)])
+def test_same_bits_on_any_rank_count(reference, tmp_path, ranks, threads):
+    run(tmp_path / "run", ranks, env={"OMP_NUM_THREADS": str(threads)})
+    out = tmp_path / "run" / "out"
+    assert differing(reference, out) == []
+    assert bins(out) == bins(reference)
+
+
+def test_restart_from_2_ranks_on_3(reference, tmp_path):
+    d = tmp_path / "run"
+    proc = run(d, 2, env={"GCTURB_TEST_RESTART_KILL": "150:0,0"}, check=False)
+    assert proc.returncode != 0, "the run should have been killed at restart write 150"
+    run(d, 3, args=(1,))
+    out = d / "out"
+    assert "written by 2 ranks; they are redistributed over 3" in (out / "info.txt").read_text()
+    assert differing(reference, out) == []
+
+
+def test_without_it_rank_counts_differ(reference, tmp_path):
+    run(tmp_path / "run", 2, values=dict(RUN, RankCountInvariant=0))
+    assert differing(reference, tmp_path / "run" / "out") != []
