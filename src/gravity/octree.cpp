@@ -220,8 +220,10 @@ Octree Octree::build(std::span<const Vec3> position, std::span<const double> mas
 
 void Octree::rebuild(std::span<const Vec3> position_in, std::span<const double> mass_in,
                      std::span<const double> softening_in, const OctreeOptions& options,
-                     const std::optional<Cube>& root_cube) {
+                     const std::optional<Cube>& root_cube, std::span<const std::uint64_t> tie_id) {
   const std::size_t n = position_in.size();
+  if (!tie_id.empty() && tie_id.size() != n)
+    throw Error("Octree::build: " + std::to_string(n) + " positions but " + std::to_string(tie_id.size()) + " IDs");
   if (mass_in.size() != n || softening_in.size() != n)
     throw Error("Octree::build: " + std::to_string(n) + " positions but " + std::to_string(mass_in.size()) +
                 " masses and " + std::to_string(softening_in.size()) + " softening lengths");
@@ -265,6 +267,14 @@ void Octree::rebuild(std::span<const Vec3> position_in, std::span<const double> 
     particle_index[i] = static_cast<std::uint32_t>(i);
   }
   radix_sort_by_key(key, particle_index);
+  if (!tie_id.empty())  // runs of equal keys (rare: one finest cell) in ID order
+    for (std::size_t b = 0, e = 0; b < n; b = e) {
+      for (e = b + 1; e < n && key[e] == key[b]; ++e) {}
+      if (e - b > 1)
+        std::sort(particle_index.begin() + static_cast<std::ptrdiff_t>(b),
+                  particle_index.begin() + static_cast<std::ptrdiff_t>(e),
+                  [&](std::uint32_t x, std::uint32_t y) { return tie_id[x] < tie_id[y] || (tie_id[x] == tie_id[y] && x < y); });
+    }
   for (std::size_t k = 0; k < n; ++k) {
     const std::uint32_t i = particle_index[k];
     position[k] = position_in[i];

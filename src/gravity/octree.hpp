@@ -73,9 +73,12 @@ class Octree {
   static Octree build(std::span<const Vec3> position, std::span<const double> mass,
                       std::span<const double> softening, const OctreeOptions& options = {},
                       const std::optional<Cube>& root = std::nullopt);
-  // The same, reusing this tree's memory (every step rebuilds the tree).
+  // The same, reusing this tree's memory (every step rebuilds the tree). tie_id (empty, or
+  // one per particle): particles of equal Morton key in the order of these IDs rather than
+  // in input order, so that the tree does not depend on the input order at all.
   void rebuild(std::span<const Vec3> position, std::span<const double> mass, std::span<const double> softening,
-               const OctreeOptions& options = {}, const std::optional<Cube>& root = std::nullopt);
+               const OctreeOptions& options = {}, const std::optional<Cube>& root = std::nullopt,
+               std::span<const std::uint64_t> tie_id = {});
 
   std::size_t size() const { return particle_index.size(); }
 

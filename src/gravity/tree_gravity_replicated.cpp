@@ -1,10 +1,8 @@
-// The replicated octree (tree_gravity_replicated.hpp): allgather, ID order, one global tree,
-// the walk of this rank's target groups.
+// The replicated octree (tree_gravity_replicated.hpp): allgather, one global tree with equal
+// keys in ID order, the walk of this rank's target groups.
 #include "gravity/tree_gravity_replicated.hpp"
 
 #include <algorithm>
-#include <cstring>
-#include <numeric>
 #include <string>
 
 #include "core/error.hpp"
@@ -18,25 +16,7 @@ namespace {
 struct Record {
   double x, y, z, mass, h, old_acceleration;
   std::uint64_t id;
-  std::uint64_t target;  // 1: a local target of the rank that sent it
 };
-
-std::uint64_t bits_of(double v) {
-  std::uint64_t b;
-  std::memcpy(&b, &v, sizeof b);
-  return b;
-}
-
-// Total order: by ID, and for (invalid) duplicate IDs by the bits of the other fields, so
-// that the order never depends on the gathering order (as direct_summation.cpp).
-bool before(const Record& a, const Record& b) {
-  if (a.id != b.id) return a.id < b.id;
-  const double fa[6] = {a.x, a.y, a.z, a.mass, a.h, a.old_acceleration};
-  const double fb[6] = {b.x, b.y, b.z, b.mass, b.h, b.old_acceleration};
-  for (int k = 0; k < 6; ++k)
-    if (bits_of(fa[k]) != bits_of(fb[k])) return bits_of(fa[k]) < bits_of(fb[k]);
-  return false;
-}
 
 }  // namespace
 
@@ -60,8 +40,7 @@ std::vector<std::uint32_t> tree_gravity_replicated(ParticleStore& local, const s
   std::vector<Record> mine(n);
   for (std::size_t i = 0; i < n; ++i)
     mine[i] = {local.position[i].x, local.position[i].y, local.position[i].z, local.mass[i], spline_support[i],
-               old_acceleration_magnitude.empty() ? 0.0 : old_acceleration_magnitude[i], local.id[i],
-               active.empty() || active[i] ? 1u : 0u};
+               old_acceleration_magnitude.empty() ? 0.0 : old_acceleration_magnitude[i], local.id[i]};
   const int my_count = static_cast<int>(n);
   std::vector<int> counts(ranks), offsets(ranks, 0);
   MPI_Allgather(&my_count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
@@ -74,32 +53,27 @@ std::vector<std::uint32_t> tree_gravity_replicated(ParticleStore& local, const s
   MPI_Allgatherv(mine.data(), my_count, record_type, all.data(), counts.data(), offsets.data(), record_type, comm);
   MPI_Type_free(&record_type);
 
-  // ID order: the tree's input order, hence its order among particles of one Morton key.
-  std::vector<std::size_t> order(total);
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return before(all[a], all[b]); });
+  // Rank order; the tree orders by Morton key, equal keys by ID, so the input order is lost.
   std::vector<Vec3> position(total);
   std::vector<double> mass(total), h(total), old_acc(old_acceleration_magnitude.empty() ? 0 : total);
+  std::vector<std::uint64_t> id(total);
   std::vector<std::uint8_t> target(total, 0);
-  std::vector<std::size_t> sorted_of_local(n);
   const auto first = static_cast<std::size_t>(offsets[rank]);
   for (std::size_t k = 0; k < total; ++k) {
-    const Record& r = all[order[k]];
+    const Record& r = all[k];
     position[k] = {r.x, r.y, r.z};
     mass[k] = r.mass;
     h[k] = r.h;
+    id[k] = r.id;
     if (!old_acc.empty()) old_acc[k] = r.old_acceleration;
-    if (order[k] >= first && order[k] < first + n) {
-      sorted_of_local[order[k] - first] = k;
-      target[k] = r.target != 0;
-    }
   }
+  for (std::size_t i = 0; i < n; ++i) target[first + i] = active.empty() || active[i];
   all = {};
 
   // The root cube of one rank's tree: the smallest cube about all particles (Octree::build).
   Octree tree;
   try {
-    tree.rebuild(position, mass, h);
+    tree.rebuild(position, mass, h, OctreeOptions{}, std::nullopt, id);
   } catch (const Error& e) {
     problem = e.what();
   }
@@ -110,7 +84,7 @@ std::vector<std::uint32_t> tree_gravity_replicated(ParticleStore& local, const s
   local.potential.assign(n, 0.0);
   std::vector<std::uint32_t> cost(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t k = sorted_of_local[i];
+    const std::size_t k = first + i;
     if (!target[k]) continue;
     local.gravity_acceleration[i] = field.acceleration[k];
     local.potential[i] = field.potential[k];

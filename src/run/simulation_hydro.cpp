@@ -135,11 +135,26 @@ void Simulation::compute_hydro(bool pairs_only) {
   // Density with a halo wide enough for every local h (redone wider where one outgrew it).
   load();
   std::optional<sph::NeighbourTree> grid;
+  // RankCountInvariant: the finder's keys in the global gas cube with ties by ID, so that its
+  // searches return candidates in one global order (sph/neighbour_tree.hpp, KeyFrame).
+  std::optional<sph::KeyFrame> frame;
+  if (rank_invariant_) {
+    frame.emplace();
+    double side = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double lower = hydro_.box.periodic ? 0.0 : -bounds[static_cast<std::size_t>(k)];
+      frame->origin[k] = lower;
+      side = std::max(side, hydro_.box.periodic ? hydro_.box.length[static_cast<std::size_t>(k)]
+                                                : bounds[3 + static_cast<std::size_t>(k)] - lower);
+    }
+    frame->side = side > 0 ? side : 1.0;
+  }
   sph::DensityReport density;
   hydro_.ghosts.import(gas, dcfg.initial_smoothing_length);
   for (int attempt = 0;; ++attempt) {
     collectively(comm_, [&] {
-      grid.emplace(gas.position, hydro_.box, hydro_.threads);
+      if (frame) frame->id = gas.id;  // the ghosts' too: after every import
+      grid.emplace(gas.position, hydro_.box, hydro_.threads, 32, 64, frame ? &*frame : nullptr);
       density = sph::compute_density<Kernel>(gas, *grid, dcfg, hydro_.lists);
     });
     if (hydro_.ghosts.margin_sufficient(gas)) break;

@@ -60,9 +60,11 @@ struct DensityConfig {
   int max_iterations = 200;
   std::span<const std::uint8_t> active = {};  // 1: solve this local particle (empty: all)
   int threads = 1;                            // threads of this rank (results do not depend on it)
-  // Sums in a canonical order (RankCountInvariant 1): over the neighbours within h only,
-  // ordered by (ID, image), so a particle's h, rho, f, div v and curl v and its list do not
-  // depend on which particles its rank holds (the candidates' order and number do).
+  // Sums for results independent of the rank count (RankCountInvariant 1): over the
+  // candidates within search_margin x h of the particle whatever its group's search found,
+  // in the finder's order, which must be one global order (a NeighbourTree with a KeyFrame),
+  // so a particle's h, rho, f, div v and curl v and its list do not depend on which
+  // particles its rank holds.
   bool canonical_order = false;
 };
 
@@ -233,7 +235,10 @@ class DensitySolver {
                   " has no other gas particle in reach and no smoothing length to start from (give HSML in "
                   "the ICs, or a cap on h)");
     const CandidateData* c = &shared;
-    select(*c, xi, std::min(c->radius, search_radius(h)));
+    if (cfg_.canonical_order)
+      canonical_select(c, xi, h);
+    else
+      select(*c, xi, std::min(c->radius, search_radius(h)));
 
     // Coincident particles: N(h -> 0) = ngb_per_w shape(0) x (mass at r = 0, self included).
     const double n_at_zero = ngb_per_w_ * Kernel::shape(0.0) * zero_distance_mass();
@@ -256,7 +261,9 @@ class DensitySolver {
     NeighbourSums<Kernel> s;
     int evaluations = 0;
     for (;;) {
-      if (h > c->radius * (1 + 1e-15) && c->radius < r_max_) {  // h outgrew the candidates
+      if (cfg_.canonical_order) {
+        if (h > sel_radius_ && sel_radius_ < r_max_) canonical_select(c, xi, h);  // h outgrew the selection
+      } else if (h > c->radius * (1 + 1e-15) && c->radius < r_max_) {  // h outgrew the candidates
         search(xi, xi, search_radius(h), own_);
         ++report_.searches;
         c = &own_;
@@ -264,7 +271,7 @@ class DensitySolver {
       } else if (h > sel_radius_ && sel_radius_ < c->radius) {  // h outgrew the selection
         select(*c, xi, std::min(c->radius, search_radius(h)));
       }
-      s = cfg_.canonical_order ? canonical_kernel_sums(h) : kernel_sums<Kernel>(r2_.data(), m_.data(), padded(n_sel_), h);
+      s = kernel_sums<Kernel>(r2_.data(), m_.data(), padded(n_sel_), h);
       ++evaluations;
       if (at_floor) break;
       const double n_ngb = ngb_per_w_ * s.w;
@@ -312,7 +319,6 @@ class DensitySolver {
     // div v, curl v (Gadget-2 density.c) over r < h, and the list (self excluded).
     double divv = 0;
     Vec3 rot{};
-    if (cfg_.canonical_order) keep_within(h);
     gather_selected(*c, xi);
     velocity_sums<Kernel>(r2_.data(), dx_.data(), dy_.data(), dz_.data(), m_.data(), vx_.data(), vy_.data(),
                           vz_.data(), padded(n_sel_), gas_.velocity[i], h, divv, rot);
@@ -431,61 +437,19 @@ class DensitySolver {
     }
     n_sel_ = m;
     sel_radius_ = radius;
-    if (cfg_.canonical_order) sort_selection(g);
     for (std::size_t q = m; q < padded(m); ++q) r2_[q] = m_[q] = 0;
   }
-  // Orders the selection by (ID, image) of the candidates: the order of the global particle
-  // set, whatever order the finder returned them in.
-  void sort_selection(const GroupCandidates& g) {
-    order_.resize(n_sel_);
-    for (std::size_t q = 0; q < n_sel_; ++q) order_[q] = {canonical_key(g.packed[sel_[q]]), static_cast<std::uint32_t>(q)};
-    std::sort(order_.begin(), order_.end());
-    tmp_sel_.resize(n_sel_);
-    tmp_r2_.resize(n_sel_);
-    tmp_m_.resize(n_sel_);
-    for (std::size_t q = 0; q < n_sel_; ++q) {
-      const std::uint32_t from = order_[q].second;
-      tmp_sel_[q] = sel_[from];
-      tmp_r2_[q] = r2_[from];
-      tmp_m_[q] = m_[from];
+  // canonical_order: the selection is every candidate within search_radius(h) of x_i (the
+  // group's set when it reaches that far, else a search of its own), so its members and
+  // their order (the finder's global one) depend on x_i and h alone, not on the group.
+  void canonical_select(const CandidateData*& c, const Vec3& x, double h) {
+    const double radius = search_radius(h);
+    if (c->radius < radius) {
+      search(x, x, radius, own_);
+      ++report_.searches;
+      c = &own_;
     }
-    std::copy(tmp_sel_.begin(), tmp_sel_.end(), sel_.begin());
-    std::copy(tmp_r2_.begin(), tmp_r2_.end(), r2_.begin());
-    std::copy(tmp_m_.begin(), tmp_m_.end(), m_.begin());
-  }
-  std::uint64_t canonical_key(std::uint32_t packed) const {
-    return (gas_.id[neighbour_index(packed)] << 5) | static_cast<std::uint64_t>(neighbour_image(packed));
-  }
-  // The canonical sums at h: over the selected entries with r < h only, in their (sorted)
-  // order, so that candidates beyond h, which the group's search may or may not have
-  // returned, do not shift the others between vector lanes.
-  NeighbourSums<Kernel> canonical_kernel_sums(double h) {
-    const double h2 = h * h;
-    if (in_r2_.size() < n_sel_ + kLanes) {
-      in_r2_.resize(n_sel_ + n_sel_ / 2 + kLanes);
-      in_m_.resize(in_r2_.size());
-    }
-    std::size_t n = 0;
-    for (std::size_t q = 0; q < n_sel_; ++q) {
-      in_r2_[n] = r2_[q];
-      in_m_[n] = m_[q];
-      n += r2_[q] < h2;
-    }
-    for (std::size_t q = n; q < padded(n); ++q) in_r2_[q] = in_m_[q] = 0;
-    return kernel_sums<Kernel>(in_r2_.data(), in_m_.data(), padded(n), h);
-  }
-  // Keeps the selected entries with r < h (in order): the set the velocity sums and the list use.
-  void keep_within(double h) {
-    const double h2 = h * h;
-    std::size_t n = 0;
-    for (std::size_t q = 0; q < n_sel_; ++q) {
-      sel_[n] = sel_[q];
-      r2_[n] = r2_[q];
-      m_[n] = m_[q];
-      n += r2_[q] < h2;
-    }
-    n_sel_ = n;
-    for (std::size_t q = n; q < padded(n); ++q) r2_[q] = m_[q] = 0;
+    select(*c, x, radius);
   }
   // The separations, velocities and entries of the selection (padding: zero).
   void gather_selected(const CandidateData& c, const Vec3& x) {
@@ -520,10 +484,6 @@ class DensitySolver {
   double sel_radius_ = 0;
   std::vector<double> r2_, m_, dx_, dy_, dz_, vx_, vy_, vz_;  // per selected candidate
   std::vector<std::uint32_t> packed_;
-  // canonical_order: the sort and the entries within h
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> order_;
-  std::vector<std::uint32_t> tmp_sel_;
-  std::vector<double> tmp_r2_, tmp_m_, in_r2_, in_m_;
 };
 
 }  // namespace detail

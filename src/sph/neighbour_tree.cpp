@@ -33,7 +33,7 @@ inline double box_distance2(const double* alo, const double* ahi, const double* 
 }  // namespace
 
 NeighbourTree::NeighbourTree(const std::vector<Vec3>& positions, const Box& box, int threads, int leaf_size,
-                             int group_size)
+                             int group_size, const KeyFrame* frame)
     : box_(box),
       shifts_(box),
       limits_(search_limits(positions, box)),
@@ -42,8 +42,17 @@ NeighbourTree::NeighbourTree(const std::vector<Vec3>& positions, const Box& box,
   const std::size_t n = positions.size();
   if (n == 0) return;
   // Morton keys on the cube of the largest extent (ties broken by index: deterministic).
-  const double side = std::max({limits_.extent[0], limits_.extent[1], limits_.extent[2]});
+  if (frame && frame->id.size() != n) throw Error("NeighbourTree: the key frame's IDs do not match the particles");
+  const double side = frame ? frame->side : std::max({limits_.extent[0], limits_.extent[1], limits_.extent[2]});
   const double scale = side > 0 ? static_cast<double>(1u << kBitsPerAxis) / side : 0.0;
+  const double origin[3] = {frame ? frame->origin.x : limits_.origin[0], frame ? frame->origin.y : limits_.origin[1],
+                            frame ? frame->origin.z : limits_.origin[2]};
+  // equal keys by ID (frame) or by index
+  const auto before = [&](const std::pair<std::uint64_t, std::uint32_t>& a, const std::pair<std::uint64_t, std::uint32_t>& b) {
+    if (a.first != b.first) return a.first < b.first;
+    return frame ? frame->id[a.second] < frame->id[b.second] || (frame->id[a.second] == frame->id[b.second] && a.second < b.second)
+                 : a.second < b.second;
+  };
   const double top = static_cast<double>((1u << kBitsPerAxis) - 1);
   std::vector<std::pair<std::uint64_t, std::uint32_t>> order(n);
   // Keys and sort in `parts` pieces over the threads, then merged (one order: the keys are
@@ -55,16 +64,17 @@ NeighbourTree::NeighbourTree(const std::vector<Vec3>& positions, const Box& box,
     for (std::size_t i = cut[p]; i < cut[p + 1]; ++i) {
       std::uint64_t key = 0;
       for (int k = 0; k < 3; ++k) {
-        const double q = std::clamp((positions[i][k] - limits_.origin[k]) * scale, 0.0, top);
+        const double q = std::clamp((positions[i][k] - origin[k]) * scale, 0.0, top);
         key |= gravity::morton_spread(static_cast<std::uint64_t>(q)) << k;
       }
       order[i] = {key, static_cast<std::uint32_t>(i)};
     }
-    std::sort(order.begin() + static_cast<std::ptrdiff_t>(cut[p]), order.begin() + static_cast<std::ptrdiff_t>(cut[p + 1]));
+    std::sort(order.begin() + static_cast<std::ptrdiff_t>(cut[p]), order.begin() + static_cast<std::ptrdiff_t>(cut[p + 1]),
+              before);
   });
   for (std::size_t p = 1; p < parts; ++p)
     std::inplace_merge(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(cut[p]),
-                       order.begin() + static_cast<std::ptrdiff_t>(cut[p + 1]));
+                       order.begin() + static_cast<std::ptrdiff_t>(cut[p + 1]), before);
   std::vector<std::uint64_t> key(n);
   x_.resize(n); y_.resize(n); z_.resize(n); index_.resize(n);
   for (std::size_t s = 0; s < n; ++s) {

@@ -24,6 +24,17 @@
 
 namespace gcturb::sph {
 
+// The frame of the Morton keys for results independent of the rank count: a cube given by
+// the caller (the same on every rank) and the particles' IDs to order equal keys. Every rank's
+// tree is then in the global Morton order restricted to its particles (local and imported),
+// and since a walk returns leaves in tree order, any search returns its candidates in that
+// global order (image by image): an order that does not depend on which rank searches.
+struct KeyFrame {
+  Vec3 origin;     // lower corner of the cube
+  double side = 0; // its side (> 0)
+  std::span<const std::uint64_t> id;  // per particle of `positions`
+};
+
 class NeighbourTree {
  public:
   // Throws gcturb::Error naming the particle when a periodic position lies outside
@@ -33,8 +44,9 @@ class NeighbourTree {
   // 8-15% faster than with 16 and 32 (bench/hydro/bench_sph_throughput): a member tests the
   // leaf boxes eight at a time and scans the leaves it reaches with vector compares, so fewer,
   // larger leaves cost less than the extra candidates they bring.
+  // frame: the keys' cube and tie-break (null: the particles' bounding cube, ties by index).
   NeighbourTree(const std::vector<Vec3>& positions, const Box& box, int threads = 1, int leaf_size = 32,
-                int group_size = 64);
+                int group_size = 64, const KeyFrame* frame = nullptr);
 
   void find(const Vec3& center, double radius, Candidates& out) const;
   void find_box(const Vec3& lo, const Vec3& hi, double radius, GroupCandidates& out) const;
