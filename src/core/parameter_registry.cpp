@@ -152,13 +152,14 @@ std::vector<KeySpec> engine_keys() {
           "direct summation (exact, and bit for bit the same on any number of ranks: small N, "
           "reference runs)"),
       key("RankCountInvariant", Integer, "0", "-", G::Accuracy, "0,1",
-          "1: results bit for bit the same on any number of ranks (and threads), so a "
-          "reference or a restart holds on any cluster size: the tree is one octree of all "
-          "particles replicated on every rank (its build does not shrink with the rank count), "
-          "and the global sums that change particles (net-force removal, the driving's "
-          "amplitude and cube means, the mean gas mass of the h solve) are exact. 0: the "
-          "locally-essential-tree exchange, whose forces differ between rank counts at the "
-          "force error (GravitySolver direct is invariant either way)"),
+          "1: results bit for bit the same on any number of ranks and threads, so a reference "
+          "or a restart holds on any cluster size (docs/architecture.md): the tree is one octree "
+          "of all particles replicated on every rank (its build does not shrink with the rank "
+          "count; memory ~200 bytes per particle on every rank), SPH sums its neighbours in a "
+          "global Morton order, and the global sums that change particles (net-force removal, "
+          "the driving's amplitude and cube means, the mean gas mass of the h solve) are exact. "
+          "Not the TreePM mesh. 0: the locally-essential-tree exchange and rank-local orders, "
+          "whose results differ between rank counts at round-off, which chaos then amplifies"),
       key("ErrTolTheta", Real, "0.5", "-", G::Accuracy, "> 0",
           "opening angle of the Barnes-Hut criterion (used for the first force computation, "
           "and always with TypeOfOpeningCriterion 0)"),

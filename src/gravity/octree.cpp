@@ -273,7 +273,7 @@ void Octree::rebuild(std::span<const Vec3> position_in, std::span<const double> 
       if (e - b > 1)
         std::sort(particle_index.begin() + static_cast<std::ptrdiff_t>(b),
                   particle_index.begin() + static_cast<std::ptrdiff_t>(e),
-                  [&](std::uint32_t x, std::uint32_t y) { return tie_id[x] < tie_id[y] || (tie_id[x] == tie_id[y] && x < y); });
+                  [&](std::uint32_t x, std::uint32_t y) { return tie_id[x] != tie_id[y] ? tie_id[x] < tie_id[y] : x < y; });
     }
   for (std::size_t k = 0; k < n; ++k) {
     const std::uint32_t i = particle_index[k];

@@ -10,10 +10,11 @@
 // by each of them (tree_gravity gives an active target the result of the full walk).
 //
 // Cost (docs/architecture.md, "Results independent of the rank count"): every rank holds
-// the whole particle set (~150 bytes per particle with the tree) and builds the whole tree, so
-// the build does not shrink with the rank count; only the walk is divided. Meant for the
-// runs of up to a few 1e6 particles where a result must not depend on the cluster size
-// (regression references, restarts on another rank count), not for the largest runs.
+// the whole particle set (~200 bytes per particle at the peak, with the tree) and builds
+// the whole tree, so the build does not shrink with the rank count; only the walk is
+// divided. Meant for the runs of up to a few 1e6 particles where a result must not depend on
+// the cluster size (regression references, restarts on another rank count), not for the
+// largest runs.
 #pragma once
 
 #include <cstdint>

@@ -48,10 +48,11 @@ NeighbourTree::NeighbourTree(const std::vector<Vec3>& positions, const Box& box,
   const double origin[3] = {frame ? frame->origin.x : limits_.origin[0], frame ? frame->origin.y : limits_.origin[1],
                             frame ? frame->origin.z : limits_.origin[2]};
   // equal keys by ID (frame) or by index
-  const auto before = [&](const std::pair<std::uint64_t, std::uint32_t>& a, const std::pair<std::uint64_t, std::uint32_t>& b) {
+  using Slot = std::pair<std::uint64_t, std::uint32_t>;
+  const auto before = [&](const Slot& a, const Slot& b) {
     if (a.first != b.first) return a.first < b.first;
-    return frame ? frame->id[a.second] < frame->id[b.second] || (frame->id[a.second] == frame->id[b.second] && a.second < b.second)
-                 : a.second < b.second;
+    if (frame && frame->id[a.second] != frame->id[b.second]) return frame->id[a.second] < frame->id[b.second];
+    return a.second < b.second;
   };
   const double top = static_cast<double>((1u << kBitsPerAxis) - 1);
   std::vector<std::pair<std::uint64_t, std::uint32_t>> order(n);
@@ -69,8 +70,8 @@ NeighbourTree::NeighbourTree(const std::vector<Vec3>& positions, const Box& box,
       }
       order[i] = {key, static_cast<std::uint32_t>(i)};
     }
-    std::sort(order.begin() + static_cast<std::ptrdiff_t>(cut[p]), order.begin() + static_cast<std::ptrdiff_t>(cut[p + 1]),
-              before);
+    std::sort(order.begin() + static_cast<std::ptrdiff_t>(cut[p]),
+              order.begin() + static_cast<std::ptrdiff_t>(cut[p + 1]), before);
   });
   for (std::size_t p = 1; p < parts; ++p)
     std::inplace_merge(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(cut[p]),

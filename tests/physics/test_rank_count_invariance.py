@@ -6,16 +6,16 @@ ranks to the same bits.
 The run: SETUP=driven_cloud (isothermal SPH, tree gravity with Gadget-2's relative
 criterion after the first step, the turbulence driving with F = sqrt(G rho) and the exact
 amplitude solve, TreeRemoveNetForce 1), 400 gas particles in a sphere of radius 1
-concentrated to the centre (rho ~ 1/r) with Gaussian velocities of dispersion 1 (shocks,
-two time bins, the smaller one holding up to 25 particles), IndividualTimesteps 1 with the
-limiter, MaxSizeTimestep 0.01 to TimeMax 1.8: 200 steps or more, 90 injections; snapshots at
-0, 0.9 and 1.8, in double precision. Every dataset of every snapshot is compared exactly,
+concentrated to the centre (rho ~ 1/r) with Gaussian velocities of dispersion 1 (shocks, at
+least two time bins occupied), IndividualTimesteps 1 with the limiter, MaxSizeTimestep 0.01
+to TimeMax 1.8: 200 steps or more, 90 injections; snapshots at 0, 0.9 and 1.8, in double
+precision. Every dataset of every snapshot is compared exactly,
 and timebins.txt (the bins' occupation at every step) too; the energy log's sums
 (diagnostics, plain MPI sums) are not compared.
 
 Without RankCountInvariant the same runs differ after the first step (the tree's essential
-trees and the SPH sums depend on the rank count: measured 1e-16 relative after one step),
-and chaos amplifies that: the last check shows that the comparison can fail."""
+trees and the SPH sums depend on the rank count: densities differ by up to 9e-16 relative
+after one step), and chaos amplifies that: the last check shows that the comparison can fail."""
 import h5py
 import numpy as np
 import pytest
