@@ -15,12 +15,16 @@ and timebins.txt (the bins' occupation at every step) too; the energy log's sums
 
 Without RankCountInvariant the same runs differ after the first step (the tree's essential
 trees and the SPH sums depend on the rank count: densities differ by up to 9e-16 relative
-after one step), and chaos amplifies that: the last check shows that the comparison can fail."""
+after one step), and chaos amplifies that: test_without_it_rank_counts_differ shows that the comparison can
+fail. The last test runs the CMZ scene itself on 1 and 3 ranks."""
+import subprocess
+from pathlib import Path
+
 import h5py
 import numpy as np
 import pytest
 
-from support import run_gcturb, write_parameters
+from support import binary, read_parameters, run_gcturb, write_parameters
 from analysis import snapshot
 
 DRIVING = {"TurbEnergyIn": 0.01, "DensityDepenTurb": 1, "TurbCubeSize": 0.5, "TurbCubesX": 4, "TurbCubesY": 4,
@@ -31,6 +35,7 @@ RUN = {"InitCondFile": "ics.hdf5", "SofteningGas": 0.02, "DesNumNgb": 32, "MaxSi
        "TimeBetSnapshot": 0.9, "OutputInDoublePrecision": 1, "GravitySolver": "tree", "RankCountInvariant": 1,
        "CpuTimeBetRestartFile": 1e-9, **DRIVING}
 SNAPSHOTS = [f"snapshot_{n:03d}.hdf5" for n in range(3)]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def write_gas(d):
@@ -105,3 +110,25 @@ def test_restart_from_2_ranks_on_3(reference, tmp_path):
 def test_without_it_rank_counts_differ(reference, tmp_path):
     run(tmp_path / "run", 2, values=dict(RUN, RankCountInvariant=0))
     assert differing(reference, tmp_path / "run" / "out") != []
+
+
+def test_cmz_scene_same_bits_on_1_and_3_ranks(tmp_path):
+    """The CMZ scene (SETUP=cmz: the Zhao bar in its rotating frame, P_ext, the gas softening
+    from h, the driving on 64^3 cubes; paramfiles/cmz/cmz_fiducial_quick.param) at 3000
+    particles (gcturb-ics cmz --scale 0.003), 50 fixed steps: the same bits on 1 and 3 ranks."""
+    subprocess.run([str(binary("cmz", "gcturb-ics")), "cmz", "--scale", "0.003", "-o", str(tmp_path / "ics.hdf5")],
+                   check=True, capture_output=True)
+    values = read_parameters(ROOT / "paramfiles/cmz/cmz_fiducial_quick.param")
+    dt = float(values["MaxSizeTimestep"])
+    values.update({"InitCondFile": "ics.hdf5", "OutputDir": "out", "TimeMax": repr(50 * dt),
+                   "TimeBetSnapshot": repr(25 * dt), "TimeBetStatistics": repr(50 * dt), "TurbLibraryPoints": 16,
+                   "TurbKMax": 16, "OutputInDoublePrecision": 1, "RankCountInvariant": 1})
+    outs = []
+    for ranks in (1, 3):
+        d = tmp_path / f"r{ranks}"
+        d.mkdir()
+        (d / "ics.hdf5").symlink_to(tmp_path / "ics.hdf5")
+        run_gcturb(write_parameters(d / "run.param", values), ranks=ranks, setup="cmz", timeout=600)
+        outs.append(d / "out")
+    assert len(np.loadtxt(outs[0] / "turb.txt", ndmin=2)) == 25
+    assert differing(*outs) == []
