@@ -32,6 +32,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/error.hpp"
@@ -75,6 +76,7 @@ namespace detail {
 // Pair buffers of one particle, sized in whole lanes.
 struct PairBuffers {
   std::vector<double> dx, dy, dz, dvx, dvy, dvz, m, hinv, pf, c, rho, bal, dt;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;  // canonical_order: the partners' sort
   void ensure(std::size_t n) {
     if (dx.size() >= n) return;
     const std::size_t cap = n + n / 2 + kLanes;
@@ -364,12 +366,15 @@ ForceReport compute_forces(GasSet& gas, NeighbourLists& lists, const Finder& fin
       const std::size_t n_partner = lists.partner_begin[i + 1] - lists.partner_begin[i];
       const std::size_t n = n_list + n_partner, padded = (n + kLanes - 1) / kLanes * kLanes;
       b.ensure(padded);
-      if (cfg.canonical_order) {  // i's own range of the partners: no other thread touches it
-        const auto key = [&](std::uint32_t e) {
-          return (gas.id[neighbour_index(e)] << 5) | static_cast<std::uint64_t>(neighbour_image(e));
-        };
+      if (cfg.canonical_order && n_partner > 1) {  // i's own range of the partners: no other thread touches it
+        // (ID, image) keys looked up once per entry, then sorted with their entries
         std::uint32_t* first = lists.partner_entries.data() + lists.partner_begin[i];
-        std::sort(first, first + n_partner, [&](std::uint32_t x, std::uint32_t y) { return key(x) < key(y); });
+        b.keyed.resize(n_partner);
+        for (std::size_t q = 0; q < n_partner; ++q)
+          b.keyed[q] = {(gas.id[neighbour_index(first[q])] << 5) | static_cast<std::uint64_t>(neighbour_image(first[q])),
+                        first[q]};
+        std::sort(b.keyed.begin(), b.keyed.end());
+        for (std::size_t q = 0; q < n_partner; ++q) first[q] = b.keyed[q].second;
       }
 
       // Gather: the list, then the partners.
