@@ -39,7 +39,7 @@ MUTATIONS = [
          setups=["driven_cloud"],
          tests=["tests/physics/test_rank_count_invariance.py::test_same_bits_on_any_rank_count"]),
     dict(id="ri-sph-unsorted-partners", file="src/sph/forces.hpp",
-         find="      if (cfg.canonical_order) {  // i's own range of the partners", replace="      if (false) {  // i's own range of the partners",
+         find="      if (cfg.canonical_order && n_partner > 1) {", replace="      if (false && n_partner > 1) {",
          why="the force partners (h_i <= r < h_j) summed in the order the rank's transposition found them",
          setups=["driven_cloud"],
          tests=["tests/physics/test_rank_count_invariance.py::test_same_bits_on_any_rank_count"]),
