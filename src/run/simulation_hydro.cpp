@@ -14,6 +14,7 @@
 
 #include "core/error.hpp"
 #include "domain/collective_error.hpp"
+#include "domain/exact_sum.hpp"
 #include "run/run_helpers.hpp"
 #include "run/simulation.hpp"
 #include "sph/neighbour_tree.hpp"
@@ -97,7 +98,14 @@ void Simulation::compute_hydro(bool pairs_only) {
     }
   }
   mass_count[1] = static_cast<double>(n_gas);
-  MPI_Allreduce(MPI_IN_PLACE, mass_count.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
+  if (rank_invariant_) {  // the mean mass enters every h: the same bits on any rank count
+    domain::ExactSum total;
+    for (std::size_t i = 0; i < n_gas; ++i) total.add(particles_.mass[i]);
+    mass_count[0] = domain::exact_global_sums(std::span<domain::ExactSum>(&total, 1), comm_)[0];
+    MPI_Allreduce(MPI_IN_PLACE, mass_count.data() + 1, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  } else {
+    MPI_Allreduce(MPI_IN_PLACE, mass_count.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
+  }
   MPI_Allreduce(MPI_IN_PLACE, bounds.data(), 6, MPI_DOUBLE, MPI_MAX, comm_);
   double volume = 1, diagonal2 = 0;
   for (std::size_t k = 0; k < 3; ++k) {
@@ -107,6 +115,7 @@ void Simulation::compute_hydro(bool pairs_only) {
   }
   sph::DensityConfig dcfg = hydro_.parameters.density;
   dcfg.threads = hydro_.threads;
+  dcfg.canonical_order = rank_invariant_;
   // Individual steps: the passes solve the active gas; the inactive keep h, rho, f, div v and
   // curl v from the store (their last solve) and enter as neighbours with those.
   const bool some_inactive = timestep_.individual() && steps_begun_ && !all_active_;
@@ -126,11 +135,26 @@ void Simulation::compute_hydro(bool pairs_only) {
   // Density with a halo wide enough for every local h (redone wider where one outgrew it).
   load();
   std::optional<sph::NeighbourTree> grid;
+  // RankCountInvariant: the finder's keys in the global gas cube with ties by ID, so that its
+  // searches return candidates in one global order (sph/neighbour_tree.hpp, KeyFrame).
+  std::optional<sph::KeyFrame> frame;
+  if (rank_invariant_) {
+    frame.emplace();
+    double side = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double lower = hydro_.box.periodic ? 0.0 : -bounds[static_cast<std::size_t>(k)];
+      frame->origin[k] = lower;
+      side = std::max(side, hydro_.box.periodic ? hydro_.box.length[static_cast<std::size_t>(k)]
+                                                : bounds[3 + static_cast<std::size_t>(k)] - lower);
+    }
+    frame->side = side > 0 ? side : 1.0;
+  }
   sph::DensityReport density;
   hydro_.ghosts.import(gas, dcfg.initial_smoothing_length);
   for (int attempt = 0;; ++attempt) {
     collectively(comm_, [&] {
-      grid.emplace(gas.position, hydro_.box, hydro_.threads);
+      if (frame) frame->id = gas.id;  // the ghosts' too: after every import
+      grid.emplace(gas.position, hydro_.box, hydro_.threads, 32, 64, frame ? &*frame : nullptr);
       density = sph::compute_density<Kernel>(gas, *grid, dcfg, hydro_.lists);
     });
     if (hydro_.ghosts.margin_sufficient(gas)) break;
@@ -154,6 +178,7 @@ void Simulation::compute_hydro(bool pairs_only) {
 
   sph::ForceConfig fcfg = hydro_.parameters.force;
   fcfg.threads = hydro_.threads;
+  fcfg.canonical_order = rank_invariant_;
   // Gadget-2's viscosity limiter with the step that just ended (none before the first step).
   hydro_.step_lengths.assign(gas.size(), hydro_.step);
   // Individual steps: the local particles' own steps; imported neighbours 0, so that a pair

@@ -38,6 +38,7 @@
 #include <span>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/error.hpp"
@@ -59,6 +60,12 @@ struct DensityConfig {
   int max_iterations = 200;
   std::span<const std::uint8_t> active = {};  // 1: solve this local particle (empty: all)
   int threads = 1;                            // threads of this rank (results do not depend on it)
+  // Sums for results independent of the rank count (RankCountInvariant 1): over the
+  // candidates within search_margin x h of the particle whatever its group's search found,
+  // in the finder's order, which must be one global order (a NeighbourTree with a KeyFrame),
+  // so a particle's h, rho, f, div v and curl v and its list do not depend on which
+  // particles its rank holds.
+  bool canonical_order = false;
 };
 
 struct DensityReport {
@@ -228,7 +235,10 @@ class DensitySolver {
                   " has no other gas particle in reach and no smoothing length to start from (give HSML in "
                   "the ICs, or a cap on h)");
     const CandidateData* c = &shared;
-    select(*c, xi, std::min(c->radius, search_radius(h)));
+    if (cfg_.canonical_order)
+      canonical_select(c, xi, h);
+    else
+      select(*c, xi, std::min(c->radius, search_radius(h)));
 
     // Coincident particles: N(h -> 0) = ngb_per_w shape(0) x (mass at r = 0, self included).
     const double n_at_zero = ngb_per_w_ * Kernel::shape(0.0) * zero_distance_mass();
@@ -251,7 +261,9 @@ class DensitySolver {
     NeighbourSums<Kernel> s;
     int evaluations = 0;
     for (;;) {
-      if (h > c->radius * (1 + 1e-15) && c->radius < r_max_) {  // h outgrew the candidates
+      if (cfg_.canonical_order) {
+        if (h > sel_radius_ && sel_radius_ < r_max_) canonical_select(c, xi, h);  // h outgrew the selection
+      } else if (h > c->radius * (1 + 1e-15) && c->radius < r_max_) {  // h outgrew the candidates
         search(xi, xi, search_radius(h), own_);
         ++report_.searches;
         c = &own_;
@@ -423,9 +435,21 @@ class DensitySolver {
         if (d2 < run_r2max) select_run(runs.begin[r], runs.end[r]);
       }
     }
-    for (std::size_t q = m; q < padded(m); ++q) r2_[q] = m_[q] = 0;
     n_sel_ = m;
     sel_radius_ = radius;
+    for (std::size_t q = m; q < padded(m); ++q) r2_[q] = m_[q] = 0;
+  }
+  // canonical_order: the selection is every candidate within search_radius(h) of x_i (the
+  // group's set when it reaches that far, else a search of its own), so its members and
+  // their order (the finder's global one) depend on x_i and h alone, not on the group.
+  void canonical_select(const CandidateData*& c, const Vec3& x, double h) {
+    const double radius = search_radius(h);
+    if (c->radius < radius) {
+      search(x, x, radius, own_);
+      ++report_.searches;
+      c = &own_;
+    }
+    select(*c, x, radius);
   }
   // The separations, velocities and entries of the selection (padding: zero).
   void gather_selected(const CandidateData& c, const Vec3& x) {
