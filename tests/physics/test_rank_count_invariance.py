@@ -24,8 +24,8 @@ import h5py
 import numpy as np
 import pytest
 
+import test_restart_individual_timesteps
 from support import binary, read_parameters, run_gcturb, write_parameters
-from analysis import snapshot
 
 DRIVING = {"TurbEnergyIn": 0.01, "DensityDepenTurb": 1, "TurbCubeSize": 0.5, "TurbCubesX": 4, "TurbCubesY": 4,
            "TurbCubesZ": 4, "TurbLibraryCubes": 4, "TurbLibraryPoints": 16, "TurbKMax": 8,
@@ -39,14 +39,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def write_gas(d):
-    rng = np.random.default_rng(8)
-    n = 400
-    r = rng.uniform(0, 1, n) ** 0.5
-    direction = rng.normal(size=(n, 3))
-    direction /= np.linalg.norm(direction, axis=1)[:, None]
-    gas = dict(Coordinates=direction * r[:, None], Velocities=rng.normal(0, 1.0, (n, 3)), Masses=np.full(n, 1.0 / n),
-               ParticleIDs=np.arange(1, n + 1, dtype=np.uint32), InternalEnergy=np.full(n, 0.04))
-    snapshot.write_snapshot(str(d / "ics"), {0: gas}, fmt=3, double_precision=True)
+    test_restart_individual_timesteps.write_gas(d, n=400, seed=8)
 
 
 def run(d, ranks, values=RUN, env=None, args=(), check=True):

@@ -55,9 +55,9 @@ LOGS = ("energy.txt", "timebins.txt", "timings.txt", "turb.txt")
 ROUND_OFF = 1e-10
 
 
-def write_gas(d):
-    rng = np.random.default_rng(5)
-    n = 300
+def write_gas(d, n=300, seed=5):
+    """The driven cloud's ICs: n gas particles in the unit sphere, rho ~ 1/r, Gaussian velocities."""
+    rng = np.random.default_rng(seed)
     r = rng.uniform(0, 1, n) ** 0.5
     direction = rng.normal(size=(n, 3))
     direction /= np.linalg.norm(direction, axis=1)[:, None]
