@@ -8,7 +8,7 @@ criterion after the first step, the turbulence driving with F = sqrt(G rho) and 
 amplitude solve, TreeRemoveNetForce 1), 400 gas particles in a sphere of radius 1
 concentrated to the centre (rho ~ 1/r) with Gaussian velocities of dispersion 1 (shocks, at
 least two time bins occupied), IndividualTimesteps 1 with the limiter, MaxSizeTimestep 0.01
-to TimeMax 1.8: 200 steps or more, 90 injections; snapshots at 0, 0.9 and 1.8, in double
+to TimeMax 1.8: 200 steps or more, 90 injections (every 2 x SourceTimestep 0.01); snapshots at 0, 0.9 and 1.8, in double
 precision. Every dataset of every snapshot is compared exactly,
 and timebins.txt (the bins' occupation at every step) too; the energy log's sums
 (diagnostics, plain MPI sums) are not compared.
@@ -33,7 +33,7 @@ DRIVING = {"TurbEnergyIn": 0.01, "DensityDepenTurb": 1, "TurbCubeSize": 0.5, "Tu
 RUN = {"InitCondFile": "ics.hdf5", "SofteningGas": 0.02, "DesNumNgb": 32, "MaxSizeTimestep": 0.01,
        "MinSizeTimestep": 1e-7, "IndividualTimesteps": 1, "TimestepLimiter": 1, "TimeMax": 1.8,
        "TimeBetSnapshot": 0.9, "OutputInDoublePrecision": 1, "GravitySolver": "tree", "RankCountInvariant": 1,
-       "CpuTimeBetRestartFile": 1e-9, **DRIVING}
+       "CpuTimeBetRestartFile": 1e-9, "SourceTimestep": 0.01, **DRIVING}
 SNAPSHOTS = [f"snapshot_{n:03d}.hdf5" for n in range(3)]
 ROOT = Path(__file__).resolve().parents[2]
 
