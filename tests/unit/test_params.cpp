@@ -222,7 +222,7 @@ TEST(Params, ThesisEraGadgetFileParses) {
   for (const auto& [key, value] : p.used_values())
     if (!p.given(key) && key.rfind("Turb", 0) != 0) defaulted.insert(key);
   EXPECT_EQ(defaulted, (std::set<std::string>{"MeanMolecularWeight", "OutputAcceleration", "OutputPotential",
-                                              "IndividualTimesteps", "TimestepLimiter",
+                                              "IndividualTimesteps", "TimestepLimiter", "SourceTimestep",
                                               "OutputInDoublePrecision", "GravitySolver", "BarAlpha", "BarB20", "BarB22",
                                               "BarRho0", "BarR0", "BarCoreRadius", "BarBlackHoleMass",
                                               "BarBlackHoleSoftening", "BarTimestepFactor", "ASMTH", "RCUT", "BalsaraSwitch",
@@ -635,7 +635,7 @@ TEST(Registry, EveryKeyIsDocumentedAndItsDefaultPasses) {
   EXPECT_EQ(find_key("ExternalPressure")->module, "EXTERNALPRESSURE=1");
   EXPECT_EQ(find_key("OmegaBar")->module, "FRAME=rotating");
   EXPECT_EQ(find_key("NoSuchKey"), nullptr);
-  EXPECT_EQ(registry().size(), 122u) << "a key was added or removed: update this count";
+  EXPECT_EQ(registry().size(), 123u) << "a key was added or removed: update this count";
 }
 
 // docs/parameters.md is the generated page, byte for byte (the tests run from the repo root).
