@@ -1,4 +1,4 @@
-// Test helpers for MPI unit tests: this rank and the rank count, a temporary directory that
+// Test helpers for MPI unit tests: this rank and the rank count (of a communicator), a temporary directory that
 // every rank sees (made by rank 0, removed at the end of the test), point masses as a
 // particle store, a store sorted by ID, and every rank's particles gathered on every rank.
 #pragma once
@@ -17,14 +17,14 @@
 
 namespace gcturb::testing {
 
-inline int comm_rank() {
+inline int comm_rank(MPI_Comm comm = MPI_COMM_WORLD) {
   int r = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &r);
+  MPI_Comm_rank(comm, &r);
   return r;
 }
-inline int comm_size() {
+inline int comm_size(MPI_Comm comm = MPI_COMM_WORLD) {
   int s = 1;
-  MPI_Comm_size(MPI_COMM_WORLD, &s);
+  MPI_Comm_size(comm, &s);
   return s;
 }
 

@@ -16,6 +16,7 @@
 #include "core/error.hpp"
 #include "core/particles.hpp"
 #include "domain/decomposition.hpp"
+#include "mpi_test_support.hpp"
 
 using gcturb::ParticleStore;
 using gcturb::Vec3;
@@ -23,8 +24,8 @@ namespace domain = gcturb::domain;
 
 namespace {
 
-int rank_of(MPI_Comm comm) { int r; MPI_Comm_rank(comm, &r); return r; }
-int size_of(MPI_Comm comm) { int s; MPI_Comm_size(comm, &s); return s; }
+using gcturb::testing::comm_rank;
+using gcturb::testing::comm_size;
 
 double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1p-53; }
 
@@ -69,7 +70,7 @@ ParticleStore subset(const ParticleStore& all, const std::vector<std::size_t>& w
 
 // This rank's share of `all` at input: a scrambled assignment, with `empty_rank` given none.
 ParticleStore initial_share(const ParticleStore& all, MPI_Comm comm, int empty_rank = -1) {
-  const int ranks = size_of(comm), rank = rank_of(comm);
+  const int ranks = comm_size(comm), rank = comm_rank(comm);
   std::vector<std::size_t> mine;
   for (std::size_t i = 0; i < all.size(); ++i) {
     int owner = static_cast<int>((i * 7919 + 13) % 101) % ranks;
@@ -81,7 +82,7 @@ ParticleStore initial_share(const ParticleStore& all, MPI_Comm comm, int empty_r
 
 // Every rank's particles, concatenated in rank order, on every rank.
 ParticleStore gather(const ParticleStore& local, MPI_Comm comm) {
-  const int ranks = size_of(comm);
+  const int ranks = comm_size(comm);
   const std::size_t bytes = local.bytes_per_particle();
   std::vector<char> mine;
   for (std::size_t i = 0; i < local.size(); ++i) local.pack(i, mine);
@@ -121,7 +122,7 @@ bool same_particles(const ParticleStore& a, const ParticleStore& b) {
 // The checks every decomposition must pass, whatever the input. (Collectives first: an
 // ASSERT that fails on one rank only must not skip a collective the others enter.)
 void expect_consistent(const ParticleStore& local, const domain::Decomposition& d, MPI_Comm comm) {
-  const int ranks = size_of(comm), rank = rank_of(comm);
+  const int ranks = comm_size(comm), rank = comm_rank(comm);
   ASSERT_EQ(d.first_key.size(), static_cast<std::size_t>(ranks + 1));
   EXPECT_EQ(d.first_key.front(), 0u);
   EXPECT_EQ(d.first_key.back(), domain::kKeyEnd);
@@ -189,7 +190,7 @@ TEST(Decomposition, GlobalOrderIsTheSameForEveryRankCount) {
   reference_order(all, gas_ref, other_ref);
   ASSERT_GT(gas_ref.size(), 500u);
   ASSERT_GT(other_ref.size(), 500u);
-  const int world = size_of(MPI_COMM_WORLD), me = rank_of(MPI_COMM_WORLD);
+  const int world = comm_size(MPI_COMM_WORLD), me = comm_rank(MPI_COMM_WORLD);
   for (int k = 1; k <= world; ++k) {
     MPI_Comm sub;
     MPI_Comm_split(MPI_COMM_WORLD, me < k ? 0 : MPI_UNDEFINED, me, &sub);
@@ -213,7 +214,7 @@ TEST(Decomposition, EqualWorkGivesCountsWithinOne) {
     ParticleStore local = initial_share(all, MPI_COMM_WORLD);
     const domain::Decomposition d = domain::decompose(local, {}, MPI_COMM_WORLD);
     expect_consistent(local, d, MPI_COMM_WORLD);
-    const double share = static_cast<double>(n) / size_of(MPI_COMM_WORLD);
+    const double share = static_cast<double>(n) / comm_size(MPI_COMM_WORLD);
     EXPECT_LT(std::abs(static_cast<double>(local.size()) - share), 1.0)
         << "N = " << n << ": this rank holds " << local.size() << " particles, the share is " << share;
   }
@@ -238,10 +239,10 @@ TEST(Decomposition, UnevenWorkIsBalancedByWork) {
   expect_consistent(local, d, MPI_COMM_WORLD);
   double mine = 0;
   for (std::size_t i = 0; i < local.size(); ++i) mine += work_of(local.position[i]);
-  const double share = total / size_of(MPI_COMM_WORLD);
+  const double share = total / comm_size(MPI_COMM_WORLD);
   EXPECT_LE(std::abs(mine - share), largest * (1 + 1e-6)) << "work " << mine << ", share " << share;
   EXPECT_TRUE(same_particles(sorted_by_id(gather(local, MPI_COMM_WORLD)), sorted_by_id(all)));
-  if (size_of(MPI_COMM_WORLD) > 1) {
+  if (comm_size(MPI_COMM_WORLD) > 1) {
     // The work cut is not the count cut: the rank holding the clump's core holds fewer.
     long long n = static_cast<long long>(local.size()), n_min, n_max;
     MPI_Allreduce(&n, &n_min, 1, MPI_LONG_LONG, MPI_MIN, MPI_COMM_WORLD);
@@ -263,7 +264,7 @@ TEST(Decomposition, ParticlesWithEqualKeysStayTogether) {
   for (std::size_t i = 0; i + copies <= keys.size(); i += copies) {
     EXPECT_EQ(keys[i], keys[i + copies - 1]) << "a group of equal keys was split";
   }
-  const double share = 2000.0 / size_of(MPI_COMM_WORLD);
+  const double share = 2000.0 / comm_size(MPI_COMM_WORLD);
   EXPECT_LE(std::abs(static_cast<double>(local.size()) - share), copies);
   EXPECT_TRUE(same_particles(sorted_by_id(gather(local, MPI_COMM_WORLD)), sorted_by_id(all)));
 }
@@ -271,7 +272,7 @@ TEST(Decomposition, ParticlesWithEqualKeysStayTogether) {
 TEST(Decomposition, RankWithoutParticlesAtInput) {
   const ParticleStore all = make_particles(1000, 6);
   ParticleStore local = initial_share(all, MPI_COMM_WORLD, /*empty_rank=*/0);
-  if (size_of(MPI_COMM_WORLD) > 1 && rank_of(MPI_COMM_WORLD) == 0) {
+  if (comm_size(MPI_COMM_WORLD) > 1 && comm_rank(MPI_COMM_WORLD) == 0) {
     EXPECT_EQ(local.size(), 0u);  // not ASSERT: returning early would leave the others waiting
   }
   const domain::Decomposition d = domain::decompose(local, {}, MPI_COMM_WORLD);
@@ -319,7 +320,7 @@ TEST(Decomposition, ExchangeAfterDriftKeepsTheCut) {
   ParticleStore drifted = gather(local, MPI_COMM_WORLD);
   domain::exchange(local, d, MPI_COMM_WORLD);
   EXPECT_EQ(d.first_key, cut);
-  const int rank = rank_of(MPI_COMM_WORLD);
+  const int rank = comm_rank(MPI_COMM_WORLD);
   EXPECT_EQ(d.key.size(), local.size());
   for (std::size_t i = 0; i < std::min(local.size(), d.key.size()); ++i) {
     EXPECT_EQ(d.key[i], domain::position_key(d.box, local.position[i]));
@@ -333,18 +334,18 @@ TEST(Decomposition, BadInputIsRefusedOnEveryRank) {
   {
     ParticleStore local = initial_share(all, MPI_COMM_WORLD);
     std::vector<double> work(local.size(), 1.0);
-    if (rank_of(MPI_COMM_WORLD) == size_of(MPI_COMM_WORLD) - 1) work.push_back(1.0);
+    if (comm_rank(MPI_COMM_WORLD) == comm_size(MPI_COMM_WORLD) - 1) work.push_back(1.0);
     EXPECT_THROW(domain::decompose(local, work, MPI_COMM_WORLD), gcturb::Error);
   }
   {
     ParticleStore local = initial_share(all, MPI_COMM_WORLD);
     std::vector<double> work(local.size(), 1.0);
-    if (rank_of(MPI_COMM_WORLD) == 0 && !work.empty()) work[0] = -1;
+    if (comm_rank(MPI_COMM_WORLD) == 0 && !work.empty()) work[0] = -1;
     EXPECT_THROW(domain::decompose(local, work, MPI_COMM_WORLD), gcturb::Error);
   }
   {
     ParticleStore local = initial_share(all, MPI_COMM_WORLD);
-    if (rank_of(MPI_COMM_WORLD) == 0 && local.size() > 0) local.position[0].y = std::nan("");
+    if (comm_rank(MPI_COMM_WORLD) == 0 && local.size() > 0) local.position[0].y = std::nan("");
     try {
       domain::decompose(local, {}, MPI_COMM_WORLD);
       ADD_FAILURE() << "a NaN position was accepted";

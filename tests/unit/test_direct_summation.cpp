@@ -19,6 +19,7 @@
 #include "core/particles.hpp"
 #include "gravity/direct_summation.hpp"
 #include "gravity/softening.hpp"
+#include "mpi_test_support.hpp"
 
 using gcturb::ParticleStore;
 using gcturb::Vec3;
@@ -26,8 +27,8 @@ using gcturb::gravity::direct_summation;
 
 namespace {
 
-int rank_of(MPI_Comm comm) { int r; MPI_Comm_rank(comm, &r); return r; }
-int size_of(MPI_Comm comm) { int s; MPI_Comm_size(comm, &s); return s; }
+using gcturb::testing::comm_rank;
+using gcturb::testing::comm_size;
 double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1p-53; }
 
 // A Plummer-like cluster (scale 1) with scrambled unique IDs; softening lengths vary per
@@ -57,7 +58,7 @@ Cluster make_cluster(std::size_t n, std::uint64_t seed) {
 
 // This rank's share: a scrambled assignment.
 Cluster share(const Cluster& all, MPI_Comm comm) {
-  const int ranks = size_of(comm), rank = rank_of(comm);
+  const int ranks = comm_size(comm), rank = comm_rank(comm);
   std::vector<std::size_t> mine;
   for (std::size_t i = 0; i < all.particles.size(); ++i)
     if (static_cast<int>((i * 7919 + 5) % 97) % ranks == rank) mine.push_back(i);
@@ -78,7 +79,7 @@ std::map<std::uint64_t, Result> gather_results(const ParticleStore& local, MPI_C
   for (std::size_t i = 0; i < local.size(); ++i)
     mine[i] = {local.id[i], {local.gravity_acceleration[i].x, local.gravity_acceleration[i].y,
                              local.gravity_acceleration[i].z}, local.potential[i]};
-  const int ranks = size_of(comm), bytes = static_cast<int>(mine.size() * sizeof(Row));
+  const int ranks = comm_size(comm), bytes = static_cast<int>(mine.size() * sizeof(Row));
   std::vector<int> counts(ranks), offsets(ranks, 0);
   MPI_Allgather(&bytes, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
   for (int r = 1; r < ranks; ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
@@ -153,7 +154,7 @@ TEST(DirectSummation, ActiveTargetsGetTheFullResult) {
       ++differing;
   }
   EXPECT_GT(targets, 400u);
-  EXPECT_EQ(differing, 0u) << size_of(MPI_COMM_WORLD) << " ranks";
+  EXPECT_EQ(differing, 0u) << comm_size(MPI_COMM_WORLD) << " ranks";
   EXPECT_EQ(nonzero_inactive, 0u);
 }
 
@@ -179,7 +180,7 @@ TEST(DirectSummation, BitForBitIndependentOfRankCount) {
       ++differing;
   }
   EXPECT_EQ(differing, 0u) << "particles whose force is not bit-for-bit the serial one on "
-                           << size_of(MPI_COMM_WORLD) << " ranks";
+                           << comm_size(MPI_COMM_WORLD) << " ranks";
 
   // Correct as well as reproducible: against the plain loop, to round-off.
   const auto plain = plain_sum(all, G);
@@ -276,7 +277,7 @@ TEST(DirectSummation, UniformShellActsAsPointMassOutsideAndCancelsInside) {
   }
   p.resize(p.id.size());
   // Give the probes to the last rank and the shell to the others, to exercise the exchange.
-  const int ranks = size_of(MPI_COMM_WORLD), rank = rank_of(MPI_COMM_WORLD);
+  const int ranks = comm_size(MPI_COMM_WORLD), rank = comm_rank(MPI_COMM_WORLD);
   std::vector<std::size_t> mine;
   for (std::size_t i = 0; i < p.size(); ++i)
     if ((i >= n_shell ? ranks - 1 : static_cast<int>(i % ranks)) == rank) mine.push_back(i);
@@ -300,9 +301,9 @@ TEST(DirectSummation, UniformShellActsAsPointMassOutsideAndCancelsInside) {
 TEST(DirectSummation, BadSofteningIsRefusedOnEveryRank) {
   Cluster local = share(make_cluster(100, 3), MPI_COMM_WORLD);
   std::vector<double> too_few = local.softening;
-  if (rank_of(MPI_COMM_WORLD) == 0) too_few.push_back(0.1);
+  if (comm_rank(MPI_COMM_WORLD) == 0) too_few.push_back(0.1);
   EXPECT_THROW(direct_summation(local.particles, too_few, 1.0, MPI_COMM_WORLD), gcturb::Error);
   std::vector<double> negative = local.softening;
-  if (rank_of(MPI_COMM_WORLD) == size_of(MPI_COMM_WORLD) - 1 && !negative.empty()) negative[0] = -1;
+  if (comm_rank(MPI_COMM_WORLD) == comm_size(MPI_COMM_WORLD) - 1 && !negative.empty()) negative[0] = -1;
   EXPECT_THROW(direct_summation(local.particles, negative, 1.0, MPI_COMM_WORLD), gcturb::Error);
 }

@@ -21,6 +21,7 @@
 #include "gravity/net_force.hpp"
 #include "gravity/softening.hpp"
 #include "gravity/tree_gravity_mpi.hpp"
+#include "mpi_test_support.hpp"
 
 namespace {
 
@@ -28,8 +29,8 @@ using gcturb::ParticleStore;
 using gcturb::Vec3;
 using namespace gcturb::gravity;
 
-int rank_of(MPI_Comm comm) { int r; MPI_Comm_rank(comm, &r); return r; }
-int size_of(MPI_Comm comm) { int s; MPI_Comm_size(comm, &s); return s; }
+using gcturb::testing::comm_rank;
+using gcturb::testing::comm_size;
 
 // The whole set; the spline support travels with each particle as its smoothing_length.
 struct Set {
@@ -82,7 +83,7 @@ Field gather(const ParticleStore& local, const std::vector<std::uint32_t>& inter
   for (std::size_t i = 0; i < local.size(); ++i)
     mine[i] = {local.id[i], {local.gravity_acceleration[i].x, local.gravity_acceleration[i].y, local.gravity_acceleration[i].z},
                local.potential[i], local.mass[i], interactions.empty() ? 0u : interactions[i], 0u};
-  const int ranks = size_of(comm), bytes = static_cast<int>(mine.size() * sizeof(Row));
+  const int ranks = comm_size(comm), bytes = static_cast<int>(mine.size() * sizeof(Row));
   std::vector<int> counts(ranks), offsets(ranks, 0);
   MPI_Allgather(&bytes, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
   for (int r = 1; r < ranks; ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
@@ -103,7 +104,7 @@ struct Outcome {
 // is_active (null: all): the tree's targets, by ID; the direct sum is for all.
 Outcome run(const Set& s, int ranks, Placement placement, const TreeGravityOptions& options, bool first_step,
             bool (*is_active)(std::uint64_t) = nullptr) {
-  const int world_rank = rank_of(MPI_COMM_WORLD);
+  const int world_rank = comm_rank(MPI_COMM_WORLD);
   MPI_Comm comm;
   MPI_Comm_split(MPI_COMM_WORLD, world_rank < ranks ? 0 : MPI_UNDEFINED, world_rank, &comm);
   ParticleStore local;
@@ -111,7 +112,7 @@ Outcome run(const Set& s, int ranks, Placement placement, const TreeGravityOptio
   ParticleStore exact_local;
   EssentialTreeStats ex;
   if (comm != MPI_COMM_NULL) {
-    const int rank = rank_of(comm);
+    const int rank = comm_rank(comm);
     std::vector<std::size_t> mine;
     for (std::size_t i = 0; i < s.all.size(); ++i) {
       const int owner = placement == Placement::Scrambled ? static_cast<int>((i * 7919 + 5) % 97) % ranks
@@ -171,7 +172,7 @@ Errors compare(const Field& a, const Field& b, const Field& exact) {
 }
 
 void print(const char* what, int ranks, const Errors& e, const Outcome& r) {
-  if (rank_of(MPI_COMM_WORLD) == 0)
+  if (comm_rank(MPI_COMM_WORLD) == 0)
     std::printf("%-24s %d ranks: median %.2e  p99 %.2e  potential p99 %.2e  |sum m a|/sum m|a| %.1e  "
                 "%.0f interactions/particle  imported %llu nodes %llu particles\n",
                 what, ranks, e.median, e.p99, e.potential_p99, e.momentum, e.interactions,
@@ -182,7 +183,7 @@ void print(const char* what, int ranks, const Errors& e, const Outcome& r) {
 std::vector<int> rank_counts() {
   std::vector<int> k;
   for (int r : {1, 2, 4})
-    if (r <= size_of(MPI_COMM_WORLD)) k.push_back(r);
+    if (r <= comm_size(MPI_COMM_WORLD)) k.push_back(r);
   return k;
 }
 
@@ -210,7 +211,7 @@ void check_set(const char* name, const Set& s) {
   for (std::size_t i = 0; i < runs.size(); ++i)
     for (std::size_t j = i + 1; j < runs.size(); ++j) {
       const Errors d = compare(runs[i].tree, runs[j].tree, runs[0].exact);
-      if (rank_of(MPI_COMM_WORLD) == 0)
+      if (comm_rank(MPI_COMM_WORLD) == 0)
         std::printf("%-24s %d vs %d ranks: median %.2e  p99 %.2e\n", name, rank_counts()[i], rank_counts()[j],
                     d.median, d.p99);
       EXPECT_LT(d.p99, std::max(errs[i].p99, errs[j].p99)) << name;
@@ -262,14 +263,14 @@ TEST(TreeGravityMpi, DegeneratePlacements) {
 TEST(TreeGravityMpi, RemovingTheNetForceConservesMomentumToRoundOff) {
   const Set s = clumpy();
   for (int k : rank_counts()) {
-    const int world_rank = rank_of(MPI_COMM_WORLD);
+    const int world_rank = comm_rank(MPI_COMM_WORLD);
     MPI_Comm comm;
     MPI_Comm_split(MPI_COMM_WORLD, world_rank < k ? 0 : MPI_UNDEFINED, world_rank, &comm);
     if (comm == MPI_COMM_NULL) continue;
     ParticleStore local = s.all;
     std::vector<std::size_t> mine;
     for (std::size_t i = 0; i < s.all.size(); ++i)
-      if (rank_of(comm) == 0) mine.push_back(i);
+      if (comm_rank(comm) == 0) mine.push_back(i);
     local.permute(mine);
     gcturb::domain::decompose(local, {}, comm);
     const std::vector<double> h = local.smoothing_length;
@@ -289,7 +290,7 @@ TEST(TreeGravityMpi, RemovingTheNetForceConservesMomentumToRoundOff) {
     for (std::size_t i = 0; i < local.size(); ++i)
       largest_change = std::max(largest_change, norm(local.gravity_acceleration[i] - kept[i]) / norm(kept[i]));
     MPI_Allreduce(MPI_IN_PLACE, &largest_change, 1, MPI_DOUBLE, MPI_MAX, comm);
-    if (rank_of(comm) == 0)
+    if (comm_rank(comm) == 0)
       std::printf("clumpy 10x800, %d ranks: |sum m a|/sum m|a| %.2e without, %.2e with TreeRemoveNetForce; "
                   "largest relative change of a force %.2e\n",
                   k, before, after, largest_change);
@@ -333,7 +334,7 @@ TEST(TreeGravityMpi, ActiveTargetsOnly) {
       err_full.push_back(norm(y.a - e.a) / norm(e.a));
     }
     const double p99 = percentile(err, 0.99), p99_full = percentile(err_full, 0.99);
-    if (rank_of(MPI_COMM_WORLD) == 0)
+    if (comm_rank(MPI_COMM_WORLD) == 0)
       std::printf("clumpy 10x800, %zu active, %d ranks: p99 %.2e (all targets: %.2e); %zu differ from the full "
                   "walk; imported %llu nodes (all targets: %llu)\n",
                   active, k, p99, p99_full, differ, static_cast<unsigned long long>(part.exchange.nodes_received),
@@ -367,16 +368,16 @@ TEST(TreeGravityMpi, EmptyAndSingleParticle) {
 
 // Bad input on one rank: every rank throws (no rank hangs in a collective).
 TEST(TreeGravityMpi, BadSofteningThrowsOnEveryRank) {
-  if (size_of(MPI_COMM_WORLD) < 2) GTEST_SKIP() << "needs 2 ranks";
+  if (comm_size(MPI_COMM_WORLD) < 2) GTEST_SKIP() << "needs 2 ranks";
   Set s = plummer(200);
   ParticleStore local = s.all;
   std::vector<std::size_t> mine;
-  for (std::size_t i = static_cast<std::size_t>(rank_of(MPI_COMM_WORLD)); i < local.size();
-       i += static_cast<std::size_t>(size_of(MPI_COMM_WORLD)))
+  for (std::size_t i = static_cast<std::size_t>(comm_rank(MPI_COMM_WORLD)); i < local.size();
+       i += static_cast<std::size_t>(comm_size(MPI_COMM_WORLD)))
     mine.push_back(i);
   local.permute(mine);
   std::vector<double> h = local.smoothing_length;
-  if (rank_of(MPI_COMM_WORLD) == 1) h[0] = -1;
+  if (comm_rank(MPI_COMM_WORLD) == 1) h[0] = -1;
   EXPECT_THROW(tree_gravity_mpi(local, h, {}, 1.0, TreeGravityOptions{}, MPI_COMM_WORLD), gcturb::Error);
 }
 

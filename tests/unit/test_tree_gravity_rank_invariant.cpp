@@ -25,6 +25,7 @@
 #include "gravity/net_force.hpp"
 #include "gravity/softening.hpp"
 #include "gravity/tree_gravity_mpi.hpp"
+#include "mpi_test_support.hpp"
 
 namespace {
 
@@ -32,8 +33,8 @@ using gcturb::ParticleStore;
 using gcturb::Vec3;
 using namespace gcturb::gravity;
 
-int rank_of(MPI_Comm comm) { int r; MPI_Comm_rank(comm, &r); return r; }
-int size_of(MPI_Comm comm) { int s; MPI_Comm_size(comm, &s); return s; }
+using gcturb::testing::comm_rank;
+using gcturb::testing::comm_size;
 
 // 10 clouds of 500 in the galactic-centre annulus, softening tied to a 32-neighbour radius
 // with a floor (adaptive gas softening); IDs scrambled so that ID order is not input order.
@@ -79,7 +80,7 @@ Field gather(const ParticleStore& local, const std::vector<std::uint32_t>& inter
     mine[i].r.phi = local.potential[i];
     mine[i].r.interactions = interactions.empty() ? 0u : interactions[i];
   }
-  const int ranks = size_of(comm), bytes = static_cast<int>(mine.size() * sizeof(Row));
+  const int ranks = comm_size(comm), bytes = static_cast<int>(mine.size() * sizeof(Row));
   std::vector<int> counts(ranks), offsets(ranks, 0);
   MPI_Allgather(&bytes, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
   for (int r = 1; r < ranks; ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
@@ -102,13 +103,13 @@ struct Outcome {
 // The set on the first `ranks` world ranks, placed as asked; rank-invariant tree forces
 // (and direct ones), gathered on every world rank.
 Outcome run(const ParticleStore& all, double G, int ranks, Placement placement, Step step) {
-  const int world_rank = rank_of(MPI_COMM_WORLD);
+  const int world_rank = comm_rank(MPI_COMM_WORLD);
   MPI_Comm comm;
   MPI_Comm_split(MPI_COMM_WORLD, world_rank < ranks ? 0 : MPI_UNDEFINED, world_rank, &comm);
   ParticleStore local, exact_local;
   std::vector<std::uint32_t> interactions;
   if (comm != MPI_COMM_NULL) {
-    const int rank = rank_of(comm);
+    const int rank = comm_rank(comm);
     std::vector<std::size_t> mine;
     for (std::size_t i = 0; i < all.size(); ++i) {
       const int owner = placement == Placement::Scrambled ? static_cast<int>((i * 7919 + 5) % 97) % ranks : 0;
@@ -154,15 +155,15 @@ void check(Placement placement, Step step, const char* name, bool coincident = f
   for (const auto& [id, e] : one.exact)
     if (step != Step::RelativeSubset || in_subset(id)) err.push_back(relative_error(one.tree.at(id), e));
   const double median = percentile(err, 0.5), p99 = percentile(err, 0.99);
-  if (rank_of(MPI_COMM_WORLD) == 0) std::printf("%-34s 1 rank: median %.2e  p99 %.2e\n", name, median, p99);
+  if (comm_rank(MPI_COMM_WORLD) == 0) std::printf("%-34s 1 rank: median %.2e  p99 %.2e\n", name, median, p99);
   // the accuracy bounds of test_tree_gravity_mpi.cpp (ErrTolForceAcc 0.005, ErrTolTheta 0.5)
   EXPECT_LT(p99, 0.01) << name;
   EXPECT_LT(median, 0.003) << name;
-  for (int k = 2; k <= std::min(4, size_of(MPI_COMM_WORLD)); ++k) {
+  for (int k = 2; k <= std::min(4, comm_size(MPI_COMM_WORLD)); ++k) {
     const Outcome r = run(all, G, k, placement, step);
     std::size_t differ = 0;
     for (const auto& [id, x] : one.tree) differ += !(r.tree.at(id) == x);
-    if (rank_of(MPI_COMM_WORLD) == 0)
+    if (comm_rank(MPI_COMM_WORLD) == 0)
       std::printf("%-34s %d ranks: %zu of %zu particles differ from 1 rank\n", name, k, differ, one.tree.size());
     EXPECT_EQ(differ, 0u) << name << " on " << k << " ranks";
   }
@@ -183,7 +184,7 @@ TEST(TreeGravityRankInvariant, NetForceRemovedExactly) {
 TEST(TreeGravityRankInvariant, SubsetEqualsFullComputation) {
   double G = 1;
   const ParticleStore all = clumpy(G);
-  const int k = std::min(3, size_of(MPI_COMM_WORLD));
+  const int k = std::min(3, comm_size(MPI_COMM_WORLD));
   const Outcome full = run(all, G, k, Placement::Decomposed, Step::Relative);
   const Outcome part = run(all, G, k, Placement::Decomposed, Step::RelativeSubset);
   std::size_t differ = 0, active = 0;
@@ -230,7 +231,7 @@ TEST(ExactSum, ExactOrderFreeAndSplitFree) {
   EXPECT_NEAR(a.value(), static_cast<double>(reference), 1e-12 * std::abs(static_cast<double>(reference)) + 1e-12);
 
   // the terms dealt to the ranks of MPI_COMM_WORLD in a rank-dependent way
-  const int rank = rank_of(MPI_COMM_WORLD), ranks = size_of(MPI_COMM_WORLD);
+  const int rank = comm_rank(MPI_COMM_WORLD), ranks = comm_size(MPI_COMM_WORLD);
   gcturb::domain::ExactSum mine[2];
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (static_cast<int>((i * 31) % 7) % ranks == rank) mine[0].add(x[i]);
