@@ -100,7 +100,9 @@ class Simulation {
   // one acts, whether one acts now, and their action now (true: a particle was woken).
   integrate::Timeline::Ticks next_source_tick() const;
   bool sources_due_now() const;
+  bool outflow_due_now() const;  // a tick of SourceTimestep (with the outflow: source_ticks_ > 0)
   bool apply_sources_now();
+  void apply_outflow();  // thesis eq. 4.7 on the store's velocities; its energy, all ranks, counted
   // Saitoh & Makino's limiter (src/run/timestep_limiter.cpp): raises `bin` of the gas that
   // `begins` a step now to 2 below its neighbours' largest, wakes (closing kick, begins = 1)
   // the inactive gas whose bin is more than 2 below a neighbour's that begins now.

@@ -32,11 +32,18 @@ integrate::Timeline::Ticks Simulation::next_source_tick() const {
   return next;
 }
 
+bool Simulation::outflow_due_now() const { return source_ticks_ > 0 && ti_current_ % source_ticks_ == 0; }
+
 bool Simulation::sources_due_now() const {
-  bool due = false;
-  if constexpr (config::Driver::present) due = driver_.next_tick() <= ti_current_;
-  if (source_ticks_ > 0) due = due || ti_current_ % source_ticks_ == 0;
+  bool due = outflow_due_now();
+  if constexpr (config::Driver::present) due = due || driver_.next_tick() <= ti_current_;
   return due;
+}
+
+void Simulation::apply_outflow() {
+  double added = outflow_.apply(particles_, units_), total = 0;
+  MPI_Allreduce(&added, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  injected_outflow_ += total;
 }
 
 bool Simulation::apply_sources_now() {
@@ -47,13 +54,8 @@ bool Simulation::apply_sources_now() {
                                        particles_.velocity.begin() + static_cast<std::ptrdiff_t>(n_gas));
   for (std::size_t i = 0; i < n_gas; ++i) now[i] = predicted_velocity(i);
   std::copy(now.begin(), now.end(), particles_.velocity.begin());
-  if constexpr (config::Outflow::present) {
-    if (source_ticks_ > 0 && ti_current_ % source_ticks_ == 0) {
-      double added = outflow_.apply(particles_, units_), total = 0;
-      MPI_Allreduce(&added, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
-      injected_outflow_ += total;
-    }
-  }
+  if constexpr (config::Outflow::present)
+    if (outflow_due_now()) apply_outflow();
   if constexpr (config::Driver::present) injected_turbulence_ += driver_.drive(particles_, step_, time_, comm_, *log_);
 
   // The impulses onto the stored velocities, and the wake-ups they call for: the signal speed

@@ -123,11 +123,9 @@ void Simulation::global_step(double t_next) {
 // steps: at their own times (src/run/sources.cpp).
 void Simulation::apply_sources(long count) {
   if constexpr (config::Outflow::present) {
-    // Thesis eq. 4.7, on the synchronised velocities after the kick.
+    // On the synchronised velocities after the kick.
     ScopedTimer timer(timers_.sources);
-    double added = outflow_.apply(particles_, units_), total = 0;
-    MPI_Allreduce(&added, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
-    injected_outflow_ += total;
+    apply_outflow();
   }
   if constexpr (config::Driver::present) {
     // Turbulence driving hook (thesis eq. 4.4): on the synchronised x and v, every N_t steps.
