@@ -47,13 +47,25 @@ Vec3 Simulation::predicted_velocity(std::size_t i) const {
 }
 
 // Which local particles compute forces now, and how far SPH predicts each gas particle's v
-// and A: from its mid-step to now (zero for a particle that has not begun a step).
+// and A: from its mid-step to now (zero for a particle that has not begun a step). The active
+// particles of all ranks, counted by the bin of the step they end, are the cost per bin of
+// timebins.txt (none before the first bins are set).
 void Simulation::mark_active() {
   const std::size_t n = particles_.size(), n_gas = particles_.count_gas();
   active_.assign(n, 0);
-  long long count = 0;
-  for (std::size_t i = 0; i < n; ++i) count += (active_[i] = step_ended(i) ? 1 : 0);
-  MPI_Allreduce(&count, &active_total_, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+  std::array<long long, integrate::Timeline::kMaxBin + 1> active_per_bin{};
+  for (std::size_t i = 0; i < n; ++i)
+    if (step_ended(i)) {
+      active_[i] = 1;
+      ++active_per_bin[particles_.time_bin[i]];
+    }
+  MPI_Allreduce(MPI_IN_PLACE, active_per_bin.data(), static_cast<int>(active_per_bin.size()), MPI_LONG_LONG,
+                MPI_SUM, comm_);
+  active_total_ = 0;
+  for (std::size_t k = 0; k < active_per_bin.size(); ++k) {
+    active_total_ += active_per_bin[k];
+    if (steps_begun_) forces_per_bin_[k] += active_per_bin[k];
+  }
   all_active_ = active_total_ == static_cast<long long>(total_particles_);
   hydro_.predict_dt_of.assign(n_gas, 0.0);
   if (steps_begun_)
@@ -107,16 +119,7 @@ double Simulation::hierarchical_step() {
   time_ = t_next;
   ti_current_ = ti_next;
   hydro_.step = dt;
-  compute_forces();  // marks the active particles (forces.cpp)
-  {
-    // The cost per bin (timebins.txt): the active particles by the bin of the step they end.
-    std::array<long long, integrate::Timeline::kMaxBin + 1> active_per_bin{};
-    for (std::size_t i = 0; i < particles_.size(); ++i)
-      if (active_[i]) ++active_per_bin[particles_.time_bin[i]];
-    MPI_Allreduce(MPI_IN_PLACE, active_per_bin.data(), static_cast<int>(active_per_bin.size()), MPI_LONG_LONG,
-                  MPI_SUM, comm_);
-    for (std::size_t k = 0; k < active_per_bin.size(); ++k) forces_per_bin_[k] += active_per_bin[k];
-  }
+  compute_forces();  // marks the active particles and counts them per bin (mark_active)
 
   {
     // Closing half kicks: from each active particle's mid-step to now (Springel 2005 eq. 23).
