@@ -302,26 +302,36 @@ def test_circular_orbits_around_the_smbh_and_nsc(tmp_path):
     assert np.all(change < 1e-4)
 
 
-@pytest.mark.parametrize("threshold", [10.0, 100.0])
-def test_outflow_speed_and_energy_in_the_log(tmp_path, threshold):
-    """Gas inside and outside R_out = 1.5 pc: one step, then each particle's velocity change is
-    compared with eq. 4.7 by hand. DesNumNgb 40 is what the five reach among themselves (at
-    most 5 x 10.7); 35 more gas particles 1 kpc away (outside R_out, beyond every h of the five)
-    make up the gas count DesNumNgb needs (the run refuses DesNumNgb above it). The SPH densities
-    of the four inside R_out come out at 14 to 91 cm^-3, so n_0 = 10 (the thesis's) kicks them
-    all and n_0 = 100 none."""
-    n_per_cm3 = np.array([40.0, 5.0, 1000.0, 40.0, 10.0])
-    radii = np.array([1.0, 1.0, 0.5, 2.0, 1.2])
+MU_MP = 2.0 * 1.67262192369e-24                     # g, mu = 2
+OUTFLOW_DENSITIES = np.array([40.0, 5.0, 1000.0, 40.0, 10.0])  # cm^-3, of the five near R_out
+OUTFLOW_RADII = np.array([1.0, 1.0, 0.5, 2.0, 1.2])                 # pc
+
+
+def write_outflow_ics(path):
+    """Five gas particles inside and outside R_out = 1.5 pc, at rest on the x axis, and 35 more
+    1 kpc away (outside R_out, beyond every h of the five) that make up the gas count DesNumNgb
+    40 needs (the run refuses DesNumNgb above it)."""
+    radii = OUTFLOW_RADII
     pos = np.stack([radii, np.zeros(5), np.zeros(5)], axis=1)
-    mu_mp = 2.0 * 1.67262192369e-24
-    rho_code = n_per_cm3 * mu_mp / (MSUN_G / PC_CM**3)
+    rho_code = OUTFLOW_DENSITIES * MU_MP / (MSUN_G / PC_CM**3)
     far = np.array([0.0, 1000.0, 0.0]) + np.random.default_rng(4).uniform(-1, 1, (35, 3))
     pos, rho_code = np.concatenate([pos, far]), np.concatenate([rho_code, np.full(len(far), rho_code[1])])
     n = len(pos)
     ids = np.arange(1, n + 1, dtype=np.uint32)
     parts = {0: dict(Coordinates=pos, Velocities=np.zeros((n, 3)), Masses=np.full(n, 2.0), ParticleIDs=ids,
                      InternalEnergy=np.full(n, 0.1), Density=rho_code, SmoothingLength=np.full(n, 0.1))}
-    snapshot.write_snapshot(str(tmp_path / "ics"), parts, fmt=3, double_precision=True)
+    snapshot.write_snapshot(str(path), parts, fmt=3, double_precision=True)
+
+
+
+@pytest.mark.parametrize("threshold", [10.0, 100.0])
+def test_outflow_speed_and_energy_in_the_log(tmp_path, threshold):
+    """The gas of write_outflow_ics: one step, then each particle's velocity change is
+    compared with eq. 4.7 by hand. DesNumNgb 40 is what the five reach among themselves (at
+    most 5 x 10.7). The SPH densities of the four inside R_out come out at 14 to 91 cm^-3, so
+    n_0 = 10 (the thesis's) kicks them all and n_0 = 100 none."""
+    radii = OUTFLOW_RADII
+    write_outflow_ics(tmp_path / "ics")
     dt = 1e-9  # so short that the potential's kick is negligible beside the outflow's
     params = write_parameters(tmp_path / "outflow.param", {
         **UNITS, "InitCondFile": "ics.hdf5", "TimeMax": repr(dt), "MaxSizeTimestep": repr(dt),
@@ -334,7 +344,7 @@ def test_outflow_speed_and_energy_in_the_log(tmp_path, threshold):
     v_esc = math.sqrt(2) * nsc_circular_speed(radii)
     # With SPH in the loop the outflow sees the SPH density of the step (the snapshot's Density
     # block), not the ICs'; the SPH kick over dt = 1e-9 is far below the tolerance.
-    n_per_cm3 = out[0]["Density"][order] * (MSUN_G / PC_CM**3) / mu_mp
+    n_per_cm3 = out[0]["Density"][order] * (MSUN_G / PC_CM**3) / MU_MP
     kicked = (radii < 1.5) & (n_per_cm3 >= threshold)
     expected = np.where(kicked, 0.15 * np.sqrt(threshold / n_per_cm3) * v_esc, 0.0)
     print("number densities (cm^-3):", n_per_cm3, "outflow speeds (km/s):", vx, "by hand:", expected)
@@ -347,3 +357,38 @@ def test_outflow_speed_and_energy_in_the_log(tmp_path, threshold):
     injected = 0.5 * 2.0 * ((expected - gravity_kick) ** 2 - gravity_kick**2).sum()
     print(f"outflow energy in the log {energy[-1, 30]:.10g}, by hand {injected:.10g}")
     assert energy[-1, 30] == pytest.approx(injected, rel=1e-9)
+
+
+def test_outflow_with_individual_steps_acts_every_source_timestep(tmp_path):
+    """With individual time steps the outflow acts at every tick of SourceTimestep, inside the
+    particles' steps (docs/physics.md, "Sources with individual time steps"): the gas of
+    write_outflow_ics in one step of 8 x SourceTimestep (MaxSizeTimestep; the potential and
+    Courant criteria allow far more) ends with the velocities and the outflow energy of 8
+    fixed steps of SourceTimestep, each kicked by eq. 4.7 (its speed adds: the outflow's
+    strength scales with 1/SourceTimestep). Tolerances: the two integrate the same gravity and
+    SPH forces differently (one force computation against eight; the viscosity grows with the
+    outflow's speeds), which moves a velocity by at most 5e-5 km/s here (the particle outside
+    R_out, which only they move) and the outflow energy by ~1e-6 of itself; one outflow tick
+    more or fewer moves the kicked particles by 10-34 km/s and the energy by an eighth."""
+    write_outflow_ics(tmp_path / "ics")
+    dt = 1e-9
+    runs = {"fixed": {"MaxSizeTimestep": repr(dt), "MinSizeTimestep": repr(dt)},
+            "individual": {"IndividualTimesteps": 1, "MaxSizeTimestep": repr(8 * dt), "MinSizeTimestep": 0,
+                           "SourceTimestep": repr(dt)}}
+    result = {}
+    for name, keys in runs.items():
+        d = tmp_path / name
+        d.mkdir()
+        params = write_parameters(d / "outflow.param", {
+            **UNITS, **keys, "InitCondFile": str(tmp_path / "ics.hdf5"), "TimeMax": repr(8 * dt),
+            "TimeBetSnapshot": repr(8 * dt), "TimeOfFirstSnapshot": repr(8 * dt), "DesNumNgb": 40})
+        run_gcturb(params, setup="nsc_orbits")
+        _, out = snapshot.read_snapshot(str(d / "out/snapshot_000"))
+        order = np.argsort(out[0]["ParticleIDs"])[:5]
+        energy = np.loadtxt(d / "out/energy.txt", ndmin=2)
+        result[name] = (out[0]["Velocities"][order][:, 0], energy[-1, 30])
+    (v_fixed, e_fixed), (v_ind, e_ind) = result["fixed"], result["individual"]
+    print("final vx fixed:", v_fixed, "individual:", v_ind, "outflow energy:", e_fixed, e_ind)
+    assert v_fixed[0] > 4 * 0.15 * math.sqrt(10 / 40) * math.sqrt(2) * nsc_circular_speed(1.0)  # kicked 8 times
+    assert np.allclose(v_ind, v_fixed, rtol=0, atol=1e-4)
+    assert e_ind == pytest.approx(e_fixed, rel=1e-5)
