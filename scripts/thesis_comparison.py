@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The CMZ rows of docs/thesis_comparison.md: the long CMZ quick runs (2e4 particles, N_t = 2,
-Delta E_in = 1e47 erg, 1000-yr steps, 50 Myr) set against the thesis's numbers (§2.6, §2.9).
+Delta E_in = 1e47 erg, 1000-yr steps or individual steps with SourceTimestep 1000 yr, to their TimeMax) set against the thesis's numbers (§2.6, §2.9).
 
 Reads the snapshots that exist of each run (RUN/output/snapshot_*.hdf5; runs still going are
 read as far as they got) and measures, per snapshot, with the analysis package:
@@ -51,7 +51,6 @@ SECTION = "CMZ rows (scripts/thesis_comparison.py)"
 CAVITY_RADIUS_PC = 30.0        # thesis §2.5: the clouds' annulus starts at 30 pc
 THESIS_PARTICLES = 1e6         # thesis §2.5: 100 clouds of 1e4 particles
 TURB_ENERGY_ERG = 1e47         # Delta E_in of the fiducial run
-T_MAX_MYR = 50.0               # the runs' TimeMax
 # energy.txt columns (docs/formats.md, 0-based): time, kinetic energy, injected by the kicks
 E_TIME, E_KIN, E_TURB = 0, 3, 29
 # turbulence log columns (turbulence/turbulence_log.cpp): time, the z component of sum m x cross dv
@@ -129,8 +128,8 @@ def run_units(run_dir):
     return common.load(str(first), pdf.build_parser().parse_args([str(first)]), (0,)).units
 
 
-def turb_steps(run_dir):
-    """TurbStepsBetweenInjections and the fixed step (code time) of the run's parameters-usedvalues."""
+def used_values(run_dir):
+    """The run's parameters-usedvalues as {key: value string}."""
     values = {}
     path = Path(run_dir) / "output" / "parameters-usedvalues"
     if path.exists():
@@ -138,7 +137,20 @@ def turb_steps(run_dir):
             w = line.split()
             if len(w) >= 2:
                 values[w[0]] = w[1]
-    return int(values.get("TurbStepsBetweenInjections", 2)), float(values.get("MaxSizeTimestep", 0.001022712))
+    return values
+
+
+def turb_steps(run_dir):
+    """TurbStepsBetweenInjections and the step they count (code time): the fixed step, or with
+    individual time steps SourceTimestep (docs/physics.md, "Sources with individual time steps")."""
+    values = used_values(run_dir)
+    step = values.get("SourceTimestep") if values.get("IndividualTimesteps", "0") == "1" else None
+    return int(values.get("TurbStepsBetweenInjections", 2)), float(step or values.get("MaxSizeTimestep", 0.001022712))
+
+
+def time_max_myr(runs):
+    """The largest TimeMax of the runs, in Myr."""
+    return max(float(used_values(v["dir"]).get("TimeMax", "nan")) * run_units(v["dir"]).myr for v in runs.values())
 
 
 def at_time(rows, t):
@@ -221,10 +233,11 @@ def table(runs, t_common):
         return verdict(lambda label, x: "yes" if lo <= x <= hi else "no")
 
     rows = []
-    rows.append("| last snapshot (Myr of %g) | - | %s | - | - |"
-                % (T_MAX_MYR, " | ".join(fmt(runs[label]["rows"][-1]["time_myr"], 4) for label in labels)))
-    rows.append("| simulated time reached, energy.txt (Myr of %g) | - | %s | - | - |"
-                % (T_MAX_MYR, " | ".join(fmt(runs[label]["energy"]["t_reached_myr"], 4) for label in labels)))
+    t_max = time_max_myr(runs)
+    rows.append("| last snapshot (Myr of %.3g) | - | %s | - | - |"
+                % (t_max, " | ".join(fmt(runs[label]["rows"][-1]["time_myr"], 4) for label in labels)))
+    rows.append("| simulated time reached, energy.txt (Myr of %.3g) | - | %s | - | - |"
+                % (t_max, " | ".join(fmt(runs[label]["energy"]["t_reached_myr"], 4) for label in labels)))
     v = {label: at[label]["n_ave_cm3"] for label in labels}
     rows.append(line("n_ave = mass-weighted mean n (cm^-3) at t_c", "~1e3-1e4 (§2.9, Fig. 2.12, N_t = 2)", v, fmt,
                      in_range(1e3, 1e4)))
@@ -306,13 +319,14 @@ def series_table(runs):
 def body(runs, t_common, stamp):
     reached = ", ".join("%s %s Myr" % (label, fmt(runs[label]["rows"][-1]["time_myr"], 4))
                         for label, _ in RUNS if label in runs)
-    partial = any(runs[label]["rows"][-1]["time_myr"] < T_MAX_MYR * (1 - 1e-6) for label in runs)
-    return ("Written by `scripts/thesis_comparison.py` (%s). Values at the latest common time t_c = %s Myr of %g"
+    t_max = time_max_myr(runs)
+    partial = any(runs[label]["rows"][-1]["time_myr"] < t_max * (1 - 1e-6) for label in runs)
+    return ("Written by `scripts/thesis_comparison.py` (%s). Values at the latest common time t_c = %s Myr of %.3g"
             "%s (reached: %s). Seed spread = |exact s1 - exact s2|; s1, s2: TurbSeed 1, 2; exact, thesis: TurbAmplitudeMode. \"reproduces?\" applies the "
             "thesis's range or sign where the thesis gives one; the section \"Reading the table\" says which "
             "departure explains a miss.\n\n%s\n\nTime series (every snapshot; dl/l = change of l, inertial frame, "
             "since t = 0):\n\n%s\n"
-            % (stamp, fmt(t_common, 4), T_MAX_MYR, " (partial runs: still running)" if partial else "", reached,
+            % (stamp, fmt(t_common, 4), t_max, " (partial runs: still running)" if partial else "", reached,
                table(runs, t_common), series_table(runs)))
 
 

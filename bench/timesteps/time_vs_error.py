@@ -23,6 +23,8 @@ injects every N_t x SourceTimestep with SourceTimestep = the fixed step (docs/ph
 
     python3 bench/timesteps/time_vs_error.py --scene cmz [--start SNAP] [--myr 0.5] [--json F]
     python3 bench/timesteps/time_vs_error.py --scene cmz --start SNAP --alternate fixed_seed_1 eta_0.025_max_32x
+    python3 bench/timesteps/time_vs_error.py --scene cmz_1e5 --start SNAP --alternate ... --ranks 2   (the full
+            run's parameter file on a 1e5-particle state; also prints the ratio of the steps' seconds)
     python3 bench/timesteps/time_vs_error.py --plot F.json [F2.json ...] --png docs/figures/x.png
     python3 bench/timesteps/time_vs_error.py --table F.json
 
@@ -56,6 +58,10 @@ SCENES = {
                  ics=["ring", "--omega-bar", "40", "--sound-speed", "0.6", "--scale", "0.04"]),
     # STS-t100-47: kicks every 100 yr, so the seed spread grows within a short run (LTS-t5-49
     # injects every 0.1 Myr) and the sources' cost with individual steps shows
+    # the fiducial run's own file (its 128^3 cube library) on 1e5 particles, for the extrapolation
+    # of the full run (docs/scene_runs.md)
+    "cmz_1e5": dict(setup="cmz", param="paramfiles/cmz/cmz_fiducial.param", step=KYR, radius_pc=30.0,
+                    ics=["cmz", "--scale", "0.1"]),
     "cnd": dict(setup="cnd", param="paramfiles/cnd/STS-t100-47_quick.param", step=0.1 * KYR, radius_pc=2.0,
                 ics=["cnd", "--scale", "0.03"]),
 }
@@ -97,6 +103,13 @@ def errors(m, n_col, ref, ref_col):
     return dict(mu=abs(m["mu"] - ref["mu"]), sigma=abs(m["sigma"] - ref["sigma"]) / ref["sigma"],
                 m_in=abs(m["m_in"] - ref["m_in"]) / ref["m_gas"], lz=abs(m["lz"] / ref["lz"] - 1.0),
                 log_n_rms=float(np.sqrt(np.mean((np.log10(n_col[both]) - np.log10(ref_col[both])) ** 2))))
+
+
+def step_seconds(d):
+    """The wall seconds of the steps: cpu.txt's cumulative total at the last step (start-up,
+    the ICs and the cube library excluded)."""
+    last = (d / "out/cpu.txt").read_text().splitlines()[-1]
+    return float(last.split()[0])
 
 
 def run_all(a):
@@ -143,16 +156,22 @@ def run_all(a):
         # Wall time as a ratio of alternating runs (A B A B ...): the machine's load changes
         # between minutes, not within one pair.
         first, second = (n.replace("_", " ") for n in a.alternate)
-        ratios = []
+        ratios, step_ratios = [], []
         for _ in range(a.repeat):
-            wall_a, _ = run_one(first, every[first])
-            wall_b, _ = run_one(second, every[second])
+            wall_a, d_a = run_one(first, every[first])
+            wall_b, d_b = run_one(second, every[second])
+            steps_a, steps_b = step_seconds(d_a), step_seconds(d_b)
             ratios.append(wall_a / wall_b)
-            print(f"{first}: {wall_a:.1f} s, {second}: {wall_b:.1f} s, ratio {wall_a / wall_b:.2f}", flush=True)
-        print(f"wall({first}) / wall({second}): median {np.median(ratios):.2f}, range {min(ratios):.2f}-"
-              f"{max(ratios):.2f} over {a.repeat} pairs")
+            step_ratios.append(steps_a / steps_b)
+            print(f"{first}: {wall_a:.1f} s ({steps_a:.1f} s in steps), {second}: {wall_b:.1f} s "
+                  f"({steps_b:.1f} s in steps), ratio {wall_a / wall_b:.2f} (steps {steps_a / steps_b:.2f})",
+                  flush=True)
+        for what, r in (("wall", ratios), ("steps", step_ratios)):
+            print(f"{what}({first}) / {what}({second}): median {np.median(r):.2f}, range {min(r):.2f}-"
+                  f"{max(r):.2f} over {a.repeat} pairs")
         print("BENCH " + json.dumps(dict(bench="time_vs_error_alternate", scene=a.scene, pair=[first, second],
-                                         ratios=ratios, machine=os.uname().nodename)))
+                                         ratios=ratios, step_ratios=step_ratios, ranks=a.ranks,
+                                         machine=os.uname().nodename)))
         return
     ref = ref_col = None
     for name, overrides in every.items():

@@ -77,7 +77,10 @@ def result(tmp_path_factory):
         out.mkdir(parents=True)
         for k, spec in enumerate(snaps):
             write_snapshot(out / ("snapshot_%03d" % k), *spec, rng)
-        (out / "parameters-usedvalues").write_text("TurbStepsBetweenInjections 2\nMaxSizeTimestep %r\n" % DT)
+        # exact s2 as a run with individual steps: its injections count SourceTimestep
+        steps = ("IndividualTimesteps 1\nMaxSizeTimestep %r\nSourceTimestep %r\n" % (32 * DT, DT)
+                 if name == "cmz_long_exact_seed2" else "MaxSizeTimestep %r\n" % DT)
+        (out / "parameters-usedvalues").write_text("TurbStepsBetweenInjections 2\n%sTimeMax %r\n" % (steps, 50 / MYR))
         rows = np.zeros((5, 34))
         rows[:, 0] = np.arange(5) * 0.5 / MYR                       # 0, 0.5, ..., 2 Myr
         injections = np.arange(5) * 250                              # one per 2 steps of 1000 yr

@@ -661,4 +661,10 @@ MUTATIONS = [
          why="timebins.txt's cost per bin not the sum over the ranks",
          setups=["hydro"],
          tests=["tests/physics/test_timestep_limiter.py::test_bin_counts_in_the_logs"]),
+    dict(id="tc-injections-count-max-step", file="scripts/thesis_comparison.py",
+         find='    step = values.get("SourceTimestep") if values.get("IndividualTimesteps", "0") == "1" else None',
+         replace="    step = None",
+         why="the comparison counts the injections of a run with individual steps in MaxSizeTimesteps, not SourceTimesteps",
+         setups=[],
+         tests=["tests/analysis/test_thesis_comparison.py::test_injected_energy_read_at_the_common_time"]),
 ]
