@@ -46,12 +46,44 @@ std::vector<std::uint64_t> keys_of(const ParticleStore& local, const BoundingBox
   return key;
 }
 
+// Sorts a range that is nearly in order already: between two exchanges the particles drift
+// a little, so most keep their place along the curve and the rest move a few places. An
+// insertion sort then costs O(n + moves); past a budget of moves it hands over to std::sort.
+// The order is total (CurvePlace compares the index last), so either way the result is the
+// same permutation.
+template <class It>
+void sort_nearly_sorted(It first, It last) {
+  const auto n = static_cast<std::size_t>(last - first);
+  std::size_t moves = 0;
+  const std::size_t budget = 8 * n + 64;
+  for (It i = first + (n > 0 ? 1 : 0); i < last; ++i) {
+    if (!(*i < *(i - 1))) continue;
+    auto x = std::move(*i);
+    It hole = i;
+    do {
+      *hole = std::move(*(hole - 1));
+      --hole;
+      if (++moves > budget) {
+        *hole = std::move(x);
+        std::sort(first, last);
+        return;
+      }
+    } while (hole != first && x < *(hole - 1));
+    *hole = std::move(x);
+  }
+}
+
 // The local particles sorted by (key, ID, index), all types together (the order of sending).
-std::vector<CurvePlace> curve_order(const std::vector<std::uint64_t>& key,
-                                    const std::vector<std::uint64_t>& id) {
+// The store holds its gas first and each type run in the order of the last exchange, so the
+// two runs are sorted apart (each nearly in order) and merged.
+std::vector<CurvePlace> curve_order(const std::vector<std::uint64_t>& key, const std::vector<std::uint64_t>& id,
+                                    std::size_t n_gas) {
   std::vector<CurvePlace> order(key.size());
   for (std::size_t i = 0; i < key.size(); ++i) order[i] = {0, key[i], id[i], i};
-  std::sort(order.begin(), order.end());
+  const auto middle = order.begin() + static_cast<std::ptrdiff_t>(std::min(n_gas, order.size()));
+  sort_nearly_sorted(order.begin(), middle);
+  sort_nearly_sorted(middle, order.end());
+  std::inplace_merge(order.begin(), middle, order.end());
   return order;
 }
 
@@ -157,7 +189,7 @@ std::vector<std::uint64_t> find_cut(const std::vector<std::uint64_t>& sorted_key
 
 // Send every particle to the owner of its key under first_key, receive this rank's, and
 // order them gas first, then by (key, ID). `key` holds the local particles' keys on entry
-// and the new local particles' keys on return; `order` is curve_order(key, local.id).
+// and the new local particles' keys on return; `order` is curve_order(key, local.id, gas).
 // Leaving particles are packed field by field into records of one particle each (with the
 // key, so the receiver need not recompute it); particles that stay are not packed at all
 // (usually most of them, when re-decomposing every few steps). Both are then copied straight
@@ -224,11 +256,15 @@ void route(ParticleStore& local, std::vector<std::uint64_t>& key, const std::vec
   // The new local set: staying particles (index into `local`) and received ones (index into
   // the buffer, marked by the top bit), sorted into their final order.
   constexpr std::size_t kFromBuffer = std::size_t{1} << 63;
+  // The staying particles are in curve order already: split into gas and the rest (stably),
+  // they are in final order, and the received ones are sorted apart and merged in.
   std::vector<CurvePlace> places(stay_count + received);
   for (std::size_t i = 0; i < stay_count; ++i) {
     places[i] = order[stay_begin + i];
     places[i].not_gas = local.type[places[i].index] != kGasType;
   }
+  std::stable_partition(places.begin(), places.begin() + static_cast<std::ptrdiff_t>(stay_count),
+                        [](const CurvePlace& p) { return p.not_gas == 0; });
   for (std::size_t i = 0; i < received; ++i) {
     const char* record = recv_buffer.get() + i * bytes;
     CurvePlace& place = places[stay_count + i];
@@ -239,7 +275,9 @@ void route(ParticleStore& local, std::vector<std::uint64_t>& key, const std::vec
     std::memcpy(&place.id, record + layout.id_offset, sizeof(std::uint64_t));
     place.index = i | kFromBuffer;
   }
-  std::sort(places.begin(), places.end());
+  const auto first_received = places.begin() + static_cast<std::ptrdiff_t>(stay_count);
+  std::sort(first_received, places.end());
+  std::inplace_merge(places.begin(), first_received, places.end());
 
   // Field by field through one scratch buffer (allocating a whole new store would touch
   // ~120 bytes per particle of fresh memory, which costs more than the copying itself).
@@ -273,7 +311,7 @@ Decomposition decompose(ParticleStore& local, const std::vector<double>& work, M
   d.box = global_bounding_box(local, comm);
   d.key = keys_of(local, d.box);
 
-  const std::vector<CurvePlace> order = curve_order(d.key, local.id);
+  const std::vector<CurvePlace> order = curve_order(d.key, local.id, local.count_gas());
   std::vector<std::uint64_t> sorted_key(order.size());
   std::vector<Work> below(order.size() + 1, 0);
   for (std::size_t k = 0; k < order.size(); ++k) {
@@ -292,7 +330,7 @@ int owner_of_key(const Decomposition& d, std::uint64_t key) {
 
 void exchange(ParticleStore& local, Decomposition& d, MPI_Comm comm) {
   d.key = keys_of(local, d.box);
-  route(local, d.key, curve_order(d.key, local.id), d.first_key, comm);
+  route(local, d.key, curve_order(d.key, local.id, local.count_gas()), d.first_key, comm);
 }
 
 }  // namespace gcturb::domain
