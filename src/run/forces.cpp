@@ -1,27 +1,61 @@
-// The forces of one step (Springel 2005 section 3-5): the domain update, SPH and gravity
-// (self-gravity by the tree, TreePM or direct summation, and the external potential).
+// The force pipeline (force_pipeline.hpp): the domain stage (Gadget-2's decomposition on the
+// Peano-Hilbert line and the softenings), self-gravity (the tree, TreePM or direct summation,
+// Springel 2005 sections 3-4) and the external potential; the SPH stage is hydro_stage.cpp.
 #include <algorithm>
 #include <limits>
 #include <span>
 #include <vector>
 
+#include "core/error.hpp"
 #include "domain/decomposition.hpp"
 #include "gravity/direct_summation.hpp"
 #include "gravity/net_force.hpp"
 #include "gravity/softening.hpp"
 #include "gravity/tree_gravity_mpi.hpp"
+#include "run/force_pipeline.hpp"
 #include "run/run_helpers.hpp"
-#include "run/simulation.hpp"
 
-namespace gcturb {
+namespace gcturb::run {
 
 using run_detail::ScopedTimer;
 
-void Simulation::decompose() {
+namespace {
+constexpr const char* kSofteningKeys[kNumTypes] = {"SofteningGas",   "SofteningHalo",  "SofteningDisk",
+                                                   "SofteningBulge", "SofteningStars", "SofteningBndry"};
+}  // namespace
+
+ForcePipeline::ForcePipeline(const params::ParameterSet& params, const Units& units,
+                             const config::Potential& potential, MPI_Comm comm, StepTimers& timers)
+    : potential_(potential), comm_(comm), timers_(timers), G_(units.G) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &ranks_);
+  for (int t = 0; t < kNumTypes; ++t) {
+    softening_[t] = params.real(kSofteningKeys[t]);
+    if (softening_[t] < 0)
+      throw Error(params.where(kSofteningKeys[t]) + ": " + kSofteningKeys[t] + ": must not be negative");
+  }
+  setup_hydro(params, units);
+  // TreePM hook: the mesh of PMGRID > 0 builds (periodic boxes need it with self-gravity)
+  if constexpr (config::self_gravity) pm_ = gravity::pm_from_parameters(params, config::pm_grid);
+  domain_update_frequency_ = params.real("TreeDomainUpdateFrequency");
+  tree_gravity_ = params.string("GravitySolver") == "tree";
+  remove_net_force_ = params.integer("TreeRemoveNetForce") != 0;
+  rank_invariant_ = params.integer("RankCountInvariant") != 0;
+  tree_options_.rank_invariant = rank_invariant_;
+  tree_options_.criterion.type = params.integer("TypeOfOpeningCriterion") == 0
+                                     ? gravity::OpeningCriterion::Type::BarnesHut
+                                     : gravity::OpeningCriterion::Type::Relative;
+  tree_options_.criterion.error_tol_theta = params.real("ErrTolTheta");
+  tree_options_.criterion.error_tol_force_acc = params.real("ErrTolForceAcc");
+}
+
+const char* ForcePipeline::softening_key(int type) { return kSofteningKeys[type]; }
+
+void ForcePipeline::decompose(ParticleStore& particles) {
   ScopedTimer timer(timers_.domain);
   // Balance the tree's cost (interactions per particle) once it is known, counts before.
   const bool costed = tree_gravity_ && have_old_acceleration_;
-  decomposition_ = domain::decompose(particles_, costed ? particles_.gravity_cost : std::vector<double>{}, comm_);
+  decomposition_ = domain::decompose(particles, costed ? particles.gravity_cost : std::vector<double>{}, comm_);
   forces_since_decomposition_ = 0;
 }
 
@@ -29,28 +63,27 @@ void Simulation::decompose() {
 // computed since the last decomposition (with a global step: every
 // ceil(TreeDomainUpdateFrequency) steps); in between, drifted particles only move to the
 // owner of their new key.
-void Simulation::update_domain() {
+void ForcePipeline::update_domain(ParticleStore& particles, std::uint64_t total_particles) {
   if (ranks_ == 1 && !decomposition_.first_key.empty()) {
     // One rank owns everything: the first decomposition ordered the particles (gas first);
     // re-keying them every step would only cost time.
   } else if (static_cast<double>(forces_since_decomposition_) >=
-      domain_update_frequency_ * static_cast<double>(total_particles_)) {
-    decompose();
+      domain_update_frequency_ * static_cast<double>(total_particles)) {
+    decompose(particles);
   } else {
     ScopedTimer timer(timers_.domain);
-    domain::exchange(particles_, decomposition_, comm_);
+    domain::exchange(particles, decomposition_, comm_);
   }
-  spline_support_.resize(particles_.size());
-  for (std::size_t i = 0; i < particles_.size(); ++i)
-    spline_support_[i] = gravity::kSplineSupportPerPlummer * softening_[particles_.type[i]];
+  spline_support_.resize(particles.size());
+  for (std::size_t i = 0; i < particles.size(); ++i)
+    spline_support_[i] = gravity::kSplineSupportPerPlummer * softening_[particles.type[i]];
   if constexpr (config::adaptive_gravsoft)  // ADAPTIVE_GRAVSOFT hook
-    for (std::size_t i = 0; i < particles_.size(); ++i)
-      if (particles_.type[i] == kGasType)
-        spline_support_[i] = gravity::adaptive_gas_support(particles_.smoothing_length[i], softening_[kGasType]);
+    for (std::size_t i = 0; i < particles.size(); ++i)
+      if (particles.type[i] == kGasType)
+        spline_support_[i] = gravity::adaptive_gas_support(particles.smoothing_length[i], softening_[kGasType]);
 }
 
-void Simulation::compute_forces() {
-  update_domain();
+void ForcePipeline::compute(ParticleStore& particles, const ActiveSet& active, double time) {
   // Individual steps: the inactive particles keep the forces (and the potential, the cost)
   // of their step's beginning. SPH solves the active gas alone, the gravity solvers take the
   // active targets against every source (Springel 2005 §5), and the potential is added for
@@ -61,72 +94,99 @@ void Simulation::compute_forces() {
     double potential, entropy_rate, pressure, max_signal_velocity, old_self_gravity, gravity_cost;
   };
   std::vector<Kept> kept;
-  if (timestep_.individual()) {
-    mark_active();
-    for (std::size_t i = 0; i < particles_.size(); ++i)
-      if (!active_[i])
-        kept.push_back({i, particles_.gravity_acceleration[i], particles_.hydro_acceleration[i],
-                        particles_.potential[i], particles_.entropy_rate[i], particles_.pressure[i],
-                        particles_.max_signal_velocity[i], particles_.old_self_gravity[i],
-                        particles_.gravity_cost[i]});
-  }
-  // The gravity targets: all (empty) unless some particle is inactive.
-  const std::span<const std::uint8_t> targets =
-      timestep_.individual() && !all_active_ ? std::span<const std::uint8_t>(active_) : std::span<const std::uint8_t>();
+  if (!active.all)
+    for (std::size_t i = 0; i < particles.size(); ++i)
+      if (!active.flags[i])
+        kept.push_back({i, particles.gravity_acceleration[i], particles.hydro_acceleration[i],
+                        particles.potential[i], particles.entropy_rate[i], particles.pressure[i],
+                        particles.max_signal_velocity[i], particles.old_self_gravity[i],
+                        particles.gravity_cost[i]});
   {
     ScopedTimer timer(timers_.hydro);
-    compute_hydro();
+    compute_hydro(particles, active, time);
   }
   {
     ScopedTimer timer(timers_.gravity);
-    if constexpr (config::self_gravity) {
-      if (tree_gravity_) {
-        // Gadget-2's relative criterion needs |a_old|; the first computation uses Barnes-Hut.
-        static const std::vector<double> none;
-        const auto& old = have_old_acceleration_ ? particles_.old_self_gravity : none;
-        const auto cost = pm_ ? gravity::treepm_gravity_mpi(particles_, spline_support_, old, units_.G, tree_options_,
-                                                            *pm_, comm_, nullptr, nullptr, targets)  // TreePM hook
-                              : gravity::tree_gravity_mpi(particles_, spline_support_, old, units_.G, tree_options_,
-                                                          comm_, nullptr, nullptr, targets);
-        for (std::size_t i = 0; i < particles_.size(); ++i) particles_.gravity_cost[i] = cost[i];
-        // TreeRemoveNetForce hook: the tree's net self-force is pure error (net_force.hpp).
-        // Only where every particle has a new force: the forces of a subset have no reason
-        // to sum to zero.
-        if (remove_net_force_ && targets.empty())
-          gravity::remove_net_force(particles_.mass, particles_.gravity_acceleration, comm_, rank_invariant_);
-      } else {
-        gravity::direct_summation(particles_, spline_support_, units_.G, comm_, targets);
-      }
-      for (std::size_t i = 0; i < particles_.size(); ++i)
-        particles_.old_self_gravity[i] = norm(particles_.gravity_acceleration[i]);
-      have_old_acceleration_ = true;
-    } else {
-      std::fill(particles_.gravity_acceleration.begin(), particles_.gravity_acceleration.end(), Vec3{});
-      std::fill(particles_.potential.begin(), particles_.potential.end(), 0.0);
-    }
+    compute_gravity(particles, active);
   }
   if constexpr (config::Potential::present) {
     ScopedTimer timer(timers_.potential);
-    for (std::size_t i = 0; i < particles_.size(); ++i) {
-      if (!targets.empty() && !targets[i]) continue;
-      particles_.gravity_acceleration[i] += potential_.acceleration(particles_.position[i]);
-      particles_.potential[i] += potential_.potential(particles_.position[i]);
-    }
+    add_external_potential(particles, active);
   }
   for (const Kept& k : kept) {
-    particles_.gravity_acceleration[k.i] = k.gravity;
-    particles_.potential[k.i] = k.potential;
-    particles_.gravity_cost[k.i] = k.gravity_cost;
-    particles_.hydro_acceleration[k.i] = k.hydro;
-    particles_.entropy_rate[k.i] = k.entropy_rate;
-    particles_.pressure[k.i] = k.pressure;
-    particles_.max_signal_velocity[k.i] = k.max_signal_velocity;
-    particles_.old_self_gravity[k.i] = k.old_self_gravity;
+    particles.gravity_acceleration[k.i] = k.gravity;
+    particles.potential[k.i] = k.potential;
+    particles.gravity_cost[k.i] = k.gravity_cost;
+    particles.hydro_acceleration[k.i] = k.hydro;
+    particles.entropy_rate[k.i] = k.entropy_rate;
+    particles.pressure[k.i] = k.pressure;
+    particles.max_signal_velocity[k.i] = k.max_signal_velocity;
+    particles.old_self_gravity[k.i] = k.old_self_gravity;
   }
   // Force evaluations (Gadget-2's Nf): the active particles.
-  const auto evaluated = timestep_.individual() ? active_total_ : static_cast<long long>(total_particles_);
-  forces_since_decomposition_ += evaluated;
-  forces_total_ += evaluated;
+  forces_since_decomposition_ += active.total;
+  forces_total_ += active.total;
 }
 
-}  // namespace gcturb
+void ForcePipeline::compute_gravity(ParticleStore& particles, const ActiveSet& active) {
+  // The gravity targets: all (empty) unless some particle is inactive.
+  const std::span<const std::uint8_t> targets = active.first(particles.size());
+  if constexpr (config::self_gravity) {
+    if (tree_gravity_) {
+      // Gadget-2's relative criterion needs |a_old|; the first computation uses Barnes-Hut.
+      static const std::vector<double> none;
+      const auto& old = have_old_acceleration_ ? particles.old_self_gravity : none;
+      const auto cost = pm_ ? gravity::treepm_gravity_mpi(particles, spline_support_, old, G_, tree_options_, *pm_,
+                                                          comm_, nullptr, nullptr, targets)  // TreePM hook
+                            : gravity::tree_gravity_mpi(particles, spline_support_, old, G_, tree_options_, comm_,
+                                                        nullptr, nullptr, targets);
+      for (std::size_t i = 0; i < particles.size(); ++i) particles.gravity_cost[i] = cost[i];
+      // TreeRemoveNetForce hook: the tree's net self-force is pure error (net_force.hpp).
+      // Only where every particle has a new force: the forces of a subset have no reason
+      // to sum to zero.
+      if (remove_net_force_ && targets.empty())
+        gravity::remove_net_force(particles.mass, particles.gravity_acceleration, comm_, rank_invariant_);
+    } else {
+      gravity::direct_summation(particles, spline_support_, G_, comm_, targets);
+    }
+    for (std::size_t i = 0; i < particles.size(); ++i)
+      particles.old_self_gravity[i] = norm(particles.gravity_acceleration[i]);
+    have_old_acceleration_ = true;
+  } else {
+    (void)targets;
+    std::fill(particles.gravity_acceleration.begin(), particles.gravity_acceleration.end(), Vec3{});
+    std::fill(particles.potential.begin(), particles.potential.end(), 0.0);
+  }
+}
+
+void ForcePipeline::add_external_potential(ParticleStore& particles, const ActiveSet& active) const {
+  for (std::size_t i = 0; i < particles.size(); ++i) {
+    if (!active.active(i)) continue;
+    particles.gravity_acceleration[i] += potential_.acceleration(particles.position[i]);
+    particles.potential[i] += potential_.potential(particles.position[i]);
+  }
+}
+
+void ForcePipeline::save(RunState& s) const {
+  s.have_old_acceleration = have_old_acceleration_;
+  s.have_entropy = hydro_.have_entropy;
+  s.hydro_predict_dt = hydro_.predict_dt;
+  s.hydro_step = hydro_.step;
+  s.hydro_heating_rate = hydro_.heating_rate;
+  s.hydro_external_work_rate = hydro_.external_work_rate;
+  s.forces_since_decomposition = forces_since_decomposition_;
+  s.forces_total = forces_total_;
+}
+
+void ForcePipeline::restore(const RunState& s) {
+  have_old_acceleration_ = s.have_old_acceleration;
+  hydro_.have_entropy = s.have_entropy;
+  hydro_.predict_dt = s.hydro_predict_dt;
+  hydro_.step = s.hydro_step;
+  hydro_.heating_rate = s.hydro_heating_rate;
+  hydro_.external_work_rate = s.hydro_external_work_rate;
+  forces_since_decomposition_ = s.forces_since_decomposition;
+  forces_total_ = s.forces_total;
+}
+
+}  // namespace gcturb::run

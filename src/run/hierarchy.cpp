@@ -3,7 +3,7 @@
 // every particle is drifted to every step end. Between its half kicks a particle's velocity
 // is the one half its step ahead of its step's beginning (the leapfrog's mid-step velocity),
 // which is also what drifts it; SPH predicts v and A of every gas particle to the force time
-// from there (simulation_hydro.cpp), so inactive neighbours enter with predicted values and
+// from there (hydro_stage.cpp), so inactive neighbours enter with predicted values and
 // their last h, rho, f and P.
 //
 // One step: drift all to the next step end of any particle, stopping at the snapshots' and the
@@ -50,7 +50,7 @@ Vec3 Simulation::predicted_velocity(std::size_t i) const {
 // and A: from its mid-step to now (zero for a particle that has not begun a step). The active
 // particles of all ranks, counted by the bin of the step they end, are the cost per bin of
 // timebins.txt (none before the first bins are set).
-void Simulation::mark_active() {
+run::ActiveSet Simulation::mark_active() {
   const std::size_t n = particles_.size(), n_gas = particles_.count_gas();
   active_.assign(n, 0);
   std::array<long long, integrate::Timeline::kMaxBin + 1> active_per_bin{};
@@ -67,11 +67,17 @@ void Simulation::mark_active() {
     if (steps_begun_) forces_per_bin_[k] += active_per_bin[k];
   }
   all_active_ = active_total_ == static_cast<long long>(total_particles_);
-  hydro_.predict_dt_of.assign(n_gas, 0.0);
-  if (steps_begun_)
+  run::Hydro& hydro = forces_.hydro();
+  hydro.predict_dt_of.assign(n_gas, 0.0);
+  hydro.step_of.clear();  // the viscosity limiter's steps: each particle's own once it has one
+  if (steps_begun_) {
+    hydro.step_of.resize(n_gas);
     for (std::size_t i = 0; i < n_gas; ++i) {
-      hydro_.predict_dt_of[i] = timeline_.time(ti_current_) - mid_step_time(i);
+      hydro.predict_dt_of[i] = timeline_.time(ti_current_) - mid_step_time(i);
+      hydro.step_of[i] = static_cast<double>(integrate::Timeline::bin_ticks(particles_.time_bin[i])) * timeline_.tick();
     }
+  }
+  return {active_, all_active_, active_total_};
 }
 
 double Simulation::hierarchical_step() {
@@ -118,7 +124,7 @@ double Simulation::hierarchical_step() {
   drift(t_next - time_);
   time_ = t_next;
   ti_current_ = ti_next;
-  hydro_.step = dt;
+  forces_.hydro().step = dt;
   compute_forces();  // marks the active particles and counts them per bin (mark_active)
 
   {
@@ -134,7 +140,7 @@ double Simulation::hierarchical_step() {
     MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
     sph_heating_ += sums[0];
     external_work_ += sums[1];
-    sync_internal_energy();
+    forces_.sync_internal_energy(particles_);
   }
   if (sources_due_now()) {
     apply_sources_now();
@@ -155,7 +161,7 @@ ParticleStore Simulation::predicted_particles() const {
     const double since_mid = time_ - mid_step_time(i);
     p.velocity[i] = predicted_velocity(i);
     if constexpr (config::Eos::entropy_evolves)
-      if (i < n_gas && hydro_.have_entropy) {
+      if (i < n_gas && forces_.hydro().have_entropy) {
         p.entropy[i] += p.entropy_rate[i] * since_mid;
         p.internal_energy[i] = config::Eos::u_from_entropy(p.entropy[i], p.density[i]);
       }

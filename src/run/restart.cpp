@@ -237,22 +237,15 @@ RunState Simulation::run_state() const {
   s.next_output_time = outputs_.done() ? std::numeric_limits<double>::infinity() : outputs_.next_time();
   s.snapshot_number = snapshot_number_;
   s.statistics_count = statistics_count_;
-  s.have_old_acceleration = have_old_acceleration_;
   s.injected_outflow = injected_outflow_;
   s.injected_turbulence = injected_turbulence_;
-  s.have_entropy = hydro_.have_entropy;
-  s.hydro_predict_dt = hydro_.predict_dt;
-  s.hydro_step = hydro_.step;
   s.sph_heating = sph_heating_;
   s.external_work = external_work_;
-  s.hydro_heating_rate = hydro_.heating_rate;
-  s.hydro_external_work_rate = hydro_.external_work_rate;
-  s.forces_since_decomposition = forces_since_decomposition_;
-  s.forces_total = forces_total_;
   s.timers = timers_;
   s.log_step_end = log_step_end_;
   s.last_step = last_step_;
   s.forces_per_bin = forces_per_bin_;
+  forces_.save(s);
   return s;
 }
 
@@ -262,18 +255,11 @@ void Simulation::restore(const RunState& s) {
   fixed_index_ = s.fixed_index;
   snapshot_number_ = s.snapshot_number;
   statistics_count_ = s.statistics_count;
-  have_old_acceleration_ = s.have_old_acceleration;
   injected_outflow_ = s.injected_outflow;
   injected_turbulence_ = s.injected_turbulence;
-  hydro_.have_entropy = s.have_entropy;
-  hydro_.predict_dt = s.hydro_predict_dt;
-  hydro_.step = s.hydro_step;
   sph_heating_ = s.sph_heating;
   external_work_ = s.external_work;
-  hydro_.heating_rate = s.hydro_heating_rate;
-  hydro_.external_work_rate = s.hydro_external_work_rate;
-  forces_since_decomposition_ = s.forces_since_decomposition;
-  forces_total_ = s.forces_total;
+  forces_.restore(s);
   timers_ = s.timers;
   log_step_end_ = s.log_step_end;
   last_step_ = s.last_step;
@@ -352,9 +338,9 @@ void Simulation::write_restart_files() {
     watchdog_.save(*w);
     w->value("watchdog.last_check_time", watchdog_time_);
     io::restart_write_kill_point(io::kRecordsHalfWritten);
-    w->value("domain.box", decomposition_.box);
-    w->array("domain.first_key", decomposition_.first_key);
-    w->array("domain.key", decomposition_.key);
+    w->value("domain.box", forces_.decomposition().box);
+    w->array("domain.first_key", forces_.decomposition().first_key);
+    w->array("domain.key", forces_.decomposition().key);
     w->value("particles.count", static_cast<std::uint64_t>(particles_.size()));
     w->array("particles.field_sizes", field_sizes(particles_));
     int k = 0;
@@ -505,9 +491,9 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
                                       "first step of this job is not energy-checked (docs/physics.md, \"The watchdog\")");
         }
         if (same_ranks) {
-          r.value("domain.box", sim->decomposition_.box);
-          r.array("domain.first_key", sim->decomposition_.first_key);
-          r.array("domain.key", sim->decomposition_.key);
+          r.value("domain.box", sim->forces_.decomposition().box);
+          r.array("domain.first_key", sim->forces_.decomposition().first_key);
+          r.array("domain.key", sim->forces_.decomposition().key);
         }
       }
       if (!mine) continue;
@@ -542,11 +528,11 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
   if (total != sim->total_particles_)
     throw Error(name(0) + ": the restart set holds " + std::to_string(total) + " particles, its header says " +
                 std::to_string(sim->total_particles_));
-  sim->count_gas();
+  sim->forces_.count_gas(sim->particles_);
   sim->check_neighbour_number("the restart set " + io::restart_set_manifest(dir, base, set));
   if (!same_ranks) {
-    sim->decomposition_ = {};
-    sim->forces_since_decomposition_ = std::numeric_limits<long long>::max();  // decompose at the first step
+    sim->forces_.decomposition() = {};
+    sim->forces_.decompose_at_next_update();  // decompose at the first step
     sim->start_notes_.push_back("the restart files were written by " + std::to_string(files) +
                                 " ranks; they are redistributed over " + std::to_string(ranks));
   }
@@ -623,9 +609,9 @@ std::unique_ptr<Simulation> Simulation::from_snapshot(params::ParameterSet param
   sim->mass_table_ = snap.mass_table;
   sim->total_particles_ = 0;
   for (auto n : snap.total) sim->total_particles_ += n;
-  sim->count_gas();
+  sim->forces_.count_gas(sim->particles_);
   sim->check_neighbour_number(path);
-  sph::wrap_into_box(sim->particles_.position, sim->hydro_.box);
+  sph::wrap_into_box(sim->particles_.position, sim->forces_.hydro().box);
   sim->time_ = t;
   sim->fixed_index_ = index;
   sim->snapshot_number_ = number + 1;

@@ -24,13 +24,6 @@ using run_detail::fmt;
 using run_detail::ScopedTimer;
 
 namespace {
-
-constexpr const char* kSofteningKeys[kNumTypes] = {"SofteningGas",   "SofteningHalo",  "SofteningDisk",
-                                                   "SofteningBulge", "SofteningStars", "SofteningBndry"};
-
-}  // namespace
-
-namespace {
 // The ICs are looked for before the modules are built: the turbulence driver builds its cube
 // library at construction (minutes at 128^3), and a mistyped InitCondFile should not wait for
 // it. Every rank looks, so that every rank throws the same error.
@@ -51,6 +44,7 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
       driver_(config::Driver::from_params(params_, units_, comm)),
       timestep_(integrate::Timestep::from_params(params_)),
       outputs_(integrate::OutputSchedule::from_params(params_)),
+      forces_(params_, units_, potential_, comm, timers_),
       start_(start) {
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &ranks_);
@@ -67,25 +61,7 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
       source_ticks_ = static_cast<integrate::Timeline::Ticks>(ticks);
     }
   }
-  for (int t = 0; t < kNumTypes; ++t) {
-    softening_[t] = params_.real(kSofteningKeys[t]);
-    if (softening_[t] < 0)
-      throw Error(params_.where(kSofteningKeys[t]) + ": " + kSofteningKeys[t] + ": must not be negative");
-  }
   check_output_names();
-  setup_hydro();
-  // TreePM hook: the mesh of PMGRID > 0 builds (periodic boxes need it with self-gravity)
-  if constexpr (config::self_gravity) pm_ = gravity::pm_from_parameters(params_, config::pm_grid);
-  domain_update_frequency_ = params_.real("TreeDomainUpdateFrequency");
-  tree_gravity_ = params_.string("GravitySolver") == "tree";
-  remove_net_force_ = params_.integer("TreeRemoveNetForce") != 0;
-  rank_invariant_ = params_.integer("RankCountInvariant") != 0;
-  tree_options_.rank_invariant = rank_invariant_;
-  tree_options_.criterion.type = params_.integer("TypeOfOpeningCriterion") == 0
-                                     ? gravity::OpeningCriterion::Type::BarnesHut
-                                     : gravity::OpeningCriterion::Type::Relative;
-  tree_options_.criterion.error_tol_theta = params_.real("ErrTolTheta");
-  tree_options_.criterion.error_tol_force_acc = params_.real("ErrTolForceAcc");
   statistics_every_ = params_.real("TimeBetStatistics");
   if (statistics_every_ < 0)
     throw Error(params_.where("TimeBetStatistics") + ": TimeBetStatistics: must not be negative");
@@ -100,24 +76,24 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
 
   check_ic_units(ic);
 
-  count_gas();
+  forces_.count_gas(particles_);
   check_neighbour_number(ic.first_file);
   // The density pass keeps every gas particle's neighbours: about 1.2 DesNumNgb 4-byte
   // entries each (sph/density.hpp), refused now rather than as std::bad_alloc in the first step.
-  if (hydro_.total_gas > 0)
-    require_memory(1.2 * static_cast<double>(params_.integer("DesNumNgb")) * static_cast<double>(hydro_.total_gas) *
+  if (forces_.hydro().total_gas > 0)
+    require_memory(1.2 * static_cast<double>(params_.integer("DesNumNgb")) * static_cast<double>(forces_.hydro().total_gas) *
                        sizeof(std::uint32_t),
                    params_.where("DesNumNgb") + ": DesNumNgb " + std::to_string(params_.integer("DesNumNgb")) +
                        ": the SPH neighbour lists",
-                   std::to_string(hydro_.total_gas) + " gas particles x 1.2 DesNumNgb x 4 bytes");
+                   std::to_string(forces_.hydro().total_gas) + " gas particles x 1.2 DesNumNgb x 4 bytes");
   // Adaptive steps divide by the softening: a present type with zero softening would give
   // dt = 0 at the first step, so say it now. Without self-gravity the gas's step is the
   // Courant step (Gadget-2's NOGRAVITY): the softening criterion applies to gas only when
   // SofteningGas > 0.
   if (!timestep_.fixed())
     for (int t = 0; t < kNumTypes; ++t)
-      if (ic.total[t] > 0 && softening_[t] == 0 && (t != kGasType || config::self_gravity))
-        throw Error(params_.where(kSofteningKeys[t]) + ": " + kSofteningKeys[t] +
+      if (ic.total[t] > 0 && forces_.softening(t) == 0 && (t != kGasType || config::self_gravity))
+        throw Error(params_.where(run::ForcePipeline::softening_key(t)) + ": " + run::ForcePipeline::softening_key(t) +
                     ": is 0 but the ICs hold " + std::to_string(ic.total[t]) + " " + kTypeNames[t] +
                     " particles and steps are adaptive (MaxSizeTimestep != MinSizeTimestep), whose criterion "
                     "sqrt(2 ErrTolIntAccuracy epsilon / |a|) needs epsilon > 0; set it, or use fixed steps");
@@ -128,7 +104,7 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
     for (std::size_t i = 0; i < particles_.size(); ++i)
       if (particles_.type[i] == kGasType) particles_.internal_energy[i] = u;
   }
-  sph::wrap_into_box(particles_.position, hydro_.box);  // Gadget-2 wraps the ICs too
+  sph::wrap_into_box(particles_.position, forces_.hydro().box);  // Gadget-2 wraps the ICs too
   time_ = params_.real("TimeBegin");
   if (std::abs(ic.time - time_) > 1e-12 * std::max(1.0, std::abs(time_)) && rank_ == 0 && ic.time != 0)
     std::printf("note: the ICs' header time %.10g differs from TimeBegin %.10g; the run starts at TimeBegin\n",
@@ -190,13 +166,14 @@ void Simulation::check_output_names() const {
 // DesNumNgb + MaxNumNgbDeviation must lie above that (sph/density.hpp says so only at the first
 // density, after the outputs have begun).
 void Simulation::check_neighbour_number(const std::string& gas_from) const {
-  if (hydro_.total_gas == 0) return;
+  const std::uint64_t total_gas = forces_.hydro().total_gas;
+  if (total_gas == 0) return;
   const long long des_num_ngb = params_.integer("DesNumNgb");
-  if (static_cast<std::uint64_t>(des_num_ngb) > hydro_.total_gas)
+  if (static_cast<std::uint64_t>(des_num_ngb) > total_gas)
     throw Error(params_.where("DesNumNgb") + ": DesNumNgb " + std::to_string(des_num_ngb) + " is larger than the " +
-                std::to_string(hydro_.total_gas) + " gas particles of " + gas_from +
+                std::to_string(total_gas) + " gas particles of " + gas_from +
                 ": a kernel cannot hold more neighbours than there are gas particles (set DesNumNgb <= " +
-                std::to_string(hydro_.total_gas) + ")");
+                std::to_string(total_gas) + ")");
   using Kernel = config::Kernel;
   const double alone = 4.0 * std::numbers::pi / 3.0 * Kernel::norm * Kernel::shape(0.0);
   const double deviation = params_.real("MaxNumNgbDeviation");
@@ -205,11 +182,6 @@ void Simulation::check_neighbour_number(const std::string& gas_from) const {
                 fmt(static_cast<double>(des_num_ngb) + deviation) + " (DesNumNgb from " + params_.where("DesNumNgb") +
                 ") is not above the " + fmt(alone, 4) + " neighbours a particle counts alone with the " + Kernel::name +
                 " kernel (thesis eq. 2.4): no smoothing length reaches it");
-}
-
-void Simulation::count_gas() {
-  auto local = static_cast<std::uint64_t>(std::count(particles_.type.begin(), particles_.type.end(), kGasType));
-  MPI_Allreduce(&local, &hydro_.total_gas, 1, MPI_UINT64_T, MPI_SUM, comm_);
 }
 
 // Creates OutputDir, writes the used-values file, opens the logs and says what runs.
@@ -227,13 +199,14 @@ void Simulation::open_outputs() {
   }
   MPI_Barrier(comm_);
   log_ = std::make_unique<RunLog>(params_, rank_, ranks_, start_ != Start::InitialConditions, log_lengths_);
+  forces_.set_log(log_.get());
   log_->info(std::string("gcturb ") + config::version + ", " + config::build_flags);
   for (const std::string& note : start_notes_) log_->info(note);
   log_->info("running on " + std::to_string(ranks_) + " MPI ranks, " + std::to_string(total_particles_) +
              " particles");
   log_->info(timestep_.describe());
   if constexpr (config::self_gravity)
-    log_->info(tree_gravity_ ? "self-gravity by the octree (TypeOfOpeningCriterion " +
+    log_->info(forces_.tree_gravity() ? "self-gravity by the octree (TypeOfOpeningCriterion " +
                                    std::to_string(params_.integer("TypeOfOpeningCriterion")) + ", ErrTolForceAcc " +
                                    fmt(params_.real("ErrTolForceAcc")) + ", ErrTolTheta " +
                                    fmt(params_.real("ErrTolTheta")) + ", quadrupoles)"

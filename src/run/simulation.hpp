@@ -21,16 +21,10 @@ namespace gcturb::io {
 struct IcInfo;
 }
 #include "core/units.hpp"
-#include "domain/decomposition.hpp"
-#include "gravity/tree_gravity.hpp"
-#include "gravity/treepm.hpp"
 #include "integrate/output_schedule.hpp"
 #include "integrate/timeline.hpp"
 #include "integrate/timestep.hpp"
-#include "sph/gas_set.hpp"
-#include "sph/ghosts.hpp"
-#include "sph/neighbours.hpp"
-#include "sph/sph_parameters.hpp"
+#include "run/force_pipeline.hpp"
 #include "run/restart.hpp"
 #include "run/watchdog.hpp"
 
@@ -54,22 +48,13 @@ class Simulation {
   End run();
 
  private:
-  void count_gas();  // hydro_.total_gas over all ranks
   void check_ic_units(const io::IcInfo& ic);  // the ICs' /Units against the parameter file's
   void check_output_names() const;             // file names below OutputDir have their directory
   void check_neighbour_number(const std::string& gas_from) const;  // DesNumNgb against the gas
   void open_outputs();                          // OutputDir, the used values, the logs
-  // The domain and the forces (src/run/forces.cpp).
-  void decompose();
-  void update_domain();
+  // The forces of now (run/force_pipeline.hpp): the domain, then the active set, then the
+  // force stages.
   void compute_forces();
-  // SPH (src/run/simulation_hydro.cpp).
-  void setup_hydro();
-  // pairs_only: the density pass and the force partners into hydro_.gas and hydro_.lists,
-  // nothing stored in the particles (find_limiter_pairs).
-  void compute_hydro(bool pairs_only = false);
-  void sync_internal_energy();
-  std::string hydro_progress() const;
   // The time loop (src/run/time_loop.cpp).
   double next_step_end();
   void global_step(double t_next);
@@ -89,7 +74,7 @@ class Simulation {
   double hierarchical_step();  // to the next step end of any particle; returns the system step
   void begin_steps();          // new bins and opening half kicks of the particles whose step ended
   void half_kick(std::size_t i, double half, std::size_t n_gas, double& heating, double& work);
-  void mark_active();          // active_ and the SPH prediction of this force computation
+  run::ActiveSet mark_active();  // active_ and the SPH prediction of this force computation
   bool step_ended(std::size_t i) const;
   double mid_step_time(std::size_t i) const;  // the time between particle i's half kicks
   Vec3 predicted_velocity(std::size_t i) const;  // from its mid-step to now (its v if its step ended)
@@ -109,10 +94,6 @@ class Simulation {
   void limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uint8_t>& begins,
                   integrate::Timeline::Ticks next_sync, double& heating, double& work);
   bool limiter_has_pairs() const;  // the pairs of this step's force computation are at hand
-  // The limiter's pairs of the stored positions and h, without changing the particles: for a
-  // continuation from restart files written where no step had begun (TimeMax), whose force
-  // computation the files do not hold (src/run/simulation_hydro.cpp).
-  void find_limiter_pairs();
   // Individual steps: the bins' line of timings.txt for the bins just begun, and at a full
   // synchronisation the timebins.txt line (src/run/time_loop.cpp).
   std::string log_bins();
@@ -140,19 +121,12 @@ class Simulation {
   integrate::Timestep timestep_;
   integrate::OutputSchedule outputs_;
   std::unique_ptr<RunLog> log_;
+  StepTimers timers_;
+  run::ForcePipeline forces_;
 
   ParticleStore particles_;
-  domain::Decomposition decomposition_;
   std::uint64_t total_particles_ = 0;
   std::array<double, kNumTypes> mass_table_{};  // the ICs' MassTable, kept for the snapshots
-  std::array<double, kNumTypes> softening_{};  // Plummer-equivalent, per type
-  std::vector<double> spline_support_;          // per particle: 2.8 x softening
-  bool tree_gravity_ = true;                    // GravitySolver tree (else direct summation)
-  bool rank_invariant_ = false;                 // RankCountInvariant: results independent of the rank count
-  bool remove_net_force_ = true;                // TreeRemoveNetForce: subtract the tree's net self-force
-  gravity::TreeGravityOptions tree_options_{};
-  std::unique_ptr<gravity::PmLongRange> pm_;    // TreePM mesh (builds with PMGRID > 0), else null
-  bool have_old_acceleration_ = false;          // false until the first force computation
 
   // Individual time steps: the timeline, its current tick, and per local particle whether it
   // is active at this force computation (ending its step now); all_active_: every particle
@@ -186,9 +160,6 @@ class Simulation {
   int snapshot_number_ = 0;
   double statistics_every_ = 0;
   std::int64_t statistics_count_ = 0;
-  long long forces_since_decomposition_ = 0, forces_total_ = 0;
-  double domain_update_frequency_ = 0;
-  StepTimers timers_;
   double wall_start_ = 0;
   double wall_earlier_jobs_ = 0;   // wall seconds of the jobs before a restart (cpu.txt totals)
   double elapsed_at_last_restart_ = 0;  // rank 0's wall seconds into this job at the last restart files
@@ -198,30 +169,7 @@ class Simulation {
   // kicks that apply the forces they come from (docs/physics.md, "Energy budget").
   double sph_heating_ = 0, external_work_ = 0;
 
-  // SPH (docs/physics.md): the gas of this rank plus its imported neighbours, the
-  // one neighbour list of the density and force passes, and the MPI halo.
-  struct Hydro {
-    sph::SphParameters parameters;
-    sph::Box box;
-    config::ExternalPressure external_pressure;
-    sph::GasSet gas;
-    sph::NeighbourLists lists;
-    sph::GhostExchange ghosts;
-    int threads = 1;                 // OMP_NUM_THREADS (threads per rank in the SPH passes)
-    std::uint64_t total_gas = 0;
-    bool have_entropy = false;       // A set from u after the first density
-    double predict_dt = 0;           // v and A are predicted this far ahead at the force time
-    std::vector<double> predict_dt_of;  // individual steps: per local gas particle (else empty)
-    double step = 0;                 // the step just ended (Gadget-2's viscosity limiter)
-    std::vector<double> step_lengths;
-    double min_h = 0, max_density = 0;  // all ranks, for the progress line
-    // sum_i m_i du_i/dt of the last force computation, all ranks: the heating and the work
-    // against P_ext (sph::GasSet::heating_rate, external_work_rate)
-    double heating_rate = 0, external_work_rate = 0;
-    bool isolated_reported = false;
-  };
-  Hydro hydro_;
-  run::Watchdog watchdog_{params_, potential_, frame_, hydro_.external_pressure};  // after each step
+  run::Watchdog watchdog_{params_, potential_, frame_, forces_.hydro().external_pressure};  // after each step
   double watchdog_time_ = 0;  // the time of its last check
   std::vector<std::string> start_notes_;  // from from_restart()/from_snapshot(), for info.txt
   std::uint64_t restart_set_ = 0;         // the restart set this run began from or last wrote (0: none)

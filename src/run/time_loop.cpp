@@ -24,8 +24,8 @@ void Simulation::kick(double dt) {
                 particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], dt);
   // The energy the SPH forces of this kick take from the orbits (docs/physics.md, "Energy
   // budget"): each half kick integrates the rates of the forces it applies.
-  sph_heating_ += hydro_.heating_rate * dt;
-  external_work_ += hydro_.external_work_rate * dt;
+  sph_heating_ += forces_.hydro().heating_rate * dt;
+  external_work_ += forces_.hydro().external_work_rate * dt;
   // Entropy formulation: A advances with the viscous dA/dt in the same half kicks.
   if constexpr (config::Eos::entropy_evolves)
     for (std::size_t i = 0, n = particles_.count_gas(); i < n; ++i)
@@ -35,13 +35,13 @@ void Simulation::kick(double dt) {
 void Simulation::drift(double dt) {
   ScopedTimer timer(timers_.drift);
   for (std::size_t i = 0; i < particles_.size(); ++i) particles_.position[i] += particles_.velocity[i] * dt;
-  sph::wrap_into_box(particles_.position, hydro_.box);  // periodic boxes only
+  sph::wrap_into_box(particles_.position, forces_.hydro().box);  // periodic boxes only
 }
 
 // The step particle i asks for (Springel 2005 eq. 34, the Courant step, the potential's limit).
 double Simulation::particle_timestep(std::size_t i, double extra_signal) const {
   const bool gas = particles_.type[i] == kGasType;
-  double eps = softening_[particles_.type[i]];
+  double eps = forces_.softening(particles_.type[i]);
   const bool courant_only = gas && eps == 0;  // gas without self-gravity: the Courant step alone
   // ADAPTIVE_GRAVSOFT: the gas's softening is its spline support max(h, 2.8 SofteningGas)
   // (gravity/softening.hpp), Plummer-equivalent support / 2.8, as Gadget-2's timestep.c
@@ -53,7 +53,7 @@ double Simulation::particle_timestep(std::size_t i, double extra_signal) const {
                            : timestep_.acceleration_criterion(
                                  eps, norm(particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i]));
   if (gas)  // Gadget-2's Courant criterion from the signal velocity
-    dt = std::min(dt, sph::courant_timestep(hydro_.parameters.courant_fac, particles_.smoothing_length[i],
+    dt = std::min(dt, sph::courant_timestep(forces_.hydro().parameters.courant_fac, particles_.smoothing_length[i],
                                             particles_.max_signal_velocity[i] + extra_signal));
   if constexpr (config::Potential::present)
     dt = std::min(dt, potential_.timestep(particles_.position[i], particles_.velocity[i]));
@@ -104,18 +104,27 @@ double Simulation::next_step_end() {
   return t_next <= time_ ? target : t_next;
 }
 
+// The domain first: it moves particles between ranks, and the active set is of the local
+// particles after it (individual steps; with a global step every particle is active).
+void Simulation::compute_forces() {
+  forces_.update_domain(particles_, total_particles_);
+  const run::ActiveSet active =
+      timestep_.individual() ? mark_active() : run::ActiveSet::everyone(static_cast<long long>(total_particles_));
+  forces_.compute(particles_, active, time_);
+}
+
 // One kick-drift-kick step of every particle to t_next (Springel 2005 eq. 22-23): the SPH
-// inputs are predicted half a step ahead of the opening kick (simulation_hydro.cpp).
+// inputs are predicted half a step ahead of the opening kick (hydro_stage.cpp).
 void Simulation::global_step(double t_next) {
   const double dt = t_next - time_;
   kick(0.5 * dt);
   drift(dt);
   time_ = t_next;
-  hydro_.predict_dt = 0.5 * dt;
-  hydro_.step = dt;
+  forces_.hydro().predict_dt = 0.5 * dt;
+  forces_.hydro().step = dt;
   compute_forces();
   kick(0.5 * dt);
-  sync_internal_energy();
+  forces_.sync_internal_energy(particles_);
 }
 
 // Global steps: the sources on the synchronised x and v after the closing kick, the outflow,
@@ -166,7 +175,7 @@ Simulation::End Simulation::run() {
     // The restart files hold the forces of the current positions: the loop goes straight on.
     log_->info("continuing from the restart files at step " + std::to_string(step_) + ", t = " + fmt(time_));
   } else {
-    forces_since_decomposition_ = std::numeric_limits<long long>::max();  // decompose first
+    forces_.decompose_at_next_update();  // decompose first
     compute_forces();
     write_statistics_if_due(true);
     write_outputs_due(timestep_.fixed() ? timestep_.fixed_step() : timestep_.max_step());
@@ -174,7 +183,7 @@ Simulation::End Simulation::run() {
   if (timestep_.individual()) {
     // Restart files written at TimeMax: every step ended there and none began, so the
     // limiter needs the pairs of that time's force computation, which the files do not hold.
-    if (start_ == Start::RestartFiles && timestep_.limited() && log_step_end_) find_limiter_pairs();
+    if (start_ == Start::RestartFiles && timestep_.limited() && log_step_end_) forces_.find_pairs(particles_);
     begin_steps();  // the particles synchronised now begin their steps
     if (start_ != Start::RestartFiles) {
       log_->time_bins(time_, bin_counts(), forces_per_bin_);
@@ -183,7 +192,7 @@ Simulation::End Simulation::run() {
       // (its restart set came before them): at TimeMax every particle was active.
       active_total_ = static_cast<long long>(total_particles_);
       all_active_ = true;
-      log_->timings(step_, time_, last_step_, active_total_, forces_total_, 1.0, log_bins());
+      log_->timings(step_, time_, last_step_, active_total_, forces_.forces_total(), 1.0, log_bins());
       log_->cpu(step_, time_, timers_);
     }
     log_step_end_ = false;
@@ -237,10 +246,10 @@ Simulation::End Simulation::run() {
     const double wall_step = now - step_wall_start;
     wall_recent = step_ == 1 ? wall_step : 0.9 * wall_recent + 0.1 * wall_step;
     log_->timings(step_, time_, dt, timestep_.individual() ? active_total_ : static_cast<long long>(total_particles_),
-                  forces_total_, 1.0, bins);
+                  forces_.forces_total(), 1.0, bins);
     log_->cpu(step_, time_, timers_);
     if (now - wall_last > 1.0 || time_ >= t_max || step_ <= 1) {
-      log_->progress(step_, time_, dt, wall_recent, (t_max - time_) / dt * wall_recent, hydro_progress());
+      log_->progress(step_, time_, dt, wall_recent, (t_max - time_) / dt * wall_recent, forces_.hydro_progress());
       wall_last = now;
     }
     // TimeLimitCPU: Gadget-2 stops at 85% of it so that restart files can still be written.

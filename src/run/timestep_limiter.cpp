@@ -27,22 +27,24 @@ using Ticks = integrate::Timeline::Ticks;
 
 bool Simulation::limiter_has_pairs() const {
   const std::size_t n_gas = particles_.count_gas();
-  const sph::NeighbourLists& lists = hydro_.lists;
+  const run::Hydro& hydro = forces_.hydro();
+  const sph::NeighbourLists& lists = hydro.lists;
   // The lists of this step's force computation (none when continuing from restart files:
   // those are written after begin_steps, so no step begins at the first call).
-  return hydro_.total_gas > 0 && hydro_.gas.n_local == n_gas && lists.has_list.size() == hydro_.gas.size() &&
+  return hydro.total_gas > 0 && hydro.gas.n_local == n_gas && lists.has_list.size() == hydro.gas.size() &&
          lists.partner_begin.size() == n_gas + 1;
 }
 
 void Simulation::limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uint8_t>& begins, Ticks next_sync,
                             double& heating, double& work) {
   if (!limiter_has_pairs()) return;
-  const std::size_t n_gas = particles_.count_gas(), n_all = hydro_.gas.size();
-  const sph::NeighbourLists& lists = hydro_.lists;
+  run::Hydro& hydro = forces_.hydro();
+  const std::size_t n_gas = particles_.count_gas(), n_all = hydro.gas.size();
+  const sph::NeighbourLists& lists = hydro.lists;
   std::vector<std::uint8_t> all(n_all), bound(n_all);
   for (;;) {
     std::copy(bin.begin(), bin.begin() + static_cast<std::ptrdiff_t>(n_gas), all.begin());
-    hydro_.ghosts.share(all, n_gas);
+    hydro.ghosts.share(all, n_gas);
     std::fill(bound.begin(), bound.end(), std::uint8_t{0});
     for (std::size_t i = 0; i < n_gas; ++i) {
       if (!lists.has_list[i] || !begins[i]) continue;
@@ -57,7 +59,7 @@ void Simulation::limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uin
       for (std::size_t q = lists.partner_begin[i]; q < lists.partner_begin[i + 1]; ++q) pair(lists.partner_entries[q]);
       bound[i] = static_cast<std::uint8_t>(bound_i);
     }
-    hydro_.ghosts.return_max(bound, n_gas);
+    hydro.ghosts.return_max(bound, n_gas);
 
     long long changed = 0;
     for (std::size_t i = 0; i < n_gas; ++i) {

@@ -1,6 +1,6 @@
 // SPH under MPI (src/sph/ghosts.hpp on the decomposition of src/domain/decomposition.hpp):
 // one particle set is spread over the ranks by domain::decompose and solved as the time loop
-// does (src/run/simulation_hydro.cpp: halo import, density pass, widened halo where an h
+// does (src/run/hydro_stage.cpp: halo import, density pass, widened halo where an h
 // outgrew it, refresh, force pass). Per particle, the density, h, grad-h factor,
 // acceleration and entropy rate must equal
 //  (a) the O(N^2) brute force of test_sph_support.hpp on the full set (every periodic
@@ -79,7 +79,7 @@ ParticleStore initial_share(const GasSet& gas, MPI_Comm comm) {
   return p;
 }
 
-// The SPH stage of Simulation::compute_hydro, on `gas` spread over `comm`. active_every > 0:
+// The SPH stage of run::ForcePipeline (compute_hydro), on `gas` spread over `comm`. active_every > 0:
 // then a second stage as with individual time steps, on the state the first left in the
 // store (its h, rho, f, div v, curl v): only the particles whose ID is a multiple of
 // active_every are solved; the results are those of the second stage for them and of the

@@ -1,6 +1,6 @@
-// The SPH stage of the time loop (docs/physics.md; thesis section 2.2):
+// The SPH stage of the force pipeline (docs/physics.md; thesis section 2.2):
 // Gadget-2's entropy formulation on the library in src/sph, under MPI through the halo of
-// sph::GhostExchange. Called from Simulation::compute_forces() before gravity, so that the
+// sph::GhostExchange. ForcePipeline::compute() calls it before gravity, so that the
 // velocities and entropies it predicts to the force time use the previous accelerations.
 #include <algorithm>
 #include <cmath>
@@ -16,12 +16,12 @@
 #include "domain/collective_error.hpp"
 #include "domain/exact_sum.hpp"
 #include "run/run_helpers.hpp"
-#include "run/simulation.hpp"
+#include "run/force_pipeline.hpp"
 #include "sph/neighbour_tree.hpp"
 #include "sph/density.hpp"
 #include "sph/forces.hpp"
 
-namespace gcturb {
+namespace gcturb::run {
 
 namespace {
 
@@ -40,18 +40,18 @@ void collectively(MPI_Comm comm, F&& f) {
 
 }  // namespace
 
-void Simulation::setup_hydro() {
-  hydro_.parameters = sph::sph_parameters(params_);
-  hydro_.external_pressure = config::ExternalPressure::from_params(params_, units_);
-  const bool periodic = params_.integer("PeriodicBoundariesOn") != 0;
+void ForcePipeline::setup_hydro(const params::ParameterSet& params, const Units& units) {
+  hydro_.parameters = sph::sph_parameters(params);
+  hydro_.external_pressure = config::ExternalPressure::from_params(params, units);
+  const bool periodic = params.integer("PeriodicBoundariesOn") != 0;
   // Periodic self-gravity needs the TreePM mesh: gravity::pm_from_parameters refuses it in
   // PMGRID = 0 builds.
   hydro_.box.periodic = periodic;
-  hydro_.box.length = params_.real3("BoxSize");
+  hydro_.box.length = params.real3("BoxSize");
   if (periodic)
     for (int k = 0; k < 3; ++k)
       if (!(hydro_.box.length[static_cast<std::size_t>(k)] > 0))
-        throw Error(params_.where("BoxSize") + ": BoxSize: PeriodicBoundariesOn 1 needs a box side > 0 in x, y and z");
+        throw Error(params.where("BoxSize") + ": BoxSize: PeriodicBoundariesOn 1 needs a box side > 0 in x, y and z");
   hydro_.ghosts = sph::GhostExchange(hydro_.box, comm_);
   // Threads per rank of the SPH passes: OMP_NUM_THREADS, as for Gadget-2-style codes (the
   // passes use std::thread; results do not depend on the count).
@@ -64,24 +64,30 @@ void Simulation::setup_hydro() {
   }
 }
 
-void Simulation::compute_hydro(bool pairs_only) {
+void ForcePipeline::count_gas(const ParticleStore& particles) {
+  auto local = static_cast<std::uint64_t>(std::count(particles.type.begin(), particles.type.end(), kGasType));
+  MPI_Allreduce(&local, &hydro_.total_gas, 1, MPI_UINT64_T, MPI_SUM, comm_);
+}
+
+void ForcePipeline::compute_hydro(ParticleStore& particles, const ActiveSet& active_set, double time,
+                                  bool pairs_only) {
   if (hydro_.total_gas == 0) return;
   using Kernel = config::Kernel;
   using Eos = config::Eos;
   sph::GasSet& gas = hydro_.gas;
-  const std::size_t n_gas = particles_.count_gas();
+  const std::size_t n_gas = particles.count_gas();
 
   // Inputs at the force time: the store holds v and A of the last half kick; Gadget-2
   // predicts both a further half step with the last accelerations.
   const double dt_pred = hydro_.predict_dt;
   auto load = [&] {
-    sph::load_local_gas(particles_, gas);
+    sph::load_local_gas(particles, gas);
     // Individual steps: each particle from its own mid-step (src/run/hierarchy.cpp).
     const bool own = !hydro_.predict_dt_of.empty();
     for (std::size_t i = 0; i < n_gas; ++i) {
       const double dt_i = own ? hydro_.predict_dt_of[i] : dt_pred;
-      gas.velocity[i] += dt_i * (particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i]);
-      if (hydro_.have_entropy) gas.entropy[i] += dt_i * particles_.entropy_rate[i];
+      gas.velocity[i] += dt_i * (particles.gravity_acceleration[i] + particles.hydro_acceleration[i]);
+      if (hydro_.have_entropy) gas.entropy[i] += dt_i * particles.entropy_rate[i];
     }
   };
 
@@ -91,16 +97,16 @@ void Simulation::compute_hydro(bool pairs_only) {
   std::array<double, 6> bounds;         // -lo x y z, hi x y z: maximised
   bounds.fill(std::numeric_limits<double>::lowest());
   for (std::size_t i = 0; i < n_gas; ++i) {
-    mass_count[0] += particles_.mass[i];
+    mass_count[0] += particles.mass[i];
     for (std::size_t k = 0; k < 3; ++k) {
-      bounds[k] = std::max(bounds[k], -particles_.position[i][static_cast<int>(k)]);
-      bounds[3 + k] = std::max(bounds[3 + k], particles_.position[i][static_cast<int>(k)]);
+      bounds[k] = std::max(bounds[k], -particles.position[i][static_cast<int>(k)]);
+      bounds[3 + k] = std::max(bounds[3 + k], particles.position[i][static_cast<int>(k)]);
     }
   }
   mass_count[1] = static_cast<double>(n_gas);
   if (rank_invariant_) {  // the mean mass enters every h: the same bits on any rank count
     domain::ExactSum total;
-    for (std::size_t i = 0; i < n_gas; ++i) total.add(particles_.mass[i]);
+    for (std::size_t i = 0; i < n_gas; ++i) total.add(particles.mass[i]);
     mass_count[0] = domain::exact_global_sums(std::span<domain::ExactSum>(&total, 1), comm_)[0];
     MPI_Allreduce(MPI_IN_PLACE, mass_count.data() + 1, 1, MPI_DOUBLE, MPI_SUM, comm_);
   } else {
@@ -118,9 +124,7 @@ void Simulation::compute_hydro(bool pairs_only) {
   dcfg.canonical_order = rank_invariant_;
   // Individual steps: the passes solve the active gas; the inactive keep h, rho, f, div v and
   // curl v from the store (their last solve) and enter as neighbours with those.
-  const bool some_inactive = timestep_.individual() && steps_begun_ && !all_active_;
-  const std::span<const std::uint8_t> active =
-      some_inactive ? std::span<const std::uint8_t>(active_.data(), n_gas) : std::span<const std::uint8_t>{};
+  const std::span<const std::uint8_t> active = active_set.first(n_gas);
   dcfg.active = active;
   dcfg.mean_mass = mass_count[0] / mass_count[1];
   // Open box: h never needs to exceed twice the diagonal of the gas (every particle is then
@@ -168,7 +172,7 @@ void Simulation::compute_hydro(bool pairs_only) {
   // Entropy formulation: A from u once the first density is known (Gadget-2's init.c).
   if (!hydro_.have_entropy) {
     for (std::size_t i = 0; i < n_gas; ++i)
-      gas.entropy[i] = Eos::entropy_from_u(particles_.internal_energy[i], gas.density[i]);
+      gas.entropy[i] = Eos::entropy_from_u(particles.internal_energy[i], gas.density[i]);
   }
   hydro_.ghosts.refresh(gas, hydro_.lists);
   if (pairs_only) {
@@ -183,25 +187,22 @@ void Simulation::compute_hydro(bool pairs_only) {
   hydro_.step_lengths.assign(gas.size(), hydro_.step);
   // Individual steps: the local particles' own steps; imported neighbours 0, so that a pair
   // with one takes the local particle's (their steps are not exchanged).
-  if (timestep_.individual() && steps_begun_)
-    for (std::size_t i = 0; i < gas.size(); ++i)
-      hydro_.step_lengths[i] =
-          i < n_gas ? static_cast<double>(integrate::Timeline::bin_ticks(particles_.time_bin[i])) * timeline_.tick()
-                    : 0.0;
+  if (!hydro_.step_of.empty())
+    for (std::size_t i = 0; i < gas.size(); ++i) hydro_.step_lengths[i] = i < n_gas ? hydro_.step_of[i] : 0.0;
   fcfg.timestep = hydro_.step_lengths;
   fcfg.active = active;
   collectively(comm_, [&] {
     sph::compute_forces<Kernel, Eos>(gas, hydro_.lists, *grid, fcfg, hydro_.external_pressure);
   });
 
-  sph::store_density(gas, particles_);
-  sph::store_forces(gas, particles_);
+  sph::store_density(gas, particles);
+  sph::store_forces(gas, particles);
   // The du/dt rates of the particles solved now; the inactive keep those of their last solve,
   // which their half kicks integrate (src/run/hierarchy.cpp).
   for (std::size_t i = 0; i < n_gas; ++i)
     if (active.empty() || active[i]) {
-      particles_.heating_rate[i] = gas.heating_rate[i];
-      particles_.external_work_rate[i] = gas.external_work_rate[i];
+      particles.heating_rate[i] = gas.heating_rate[i];
+      particles.external_work_rate[i] = gas.external_work_rate[i];
     }
   std::array<double, 2> rates{};  // sum_i m_i du_i/dt: heating, work against P_ext
   for (std::size_t i = 0; i < n_gas; ++i) {
@@ -212,9 +213,9 @@ void Simulation::compute_hydro(bool pairs_only) {
   hydro_.heating_rate = rates[0];
   hydro_.external_work_rate = rates[1];
   if (!hydro_.have_entropy) {
-    for (std::size_t i = 0; i < n_gas; ++i) particles_.entropy[i] = gas.entropy[i];
+    for (std::size_t i = 0; i < n_gas; ++i) particles.entropy[i] = gas.entropy[i];
     hydro_.have_entropy = true;
-    sync_internal_energy();
+    sync_internal_energy(particles);
   }
 
   // Diagnostics for the progress line and the log.
@@ -230,7 +231,7 @@ void Simulation::compute_hydro(bool pairs_only) {
                "useful h (isolated: " +
                (hydro_.box.periodic ? std::string("h must stay below the smallest periodic box side")
                                     : std::string("h is capped at twice the gas's bounding-box diagonal")) +
-               "): they keep that h and the density it gives (from t = " + std::to_string(time_) + ")");
+               "): they keep that h and the density it gives (from t = " + std::to_string(time) + ")");
     hydro_.isolated_reported = true;
   }
 }
@@ -240,24 +241,24 @@ void Simulation::compute_hydro(bool pairs_only) {
 // keeps (the h of the force computation at that time, solved then), gives the pairs that
 // computation had, r_ij < max(h_i, h_j), and the limiter needs nothing else of it
 // (src/run/timestep_limiter.cpp). The particles are left as they are.
-void Simulation::find_limiter_pairs() {
+void ForcePipeline::find_pairs(ParticleStore& particles) {
   run_detail::ScopedTimer timer(timers_.hydro);
-  compute_hydro(true);
+  compute_hydro(particles, ActiveSet::everyone(0), 0, true);
 }
 
 // u = A rho^(gamma-1)/(gamma-1) (Gadget-2), for the energy log and the snapshots' U block;
 // isothermal gas keeps u = c_s^2 = A.
-void Simulation::sync_internal_energy() {
+void ForcePipeline::sync_internal_energy(ParticleStore& particles) const {
   if (!hydro_.have_entropy) return;
-  for (std::size_t i = 0, n = particles_.count_gas(); i < n; ++i)
-    particles_.internal_energy[i] = config::Eos::u_from_entropy(particles_.entropy[i], particles_.density[i]);
+  for (std::size_t i = 0, n = particles.count_gas(); i < n; ++i)
+    particles.internal_energy[i] = config::Eos::u_from_entropy(particles.entropy[i], particles.density[i]);
 }
 
-std::string Simulation::hydro_progress() const {
+std::string ForcePipeline::hydro_progress() const {
   if (hydro_.total_gas == 0) return "";
   char buf[96];
   std::snprintf(buf, sizeof buf, "  h_min %.4g rho_max %.4g", hydro_.min_h, hydro_.max_density);
   return buf;
 }
 
-}  // namespace gcturb
+}  // namespace gcturb::run
