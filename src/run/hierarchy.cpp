@@ -95,7 +95,8 @@ double Simulation::hierarchical_step() {
   // after the sources (write_outputs_due).
   ended_without_forces_ = false;
   for (;;) {
-    const Ticks ti_out = outputs_.done() ? timeline_.end() : timeline_.ticks_at_or_after(outputs_.next_time());
+    const integrate::OutputSchedule& outputs = control_.outputs();
+    const Ticks ti_out = outputs.done() ? timeline_.end() : timeline_.ticks_at_or_after(outputs.next_time());
     const Ticks ti_source = next_source_tick();
     const Ticks ti = std::min(ti_out, ti_source);
     if (ti >= ti_next) break;
@@ -108,10 +109,10 @@ double Simulation::hierarchical_step() {
     }
     if (ti_out == ti) {
       write_snapshot();
-      outputs_.advance();
+      control_.outputs().advance();
     }
     if (ended_without_forces_) {
-      log_->begin_step(step_, time_before, time_ - time_before);
+      control_.log().begin_step(step_, time_before, time_ - time_before);
       active_.assign(particles_.size(), 0);
       active_total_ = 0;
       all_active_ = false;
@@ -120,7 +121,7 @@ double Simulation::hierarchical_step() {
   }
   const double t_next = ti_next == timeline_.end() ? timestep_.time_max() : timeline_.time(ti_next);
   const double dt = t_next - time_before;
-  log_->begin_step(step_, time_before, dt);
+  control_.log().begin_step(step_, time_before, dt);
   drift(t_next - time_);
   time_ = t_next;
   ti_current_ = ti_next;
@@ -138,8 +139,8 @@ double Simulation::hierarchical_step() {
     }
     std::array<double, 2> sums{heating, work};
     MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
-    sph_heating_ += sums[0];
-    external_work_ += sums[1];
+    energy_.sph_heating += sums[0];
+    energy_.external_work += sums[1];
     forces_.sync_internal_energy(particles_);
   }
   if (sources_due_now()) {
@@ -250,8 +251,8 @@ void Simulation::begin_steps() {
   }
   std::array<double, 2> sums{heating, work};
   MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
-  sph_heating_ += sums[0];
-  external_work_ += sums[1];
+  energy_.sph_heating += sums[0];
+  energy_.external_work += sums[1];
   steps_begun_ = true;
 }
 

@@ -7,34 +7,34 @@
 #include <string>
 
 #include "io/snapshot.hpp"
+#include "run/run_control.hpp"
 #include "run/run_helpers.hpp"
-#include "run/simulation.hpp"
 
-namespace gcturb {
+namespace gcturb::run {
 
 using run_detail::fmt;
 using run_detail::ScopedTimer;
 
-EnergyBudget Simulation::energy_budget() const {
+EnergyBudget RunControl::energy_budget(const ParticleStore& particles, double time, const EnergyLedger& ledger) const {
   // Sums in this order: thermal[6], potential[6], kinetic[6], mass[6], external, frame.
   std::array<double, 4 * kNumTypes + 2> local{};
-  for (std::size_t i = 0; i < particles_.size(); ++i) {
-    const int t = particles_.type[i];
-    const double m = particles_.mass[i];
+  for (std::size_t i = 0; i < particles.size(); ++i) {
+    const int t = particles.type[i];
+    const double m = particles.mass[i];
     double phi_external = 0;
-    if constexpr (config::Potential::present) phi_external = potential_.potential(particles_.position[i]);
-    if (t == kGasType) local[t] += m * particles_.internal_energy[i];
+    if constexpr (config::Potential::present) phi_external = potential_.potential(particles.position[i]);
+    if (t == kGasType) local[t] += m * particles.internal_energy[i];
     // Self-gravity counts each pair once (1/2); the external potential acts on each particle.
-    local[kNumTypes + t] += 0.5 * m * (particles_.potential[i] - phi_external) + m * phi_external;
-    local[2 * kNumTypes + t] += 0.5 * m * norm2(particles_.velocity[i]);
+    local[kNumTypes + t] += 0.5 * m * (particles.potential[i] - phi_external) + m * phi_external;
+    local[2 * kNumTypes + t] += 0.5 * m * norm2(particles.velocity[i]);
     local[3 * kNumTypes + t] += m;
     local[4 * kNumTypes] += m * phi_external;
-    if constexpr (config::Frame::present) local[4 * kNumTypes + 1] += m * frame_.potential(particles_.position[i]);
+    if constexpr (config::Frame::present) local[4 * kNumTypes + 1] += m * frame_.potential(particles.position[i]);
   }
   std::array<double, 4 * kNumTypes + 2> sum{};
   MPI_Allreduce(local.data(), sum.data(), static_cast<int>(sum.size()), MPI_DOUBLE, MPI_SUM, comm_);
   EnergyBudget e;
-  e.time = time_;
+  e.time = time;
   for (int t = 0; t < kNumTypes; ++t) {
     e.thermal[t] = sum[t];
     e.potential[t] = sum[kNumTypes + t];
@@ -43,20 +43,20 @@ EnergyBudget Simulation::energy_budget() const {
   }
   e.external_potential = sum[4 * kNumTypes];
   e.frame_potential = sum[4 * kNumTypes + 1];
-  e.injected_outflow = injected_outflow_;
-  e.injected_turbulence = injected_turbulence_;
-  e.sph_heating = sph_heating_;
-  e.external_work = external_work_;
+  e.injected_outflow = ledger.injected_outflow;
+  e.injected_turbulence = ledger.injected_turbulence;
+  e.sph_heating = ledger.sph_heating;
+  e.external_work = ledger.external_work;
   return e;
 }
 
-void Simulation::write_snapshot() {
+void RunControl::write_snapshot(const ParticleStore& shown, double time) {
   ScopedTimer timer(timers_.snapshot);
   char number[16];
   std::snprintf(number, sizeof number, "_%03d", snapshot_number_);
   const std::string base = params_.string("OutputDir") + "/" + params_.string("SnapshotFileBase") + number;
   io::SnapshotMeta meta;
-  meta.time = time_;
+  meta.time = time;
   meta.box_size = params_.real3("BoxSize")[0];  // Gadget's header holds one side; /Parameters all three
   meta.write_acceleration = params_.integer("OutputAcceleration") != 0;
   meta.write_potential = params_.integer("OutputPotential") != 0;
@@ -70,44 +70,40 @@ void Simulation::write_snapshot() {
   meta.build_flags = config::build_flags;
   const int format = static_cast<int>(params_.integer("SnapFormat"));
   const int files = static_cast<int>(params_.integer("NumFilesPerSnapshot"));
-  if (timestep_.individual())
-    io::write_snapshot(base, format, files, predicted_particles(), meta, comm_);
-  else
-    io::write_snapshot(base, format, files, particles_, meta, comm_);
+  io::write_snapshot(base, format, files, shown, meta, comm_);
   log_->info("wrote snapshot " + io::snapshot_file_name(base, format, files, 0) +
-             (files > 1 ? " (and " + std::to_string(files - 1) + " more files)" : "") + " at t = " + fmt(time_));
+             (files > 1 ? " (and " + std::to_string(files - 1) + " more files)" : "") + " at t = " + fmt(time));
   ++snapshot_number_;
 }
 
 // Writes every snapshot whose time has been reached. With fixed steps an output time between
 // two steps is written at the first step after it (the step is not changed), and the log says so.
-void Simulation::write_outputs_due(double dt) {
+void RunControl::write_outputs_due(double time, double dt, const std::function<bool(double)>& reached,
+                                   const std::function<ParticleStore()>& shown) {
   const double tol = 1e-9 * std::max(dt, std::numeric_limits<double>::min());
   // Individual steps: an output on this step end's tick (those before it were written within
   // the step, hierarchical_step): compared on the timeline.
-  auto due = [&] {
-    return timestep_.individual() ? timeline_.ticks_at_or_after(outputs_.next_time()) <= ti_current_
-                                  : outputs_.next_time() <= time_ + tol;
-  };
+  auto due = [&] { return reached ? reached(outputs_.next_time()) : outputs_.next_time() <= time + tol; };
   while (!outputs_.done() && due()) {
-    if (!timestep_.individual() && outputs_.next_time() < time_ - tol)
+    if (!reached && outputs_.next_time() < time - tol)
       log_->info("note: output time " + fmt(outputs_.next_time()) + " falls between fixed steps; written at t = " +
-                 fmt(time_));
-    write_snapshot();
+                 fmt(time));
+    write_snapshot(shown(), time);
     outputs_.advance();
   }
 }
 
-void Simulation::write_statistics_if_due(bool force) {
-  const double t0 = timestep_.time_begin();
+void RunControl::write_statistics_if_due(bool force, const ParticleStore& particles, double time,
+                                         const EnergyLedger& ledger) {
+  const double t0 = time_begin_;
   const bool due = force || statistics_every_ == 0 ||
-                   time_ >= t0 + static_cast<double>(statistics_count_) * statistics_every_ -
+                   time >= t0 + static_cast<double>(statistics_count_) * statistics_every_ -
                                 1e-9 * statistics_every_;
   if (!due) return;
-  log_->energy(energy_budget());
+  log_->energy(energy_budget(particles, time, ledger));
   if (statistics_every_ > 0)
-    while (t0 + static_cast<double>(statistics_count_) * statistics_every_ <= time_ + 1e-9 * statistics_every_)
+    while (t0 + static_cast<double>(statistics_count_) * statistics_every_ <= time + 1e-9 * statistics_every_)
       ++statistics_count_;
 }
 
-}  // namespace gcturb
+}  // namespace gcturb::run

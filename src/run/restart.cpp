@@ -1,5 +1,6 @@
 // Restart files and the two restart start flags (restart.hpp; docs/formats.md, "Restart
-// files"). The members of Simulation defined here are its restart hooks: write_restart_files(),
+// files"). RunControl writes the sets (write_restart_set) and restores its own state; the
+// members of Simulation defined here are its restart hooks: write_restart_files(),
 // from_restart(), from_snapshot(), run_state(), restore().
 //
 // One file per rank, records in this order (io/restart_file.hpp is the container; the files
@@ -39,6 +40,7 @@
 #include "io/restart_file.hpp"
 #include "io/restart_set.hpp"
 #include "io/snapshot.hpp"
+#include "run/run_control.hpp"
 #include "run/run_helpers.hpp"
 #include "run/simulation.hpp"
 
@@ -226,44 +228,20 @@ std::vector<std::string> move_aside_snapshots_from(const std::string& output_dir
   return moved;
 }
 
-// ---------------------------------------------------------------- Simulation's hooks
+// ---------------------------------------------------------------- RunControl's restart sets
 
-RunState Simulation::run_state() const {
-  RunState s;
-  s.time = time_;
-  s.step = step_;
-  s.fixed_index = fixed_index_;
+void run::RunControl::save(RunState& s) const {
   s.next_output = outputs_.next();
   s.next_output_time = outputs_.done() ? std::numeric_limits<double>::infinity() : outputs_.next_time();
   s.snapshot_number = snapshot_number_;
   s.statistics_count = statistics_count_;
-  s.injected_outflow = injected_outflow_;
-  s.injected_turbulence = injected_turbulence_;
-  s.sph_heating = sph_heating_;
-  s.external_work = external_work_;
   s.timers = timers_;
-  s.log_step_end = log_step_end_;
-  s.last_step = last_step_;
-  s.forces_per_bin = forces_per_bin_;
-  forces_.save(s);
-  return s;
 }
 
-void Simulation::restore(const RunState& s) {
-  time_ = s.time;
-  step_ = s.step;
-  fixed_index_ = s.fixed_index;
+void run::RunControl::restore(const RunState& s, double time) {
   snapshot_number_ = s.snapshot_number;
   statistics_count_ = s.statistics_count;
-  injected_outflow_ = s.injected_outflow;
-  injected_turbulence_ = s.injected_turbulence;
-  sph_heating_ = s.sph_heating;
-  external_work_ = s.external_work;
-  forces_.restore(s);
   timers_ = s.timers;
-  log_step_end_ = s.log_step_end;
-  last_step_ = s.last_step;
-  forces_per_bin_ = s.forces_per_bin;
   wall_earlier_jobs_ = s.timers.total;
   // The outputs already written: by index when the schedule is the one the files were written
   // with; else (TimeBetSnapshot or the list changed) every time up to the restart's time.
@@ -272,8 +250,38 @@ void Simulation::restore(const RunState& s) {
       (s.next_output == times.size() ? std::isinf(s.next_output_time) : times[s.next_output] == s.next_output_time)) {
     while (outputs_.next() < s.next_output) outputs_.advance();
   } else {
-    while (!outputs_.done() && outputs_.next_time() <= time_) outputs_.advance();
+    while (!outputs_.done() && outputs_.next_time() <= time) outputs_.advance();
   }
+}
+
+void run::RunControl::load_log_lengths(io::RestartReader& r) {
+  log_lengths_ = log_lengths_from_text(r.text("run.logs"));
+}
+
+void run::RunControl::load_watchdog(io::RestartReader& r, double time, std::vector<std::string>& notes) {
+  if (r.version() >= 3) {
+    watchdog_.load(r);
+    r.value("watchdog.last_check_time", watchdog_time_);
+  } else {
+    watchdog_time_ = time;
+    notes.push_back("note: " + r.path() + " is of restart format version " + std::to_string(r.version()) +
+                    ", which holds no watchdog baseline: the first step of this job is not energy-checked "
+                    "(docs/physics.md, \"The watchdog\")");
+  }
+}
+
+void run::RunControl::begin_after_snapshot(int number, double time) {
+  snapshot_number_ = number + 1;
+  const double tol = 1e-12 * std::max(1.0, std::abs(time));
+  while (!outputs_.done() && outputs_.next_time() <= time + tol) outputs_.advance();
+}
+
+void run::RunControl::recount_statistics(double time) {
+  // Count the statistics lines as if the new spacing had been used from TimeBegin.
+  const double t0 = time_begin_, every = statistics_every_;
+  statistics_count_ = 0;
+  if (every > 0)
+    while (t0 + static_cast<double>(statistics_count_) * every <= time + 1e-9 * every) ++statistics_count_;
 }
 
 namespace {
@@ -298,15 +306,17 @@ std::size_t fields_in_version(std::uint32_t version, std::size_t fields) {
 
 }  // namespace
 
-void Simulation::write_restart_files() {
+void run::RunControl::write_restart_set(const RestartRecords& r) {
   const std::string dir = params_.string("OutputDir"), base = params_.string("RestartFile");
+  const long step = r.state.step;
+  const double time = r.state.time;
   // The set's number, one above any set file there is (finished or not), and one identity for
   // the whole set, so that a file of another write is recognised.
   std::uint64_t ids[2] = {0, 0};  // set, set_id
   if (rank_ == 0) {
     ids[0] = io::list_restart_sets(dir, base).highest + 1;
     const auto now = std::chrono::system_clock::now().time_since_epoch().count();
-    ids[1] = io::fnv1a(&now, sizeof now, io::fnv1a(&step_, sizeof step_, io::kFnvOffset));
+    ids[1] = io::fnv1a(&now, sizeof now, io::fnv1a(&step, sizeof step, io::kFnvOffset));
   }
   MPI_Bcast(ids, 2, MPI_UINT64_T, 0, comm_);
   const std::uint64_t set = ids[0], set_id = ids[1];
@@ -323,28 +333,28 @@ void Simulation::write_restart_files() {
     w->value("rank", rank_);
     w->value("ranks", ranks_);
     w->value("set_id", set_id);
-    w->value("time", time_);
-    w->value("step", static_cast<std::int64_t>(step_));
+    w->value("time", time);
+    w->value("step", static_cast<std::int64_t>(step));
     w->text("parameters", parameter_text(params_));
-    write_run_state(*w, run_state());
+    write_run_state(*w, r.state);
     w->value("run.mass_table", mass_table_);
-    w->value("run.total_particles", total_particles_);
+    w->value("run.total_particles", r.total_particles);
     // Where the logs stand: a restart from this set cuts off the rows of the steps it runs again.
     w->text("run.logs", log_lengths_text(log_->file_lengths()));
     w->text("driver.name", config::Driver::name);
-    driver_.save(*w);
+    r.driver.save(*w);
     w->text("outflow.name", config::Outflow::name);
-    outflow_.save(*w);
+    r.outflow.save(*w);
     watchdog_.save(*w);
     w->value("watchdog.last_check_time", watchdog_time_);
     io::restart_write_kill_point(io::kRecordsHalfWritten);
-    w->value("domain.box", forces_.decomposition().box);
-    w->array("domain.first_key", forces_.decomposition().first_key);
-    w->array("domain.key", forces_.decomposition().key);
-    w->value("particles.count", static_cast<std::uint64_t>(particles_.size()));
-    w->array("particles.field_sizes", field_sizes(particles_));
+    w->value("domain.box", r.decomposition.box);
+    w->array("domain.first_key", r.decomposition.first_key);
+    w->array("domain.key", r.decomposition.key);
+    w->value("particles.count", static_cast<std::uint64_t>(r.particles.size()));
+    w->array("particles.field_sizes", field_sizes(r.particles));
     int k = 0;
-    particles_.for_each_field([&](const auto& v) { w->array("particles." + std::to_string(k++), v); });
+    r.particles.for_each_field([&](const auto& v) { w->array("particles." + std::to_string(k++), v); });
     io::restart_write_kill_point(io::kBeforeTrailer);
     w->finish();
   } catch (const Error& e) {
@@ -352,18 +362,18 @@ void Simulation::write_restart_files() {
   }
   domain::throw_if_any_rank(problem, comm_);  // the current set stays current; the temporaries go
   const io::RestartManifest manifest{.set = set, .set_id = set_id, .ranks = ranks_,
-                                     .step = static_cast<std::int64_t>(step_), .time = time_};
+                                     .step = static_cast<std::int64_t>(step), .time = time};
   io::commit_restart_set(*w, dir, base, manifest, restart_set_, comm_);
   log_->info("wrote restart set " + io::restart_set_manifest(dir, base, set) + " (" +
              io::restart_set_file(dir, base, set, 0) +
              (ranks_ > 1 ? " to ." + std::to_string(ranks_ - 1) : std::string()) + ") at step " +
-             std::to_string(step_) + ", t = " + fmt(time_) +
+             std::to_string(step) + ", t = " + fmt(time) +
              (restart_set_ > 0 ? "; the previous set " + std::to_string(restart_set_) + " is kept" : std::string()));
   restart_set_ = set;
 }
 
 // Rank 0 renames the snapshots numbered snapshot_number_ and up; every rank learns of a failure.
-void Simulation::move_aside_later_snapshots() {
+void run::RunControl::move_aside_later_snapshots() {
   std::string problem;
   if (rank_ == 0) {
     try {
@@ -375,6 +385,45 @@ void Simulation::move_aside_later_snapshots() {
     }
   }
   domain::throw_if_any_rank(problem, comm_);
+}
+
+// ---------------------------------------------------------------- Simulation's hooks
+
+RunState Simulation::run_state() const {
+  RunState s;
+  s.time = time_;
+  s.step = step_;
+  s.fixed_index = fixed_index_;
+  s.injected_outflow = energy_.injected_outflow;
+  s.injected_turbulence = energy_.injected_turbulence;
+  s.sph_heating = energy_.sph_heating;
+  s.external_work = energy_.external_work;
+  s.log_step_end = log_step_end_;
+  s.last_step = last_step_;
+  s.forces_per_bin = forces_per_bin_;
+  control_.save(s);
+  forces_.save(s);
+  return s;
+}
+
+void Simulation::restore(const RunState& s) {
+  time_ = s.time;
+  step_ = s.step;
+  fixed_index_ = s.fixed_index;
+  energy_.injected_outflow = s.injected_outflow;
+  energy_.injected_turbulence = s.injected_turbulence;
+  energy_.sph_heating = s.sph_heating;
+  energy_.external_work = s.external_work;
+  forces_.restore(s);
+  log_step_end_ = s.log_step_end;
+  last_step_ = s.last_step;
+  forces_per_bin_ = s.forces_per_bin;
+  control_.restore(s, time_);
+}
+
+void Simulation::write_restart_files() {
+  control_.write_restart_set(
+      {particles_, run_state(), total_particles_, driver_, outflow_, forces_.decomposition()});
 }
 
 std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params, MPI_Comm comm) {
@@ -464,7 +513,7 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
     return false;
   }();
   auto sim = std::unique_ptr<Simulation>(new Simulation(std::move(merged), comm, Start::RestartFiles));
-  sim->start_notes_ = std::move(warnings);
+  std::vector<std::string> start_notes = std::move(warnings);
 
   const bool same_ranks = files == ranks;
   std::string problem;
@@ -474,22 +523,14 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
       const bool mine = std::find(owned.begin(), owned.end(), headers[i].rank) != owned.end();
       if (i == 0) {
         sim->restore(read_run_state(r));
-        r.value("run.mass_table", sim->mass_table_);
+        r.value("run.mass_table", sim->control_.mass_table());
         r.value("run.total_particles", sim->total_particles_);
-        sim->log_lengths_ = log_lengths_from_text(r.text("run.logs"));
+        sim->control_.load_log_lengths(r);
         if (r.text("driver.name") != config::Driver::name) r.fail("written with another turbulence driver");
         sim->driver_.load(r);
         if (r.text("outflow.name") != config::Outflow::name) r.fail("written with another outflow module");
         sim->outflow_.load(r);
-        if (r.version() >= 3) {
-          sim->watchdog_.load(r);
-          r.value("watchdog.last_check_time", sim->watchdog_time_);
-        } else {
-          sim->watchdog_time_ = sim->time_;
-          sim->start_notes_.push_back("note: " + r.path() + " is of restart format version " +
-                                      std::to_string(r.version()) + ", which holds no watchdog baseline: the "
-                                      "first step of this job is not energy-checked (docs/physics.md, \"The watchdog\")");
-        }
+        sim->control_.load_watchdog(r, sim->time_, start_notes);
         if (same_ranks) {
           r.value("domain.box", sim->forces_.decomposition().box);
           r.array("domain.first_key", sim->forces_.decomposition().first_key);
@@ -533,19 +574,13 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
   if (!same_ranks) {
     sim->forces_.decomposition() = {};
     sim->forces_.decompose_at_next_update();  // decompose at the first step
-    sim->start_notes_.push_back("the restart files were written by " + std::to_string(files) +
-                                " ranks; they are redistributed over " + std::to_string(ranks));
+    start_notes.push_back("the restart files were written by " + std::to_string(files) +
+                          " ranks; they are redistributed over " + std::to_string(ranks));
   }
-  if (statistics_spacing_changed) {
-    // Count the statistics lines as if the new spacing had been used from TimeBegin.
-    const double t0 = sim->timestep_.time_begin(), every = sim->statistics_every_;
-    sim->statistics_count_ = 0;
-    if (every > 0)
-      while (t0 + static_cast<double>(sim->statistics_count_) * every <= sim->time_ + 1e-9 * every)
-        ++sim->statistics_count_;
-  }
-  sim->move_aside_later_snapshots();
-  sim->restart_set_ = set;
+  if (statistics_spacing_changed) sim->control_.recount_statistics(sim->time_);
+  sim->control_.add_start_notes(start_notes);
+  sim->control_.move_aside_later_snapshots();
+  sim->control_.set_restart_set(set);
   std::vector<std::string> notes{"restart from set " + io::restart_set_manifest(dir, base, set) + " (" + name(0) +
                                  (files > 1 ? " to ." + std::to_string(files - 1) : std::string()) + ", step " +
                                  std::to_string(sim->step_) + ", t = " + fmt(sim->time_) + ")"};
@@ -561,7 +596,7 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
     }
   }
   domain::throw_if_any_rank(problem, comm);
-  sim->start_notes_.insert(sim->start_notes_.begin(), notes.begin(), notes.end());
+  sim->control_.add_start_notes(notes, true);
   return sim;
 }
 
@@ -606,7 +641,7 @@ std::unique_ptr<Simulation> Simulation::from_snapshot(params::ParameterSet param
   }
   auto sim = std::unique_ptr<Simulation>(new Simulation(std::move(params), comm, Start::Snapshot));
   sim->particles_ = std::move(particles);
-  sim->mass_table_ = snap.mass_table;
+  sim->control_.mass_table() = snap.mass_table;
   sim->total_particles_ = 0;
   for (auto n : snap.total) sim->total_particles_ += n;
   sim->forces_.count_gas(sim->particles_);
@@ -614,11 +649,9 @@ std::unique_ptr<Simulation> Simulation::from_snapshot(params::ParameterSet param
   sph::wrap_into_box(sim->particles_.position, sim->forces_.hydro().box);
   sim->time_ = t;
   sim->fixed_index_ = index;
-  sim->snapshot_number_ = number + 1;
-  const double tol = 1e-12 * std::max(1.0, std::abs(t));
-  while (!sim->outputs_.done() && sim->outputs_.next_time() <= t + tol) sim->outputs_.advance();
-  sim->start_notes_ = std::move(notes);
-  sim->move_aside_later_snapshots();
+  sim->control_.begin_after_snapshot(number, t);
+  sim->control_.add_start_notes(notes);
+  sim->control_.move_aside_later_snapshots();
   return sim;
 }
 

@@ -43,8 +43,8 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
       outflow_(config::Outflow::from_params(params_, units_)),
       driver_(config::Driver::from_params(params_, units_, comm)),
       timestep_(integrate::Timestep::from_params(params_)),
-      outputs_(integrate::OutputSchedule::from_params(params_)),
       forces_(params_, units_, potential_, comm, timers_),
+      control_(params_, units_, potential_, frame_, forces_.hydro().external_pressure, timers_, comm),
       start_(start) {
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &ranks_);
@@ -62,16 +62,13 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
     }
   }
   check_output_names();
-  statistics_every_ = params_.real("TimeBetStatistics");
-  if (statistics_every_ < 0)
-    throw Error(params_.where("TimeBetStatistics") + ": TimeBetStatistics: must not be negative");
   if (start_ != Start::InitialConditions) return;  // from_restart() / from_snapshot() go on
 
   const io::IcInfo ic = io::read_initial_conditions(params_.string("InitCondFile"),
                                                     static_cast<int>(params_.integer("ICFormat")), particles_, comm_);
   total_particles_ = 0;
   for (auto n : ic.total) total_particles_ += n;
-  mass_table_ = ic.mass_table;
+  control_.mass_table() = ic.mass_table;
   if (total_particles_ == 0) throw Error(params_.string("InitCondFile") + ": the ICs hold no particles");
 
   check_ic_units(ic);
@@ -117,10 +114,10 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
 // was assumed.
 void Simulation::check_ic_units(const io::IcInfo& ic) {
   if (!ic.has_units) {
-    start_notes_.push_back("the ICs " + ic.first_file + " carry no units (format " + std::to_string(ic.format) +
-                           "): assumed to be the parameter file's UnitLength_in_cm " + fmt(units_.length_cm) +
-                           ", UnitMass_in_g " + fmt(units_.mass_g) + ", UnitVelocity_in_cm_per_s " +
-                           fmt(units_.velocity_cm_per_s) + " (the snapshots' /Units say so)");
+    control_.add_start_notes({"the ICs " + ic.first_file + " carry no units (format " + std::to_string(ic.format) +
+                              "): assumed to be the parameter file's UnitLength_in_cm " + fmt(units_.length_cm) +
+                              ", UnitMass_in_g " + fmt(units_.mass_g) + ", UnitVelocity_in_cm_per_s " +
+                              fmt(units_.velocity_cm_per_s) + " (the snapshots' /Units say so)"});
     return;
   }
   const struct {
@@ -184,33 +181,18 @@ void Simulation::check_neighbour_number(const std::string& gas_from) const {
                 " kernel (thesis eq. 2.4): no smoothing length reaches it");
 }
 
-// Creates OutputDir, writes the used-values file, opens the logs and says what runs.
-void Simulation::open_outputs() {
-  wall_start_ = MPI_Wtime();
-  const std::filesystem::path out = params_.string("OutputDir");
-  if (rank_ == 0) {
-    std::error_code ec;
-    std::filesystem::create_directories(out, ec);
-    if (ec || !std::filesystem::is_directory(out))
-      throw Error(params_.where("OutputDir") + ": OutputDir: cannot create directory '" + out.string() +
-                  "': " + (ec ? ec.message() : "a file of that name exists"));
-    output_lock_ = io::OutputDirLock(out.string());
-    params_.write_used_values((out / "parameters-usedvalues").string());
-  }
-  MPI_Barrier(comm_);
-  log_ = std::make_unique<RunLog>(params_, rank_, ranks_, start_ != Start::InitialConditions, log_lengths_);
-  forces_.set_log(log_.get());
-  log_->info(std::string("gcturb ") + config::version + ", " + config::build_flags);
-  for (const std::string& note : start_notes_) log_->info(note);
-  log_->info("running on " + std::to_string(ranks_) + " MPI ranks, " + std::to_string(total_particles_) +
-             " particles");
-  log_->info(timestep_.describe());
+// What runs: the rank and particle count, the time steps, the gravity solver (info.txt).
+std::vector<std::string> Simulation::what_runs() const {
+  std::vector<std::string> lines{"running on " + std::to_string(ranks_) + " MPI ranks, " +
+                                     std::to_string(total_particles_) + " particles",
+                                 timestep_.describe()};
   if constexpr (config::self_gravity)
-    log_->info(forces_.tree_gravity() ? "self-gravity by the octree (TypeOfOpeningCriterion " +
-                                   std::to_string(params_.integer("TypeOfOpeningCriterion")) + ", ErrTolForceAcc " +
-                                   fmt(params_.real("ErrTolForceAcc")) + ", ErrTolTheta " +
-                                   fmt(params_.real("ErrTolTheta")) + ", quadrupoles)"
-                             : "self-gravity by direct summation (GravitySolver direct)");
+    lines.push_back(forces_.tree_gravity() ? "self-gravity by the octree (TypeOfOpeningCriterion " +
+                                                 std::to_string(params_.integer("TypeOfOpeningCriterion")) +
+                                                 ", ErrTolForceAcc " + fmt(params_.real("ErrTolForceAcc")) +
+                                                 ", ErrTolTheta " + fmt(params_.real("ErrTolTheta")) + ", quadrupoles)"
+                                           : "self-gravity by direct summation (GravitySolver direct)");
+  return lines;
 }
 
 }  // namespace gcturb

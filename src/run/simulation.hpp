@@ -15,18 +15,16 @@
 #include "core/params.hpp"
 #include "core/particles.hpp"
 #include "core/run_log.hpp"
-#include "io/output_lock.hpp"
 
 namespace gcturb::io {
 struct IcInfo;
 }
 #include "core/units.hpp"
-#include "integrate/output_schedule.hpp"
 #include "integrate/timeline.hpp"
 #include "integrate/timestep.hpp"
 #include "run/force_pipeline.hpp"
 #include "run/restart.hpp"
-#include "run/watchdog.hpp"
+#include "run/run_control.hpp"
 
 namespace gcturb {
 
@@ -51,7 +49,7 @@ class Simulation {
   void check_ic_units(const io::IcInfo& ic);  // the ICs' /Units against the parameter file's
   void check_output_names() const;             // file names below OutputDir have their directory
   void check_neighbour_number(const std::string& gas_from) const;  // DesNumNgb against the gas
-  void open_outputs();                          // OutputDir, the used values, the logs
+  std::vector<std::string> what_runs() const;  // info.txt's lines of the rank count, the steps, the gravity
   // The forces of now (run/force_pipeline.hpp): the domain, then the active set, then the
   // force stages.
   void compute_forces();
@@ -59,7 +57,6 @@ class Simulation {
   double next_step_end();
   void global_step(double t_next);
   void apply_sources(long count);
-  void check_watchdog();
   void kick(double dt);
   void drift(double dt);
   double adaptive_step() const;
@@ -98,16 +95,16 @@ class Simulation {
   // synchronisation the timebins.txt line (src/run/time_loop.cpp).
   std::string log_bins();
   std::vector<long long> bin_counts() const;  // particles in each bin 0 .. kMaxBin, all ranks
-  // Outputs (src/run/outputs.cpp).
-  EnergyBudget energy_budget() const;
-  void write_snapshot();
+  // Outputs (run control, src/run/outputs.cpp) of the particles as they are now.
   ParticleStore predicted_particles() const;  // individual steps: v and A predicted to now
+  ParticleStore shown_particles() const;      // what a snapshot shows now
+  void write_snapshot();
   void write_outputs_due(double dt);
   void write_statistics_if_due(bool force);
+  void check_watchdog();
   // Restart files (src/run/restart.cpp): every rank its file of a new set (io/restart_set.hpp).
   void write_restart_files();
   RunState run_state() const;
-  void move_aside_later_snapshots();
   void restore(const RunState& s);
 
   params::ParameterSet params_;
@@ -119,14 +116,12 @@ class Simulation {
   config::Outflow outflow_;
   config::Driver driver_;  // turbulence driving (DRIVING=1)
   integrate::Timestep timestep_;
-  integrate::OutputSchedule outputs_;
-  std::unique_ptr<RunLog> log_;
-  StepTimers timers_;
+  StepTimers timers_;  // cpu.txt: every part adds its wall time
   run::ForcePipeline forces_;
+  run::RunControl control_;
 
   ParticleStore particles_;
   std::uint64_t total_particles_ = 0;
-  std::array<double, kNumTypes> mass_table_{};  // the ICs' MassTable, kept for the snapshots
 
   // Individual time steps: the timeline, its current tick, and per local particle whether it
   // is active at this force computation (ending its step now); all_active_: every particle
@@ -157,25 +152,9 @@ class Simulation {
   // fixed steps: time_ = TimeBegin + fixed_index_ * dt; individual steps: the number of full
   // synchronisations
   std::int64_t fixed_index_ = 0;
-  int snapshot_number_ = 0;
-  double statistics_every_ = 0;
-  std::int64_t statistics_count_ = 0;
-  double wall_start_ = 0;
-  double wall_earlier_jobs_ = 0;   // wall seconds of the jobs before a restart (cpu.txt totals)
-  double elapsed_at_last_restart_ = 0;  // rank 0's wall seconds into this job at the last restart files
-  double injected_outflow_ = 0;  // cumulative, all ranks
-  double injected_turbulence_ = 0;  // cumulative, all ranks
-  // Cumulative, all ranks: the SPH heating and the work against P_ext, integrated by the
-  // kicks that apply the forces they come from (docs/physics.md, "Energy budget").
-  double sph_heating_ = 0, external_work_ = 0;
-
-  run::Watchdog watchdog_{params_, potential_, frame_, forces_.hydro().external_pressure};  // after each step
-  double watchdog_time_ = 0;  // the time of its last check
-  std::vector<std::string> start_notes_;  // from from_restart()/from_snapshot(), for info.txt
-  std::uint64_t restart_set_ = 0;         // the restart set this run began from or last wrote (0: none)
-  // Start flag 1: rank 0's log files and their lengths when the restart set was written.
-  std::vector<std::pair<std::string, std::int64_t>> log_lengths_;
-  io::OutputDirLock output_lock_;  // rank 0: held from the start of run() to the end
+  // Cumulative, all ranks: the sources' energy, and the SPH heating and the work against
+  // P_ext integrated by the kicks that apply the forces they come from.
+  run::EnergyLedger energy_;
 };
 
 }  // namespace gcturb

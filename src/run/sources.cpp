@@ -43,7 +43,7 @@ bool Simulation::sources_due_now() const {
 void Simulation::apply_outflow() {
   double added = outflow_.apply(particles_, units_), total = 0;
   MPI_Allreduce(&added, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
-  injected_outflow_ += total;
+  energy_.injected_outflow += total;
 }
 
 bool Simulation::apply_sources_now() {
@@ -56,7 +56,8 @@ bool Simulation::apply_sources_now() {
   std::copy(now.begin(), now.end(), particles_.velocity.begin());
   if constexpr (config::Outflow::present)
     if (outflow_due_now()) apply_outflow();
-  if constexpr (config::Driver::present) injected_turbulence_ += driver_.drive(particles_, step_, time_, comm_, *log_);
+  if constexpr (config::Driver::present)
+    energy_.injected_turbulence += driver_.drive(particles_, step_, time_, comm_, control_.log());
 
   // The impulses onto the stored velocities, and the wake-ups they call for: the signal speed
   // v_sig = c_i + c_j - 3 w_ij of a pair (Monaghan 1997) rises by at most 3 |dv_i| when only

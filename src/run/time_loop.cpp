@@ -3,6 +3,7 @@
 // restart files and TimeLimitCPU (docs/architecture.md, "One step").
 #include <algorithm>
 #include <cstdlib>
+#include <functional>
 #include <limits>
 #include <string>
 
@@ -24,8 +25,8 @@ void Simulation::kick(double dt) {
                 particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], dt);
   // The energy the SPH forces of this kick take from the orbits (docs/physics.md, "Energy
   // budget"): each half kick integrates the rates of the forces it applies.
-  sph_heating_ += forces_.hydro().heating_rate * dt;
-  external_work_ += forces_.hydro().external_work_rate * dt;
+  energy_.sph_heating += forces_.hydro().heating_rate * dt;
+  energy_.external_work += forces_.hydro().external_work_rate * dt;
   // Entropy formulation: A advances with the viscous dA/dt in the same half kicks.
   if constexpr (config::Eos::entropy_evolves)
     for (std::size_t i = 0, n = particles_.count_gas(); i < n; ++i)
@@ -99,7 +100,7 @@ double Simulation::next_step_end() {
   if (timestep_.fixed()) return timestep_.fixed_time(fixed_index_ + 1);
   const double dt = adaptive_step();
   double target = timestep_.time_max();
-  if (!outputs_.done()) target = std::min(target, outputs_.next_time());
+  if (!control_.outputs().done()) target = std::min(target, control_.outputs().next_time());
   const double t_next = time_ + dt >= target * (1 - 1e-12) ? target : time_ + dt;
   return t_next <= time_ ? target : t_next;
 }
@@ -139,32 +140,47 @@ void Simulation::apply_sources(long count) {
   if constexpr (config::Driver::present) {
     // Turbulence driving hook (thesis eq. 4.4): on the synchronised x and v, every N_t steps.
     ScopedTimer timer(timers_.sources);
-    injected_turbulence_ += driver_.drive(particles_, count, time_, comm_, *log_);
+    energy_.injected_turbulence += driver_.drive(particles_, count, time_, comm_, control_.log());
   }
 }
 
 std::string Simulation::log_bins() {
   const std::vector<long long> counts = bin_counts();
   if (all_active_) {
-    log_->time_bins(time_, counts, forces_per_bin_);
+    control_.log().time_bins(time_, counts, forces_per_bin_);
     forces_per_bin_.fill(0);
   }
   return RunLog::bin_line(counts, active_total_, static_cast<long long>(total_particles_));
 }
 
-// The watchdog (src/run/watchdog.hpp) on the synchronised state, before the outputs of the
-// step: with individual steps at the full synchronisations, over the time since the last.
+// The run control's outputs of the particles as they are now: with individual steps a
+// snapshot shows them predicted to now (predicted_particles), and an output time is reached
+// on the timeline.
+ParticleStore Simulation::shown_particles() const {
+  return timestep_.individual() ? predicted_particles() : particles_;
+}
+
+void Simulation::write_snapshot() { control_.write_snapshot(shown_particles(), time_); }
+
+void Simulation::write_outputs_due(double dt) {
+  std::function<bool(double)> reached;
+  if (timestep_.individual())
+    reached = [&](double t) { return timeline_.ticks_at_or_after(t) <= ti_current_; };
+  control_.write_outputs_due(time_, dt, reached, [&] { return shown_particles(); });
+}
+
+void Simulation::write_statistics_if_due(bool force) {
+  control_.write_statistics_if_due(force, particles_, time_, energy_);
+}
+
 void Simulation::check_watchdog() {
-  watchdog_.check(particles_,
-                  {injected_turbulence_, injected_outflow_, sph_heating_, external_work_, driver_.last_kick_speed()},
-                  step_, time_, time_ - watchdog_time_, comm_, log_.get());
-  watchdog_time_ = time_;
+  control_.check_watchdog(particles_, energy_, driver_.last_kick_speed(), step_, time_);
 }
 
 Simulation::End Simulation::run() {
-  wall_start_ = MPI_Wtime();
-  open_outputs();
-  if (start_ != Start::RestartFiles) watchdog_time_ = time_;  // else the restart files' (restart.cpp)
+  control_.open_outputs(params_, start_ != Start::InitialConditions, what_runs());
+  forces_.set_log(&control_.log());
+  if (start_ != Start::RestartFiles) control_.set_watchdog_time(time_);  // else the restart files' (restart.cpp)
   if (timestep_.individual()) {
     // Restart files are written after begin_steps: their bins and step beginnings hold.
     ti_current_ = timeline_.ticks_at_or_after(time_);
@@ -173,7 +189,7 @@ Simulation::End Simulation::run() {
 
   if (start_ == Start::RestartFiles) {
     // The restart files hold the forces of the current positions: the loop goes straight on.
-    log_->info("continuing from the restart files at step " + std::to_string(step_) + ", t = " + fmt(time_));
+    control_.log().info("continuing from the restart files at step " + std::to_string(step_) + ", t = " + fmt(time_));
   } else {
     forces_.decompose_at_next_update();  // decompose first
     compute_forces();
@@ -186,21 +202,20 @@ Simulation::End Simulation::run() {
     if (start_ == Start::RestartFiles && timestep_.limited() && log_step_end_) forces_.find_pairs(particles_);
     begin_steps();  // the particles synchronised now begin their steps
     if (start_ != Start::RestartFiles) {
-      log_->time_bins(time_, bin_counts(), forces_per_bin_);
+      control_.log().time_bins(time_, bin_counts(), forces_per_bin_);
     } else if (log_step_end_) {
       // The lines of the step that ended at TimeMax, as the run that never stopped logged them
       // (its restart set came before them): at TimeMax every particle was active.
       active_total_ = static_cast<long long>(total_particles_);
       all_active_ = true;
-      log_->timings(step_, time_, last_step_, active_total_, forces_.forces_total(), 1.0, log_bins());
-      log_->cpu(step_, time_, timers_);
+      control_.log().timings(step_, time_, last_step_, active_total_, forces_.forces_total(), 1.0, log_bins());
+      control_.log().cpu(step_, time_, timers_);
     }
     log_step_end_ = false;
   }
 
   const double t_max = timestep_.time_max();
-  const double time_limit = params_.real("TimeLimitCPU");
-  double wall_last = MPI_Wtime(), wall_recent = 0;
+  control_.start_step_clock();
   bool wrote_at_time_max = false;  // individual steps: the set at TimeMax, in the step
   while (time_ < t_max) {
     const double step_wall_start = MPI_Wtime();
@@ -232,7 +247,7 @@ Simulation::End Simulation::run() {
     } else {
       const double t_next = next_step_end();
       dt = t_next - time_;
-      log_->begin_step(step_, time_, dt);
+      control_.log().begin_step(step_, time_, dt);
       global_step(t_next);
       ++step_;
       apply_sources(step_);
@@ -241,42 +256,19 @@ Simulation::End Simulation::run() {
       write_statistics_if_due(time_ >= t_max);
       write_outputs_due(dt);
     }
-    const double now = MPI_Wtime();
-    timers_.total = wall_earlier_jobs_ + (now - wall_start_);
-    const double wall_step = now - step_wall_start;
-    wall_recent = step_ == 1 ? wall_step : 0.9 * wall_recent + 0.1 * wall_step;
-    log_->timings(step_, time_, dt, timestep_.individual() ? active_total_ : static_cast<long long>(total_particles_),
-                  forces_.forces_total(), 1.0, bins);
-    log_->cpu(step_, time_, timers_);
-    if (now - wall_last > 1.0 || time_ >= t_max || step_ <= 1) {
-      log_->progress(step_, time_, dt, wall_recent, (t_max - time_) / dt * wall_recent, forces_.hydro_progress());
-      wall_last = now;
-    }
-    // TimeLimitCPU: Gadget-2 stops at 85% of it so that restart files can still be written.
-    double elapsed = now - wall_start_;
-    MPI_Bcast(&elapsed, 1, MPI_DOUBLE, 0, comm_);
-    if (elapsed > 0.85 * time_limit && time_ < t_max) {
-      log_->info("stopping at t = " + fmt(time_) + ": 85% of TimeLimitCPU (" + fmt(time_limit) +
-                 " s) used; continue with start flag 1");
-      write_restart_files();
-      // Gadget-2's ResubmitOn: the restart files are in place, so the job may follow itself.
-      if (params_.integer("ResubmitOn") != 0 && rank_ == 0) {
-        log_->info("ResubmitOn: running " + params_.string("ResubmitCommand"));
-        if (std::system(params_.string("ResubmitCommand").c_str()) != 0)
-          log_->info("warning: ResubmitCommand did not exit with status 0");
-      }
+    const run::StepEnd end = control_.after_step(
+        {step_, time_, dt, t_max, timestep_.individual() ? active_total_ : static_cast<long long>(total_particles_),
+         forces_.forces_total(), bins, forces_.hydro_progress(), step_wall_start});
+    if (end != run::StepEnd::Continue) write_restart_files();
+    if (end == run::StepEnd::StopAtTimeLimit) {
+      control_.resubmit();
       return End::StoppedAtTimeLimit;
-    }
-    if (time_ < t_max && elapsed - elapsed_at_last_restart_ >= params_.real("CpuTimeBetRestartFile")) {
-      write_restart_files();
-      elapsed_at_last_restart_ = elapsed;
     }
   }
   if (time_ >= t_max) {
     // Gadget-2 too: a restart may go on past TimeMax (individual steps: written in the step)
     if (!wrote_at_time_max) write_restart_files();
-    log_->info("reached TimeMax " + fmt(t_max) + " after " + std::to_string(step_) + " steps in " +
-               format_duration(MPI_Wtime() - wall_start_));
+    control_.reached_time_max(t_max, step_);
   }
   return End::ReachedTimeMax;
 }

@@ -244,7 +244,7 @@ MUTATIONS = [
          setups=[],
          tests=["tests/cli/test_restart.py::test_kill_during_restart_write_always_continues_bit_for_bit"]),
     dict(id="restart-injected-total-not-restored", required=True, file="src/run/restart.cpp",
-         find="  injected_turbulence_ = s.injected_turbulence;", replace="",
+         find="  energy_.injected_turbulence = s.injected_turbulence;", replace="",
          why="a restart forgets the turbulence energy injected so far (energy.txt's budget)",
          setups=["driven_cloud"],
          tests=["tests/cli/test_restart.py::test_sph_run_restarts_bit_for_bit"]),
@@ -554,8 +554,8 @@ MUTATIONS = [
          tests=["tests/physics/test_individual_timesteps.py::test_snapshots_between_step_ends"]),
     dict(id="outputs-shorten-steps", file="src/run/hierarchy.cpp",
          find="  const Ticks next_sync = timeline_.end();  // TimeMax (outputs are written between step ends)",
-         replace="  const Ticks next_sync = outputs_.done() ? timeline_.end() : std::min(timeline_.end(), "
-                 "timeline_.ticks_at_or_after(outputs_.next_time()));",
+         replace="  const Ticks next_sync = control_.outputs().done() ? timeline_.end() : std::min(timeline_.end(), "
+                 "timeline_.ticks_at_or_after(control_.outputs().next_time()));",
          why="individual steps: every output time made a synchronisation, reached by ever smaller steps",
          setups=[],
          tests=["tests/physics/test_individual_timesteps.py::test_snapshots_between_step_ends"]),
