@@ -6,12 +6,13 @@
 // from there (hydro_stage.cpp), so inactive neighbours enter with predicted values and
 // their last h, rho, f and P.
 //
-// One step: drift all to the next step end of any particle, stopping at the snapshots' and the
-// sources' times on the way (src/run/sources.cpp); forces of the active particles (those whose
-// step ends there), their closing half kicks, the sources due then; at a full synchronisation
-// the statistics (src/run/time_loop.cpp); then the new bins and opening half kicks of the
-// particles whose step ended and of those a source woke (begin_steps). A source that wakes
-// particles ends the step at its tick, with no forces.
+// The integrator's side of one step (Simulation::individual_step, src/run/time_loop.cpp, calls
+// them in order): the next step end of any particle (next_step_end_tick); stops on the way at
+// the snapshots' and the sources' ticks (stop_at; src/run/sources.cpp); the drift to the step
+// end; the active particles of its force computation (mark_active) and their closing half
+// kicks (close_steps); then the new bins and opening half kicks of the particles whose step
+// ended and of those a source woke (begin_steps). A source that wakes particles ends the step
+// at its tick, with no forces (end_step_without_forces).
 #include <algorithm>
 #include <array>
 #include <limits>
@@ -19,26 +20,26 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "run/integrator.hpp"
 #include "run/run_helpers.hpp"
-#include "run/simulation.hpp"
 
-namespace gcturb {
+namespace gcturb::run {
 
 using run_detail::fmt;
 using run_detail::ScopedTimer;
 using Ticks = integrate::Timeline::Ticks;
 
-bool Simulation::step_ended(std::size_t i) const {
+bool Integrator::step_ended(std::size_t i) const {
   return !steps_begun_ ||
          particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) == ti_current_;
 }
 
 // The middle of particle i's current step, where its velocity is between its half kicks.
-double Simulation::mid_step_time(std::size_t i) const {
+double Integrator::mid_step_time(std::size_t i) const {
   return timeline_.time(particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]) / 2);
 }
 
-Vec3 Simulation::predicted_velocity(std::size_t i) const {
+Vec3 Integrator::predicted_velocity(std::size_t i) const {
   Vec3 v = particles_.velocity[i];
   if (!step_ended(i))
     frame_.kick(v, particles_.position[i], particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i],
@@ -50,7 +51,7 @@ Vec3 Simulation::predicted_velocity(std::size_t i) const {
 // and A: from its mid-step to now (zero for a particle that has not begun a step). The active
 // particles of all ranks, counted by the bin of the step they end, are the cost per bin of
 // timebins.txt (none before the first bins are set).
-run::ActiveSet Simulation::mark_active() {
+ActiveSet Integrator::mark_active() {
   const std::size_t n = particles_.size(), n_gas = particles_.count_gas();
   active_.assign(n, 0);
   std::array<long long, integrate::Timeline::kMaxBin + 1> active_per_bin{};
@@ -67,7 +68,7 @@ run::ActiveSet Simulation::mark_active() {
     if (steps_begun_) forces_per_bin_[k] += active_per_bin[k];
   }
   all_active_ = active_total_ == static_cast<long long>(total_particles_);
-  run::Hydro& hydro = forces_.hydro();
+  Hydro& hydro = forces_.hydro();
   hydro.predict_dt_of.assign(n_gas, 0.0);
   hydro.step_of.clear();  // the viscosity limiter's steps: each particle's own once it has one
   if (steps_begun_) {
@@ -80,81 +81,70 @@ run::ActiveSet Simulation::mark_active() {
   return {active_, all_active_, active_total_};
 }
 
-double Simulation::hierarchical_step() {
+Integrator::Ticks Integrator::next_step_end_tick() {
   Ticks local = timeline_.end();
   for (std::size_t i = 0; i < particles_.size(); ++i)
     local = std::min(local, particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]));
   Ticks ti_next = local;
   MPI_Allreduce(&local, &ti_next, 1, MPI_INT64_T, MPI_MIN, comm_);
-  // TimeMax exactly at the timeline's end (the loop stops there).
-  const double time_before = time_;
-
-  // Snapshots and sources before the step end act at their own times, every particle drifted
-  // to them (Gadget-2 run.c for the snapshots): they do not shorten anyone's step, unless a
-  // source wakes particles. Those at the step end come after the closing kicks (sources) and
-  // after the sources (write_outputs_due).
   ended_without_forces_ = false;
-  for (;;) {
-    const integrate::OutputSchedule& outputs = control_.outputs();
-    const Ticks ti_out = outputs.done() ? timeline_.end() : timeline_.ticks_at_or_after(outputs.next_time());
-    const Ticks ti_source = next_source_tick();
-    const Ticks ti = std::min(ti_out, ti_source);
-    if (ti >= ti_next) break;
-    drift(timeline_.time(ti) - time_);
-    time_ = timeline_.time(ti);
-    ti_current_ = ti;
-    if (ti_source == ti && apply_sources_now()) {
-      ti_next = ti;
-      ended_without_forces_ = true;
-    }
-    if (ti_out == ti) {
-      write_snapshot();
-      control_.outputs().advance();
-    }
-    if (ended_without_forces_) {
-      control_.log().begin_step(step_, time_before, time_ - time_before);
-      active_.assign(particles_.size(), 0);
-      active_total_ = 0;
-      all_active_ = false;
-      return time_ - time_before;
-    }
-  }
+  return ti_next;
+}
+
+// The next output's tick (the timeline's end when none is left): snapshots between step ends
+// are written there, every particle drifted to it (Gadget-2 run.c).
+Integrator::Ticks Integrator::next_output_tick() const {
+  return outputs_.done() ? timeline_.end() : timeline_.ticks_at_or_after(outputs_.next_time());
+}
+
+// A stop inside the step, at a snapshot's or a source's tick before the step end: it shortens
+// no one's step.
+void Integrator::stop_at(Ticks ti) {
+  drift(timeline_.time(ti) - time_);
+  time_ = timeline_.time(ti);
+  ti_current_ = ti;
+}
+
+void Integrator::end_step_without_forces() {
+  ended_without_forces_ = true;
+  active_.assign(particles_.size(), 0);
+  active_total_ = 0;
+  all_active_ = false;
+}
+
+// TimeMax exactly at the timeline's end (the loop stops there).
+void Integrator::drift_to_step_end(Ticks ti_next, double time_before) {
   const double t_next = ti_next == timeline_.end() ? timestep_.time_max() : timeline_.time(ti_next);
-  const double dt = t_next - time_before;
-  control_.log().begin_step(step_, time_before, dt);
   drift(t_next - time_);
   time_ = t_next;
   ti_current_ = ti_next;
-  forces_.hydro().step = dt;
-  compute_forces();  // marks the active particles and counts them per bin (mark_active)
+  forces_.hydro().step = t_next - time_before;
+}
 
-  {
-    // Closing half kicks: from each active particle's mid-step to now (Springel 2005 eq. 23).
-    ScopedTimer timer(timers_.kick);
-    const std::size_t n_gas = particles_.count_gas();
-    double heating = 0, work = 0;
-    for (std::size_t i = 0; i < particles_.size(); ++i) {
-      if (!active_[i]) continue;
-      half_kick(i, time_ - mid_step_time(i), n_gas, heating, work);
-    }
-    std::array<double, 2> sums{heating, work};
-    MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
-    energy_.sph_heating += sums[0];
-    energy_.external_work += sums[1];
-    forces_.sync_internal_energy(particles_);
+double Integrator::step_end_time(Ticks ti_next) const {
+  return ti_next == timeline_.end() ? timestep_.time_max() : timeline_.time(ti_next);
+}
+
+// Closing half kicks: from each active particle's mid-step to now (Springel 2005 eq. 23).
+void Integrator::close_steps() {
+  ScopedTimer timer(timers_.kick);
+  const std::size_t n_gas = particles_.count_gas();
+  double heating = 0, work = 0;
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    if (!active_[i]) continue;
+    half_kick(i, time_ - mid_step_time(i), n_gas, heating, work);
   }
-  if (sources_due_now()) {
-    apply_sources_now();
-  } else {
-    source_woken_.clear();  // of a source inside the step: the particles may have moved ranks
-  }
-  return dt;
+  std::array<double, 2> sums{heating, work};
+  MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
+  energy_.sph_heating += sums[0];
+  energy_.external_work += sums[1];
+  forces_.sync_internal_energy(particles_);
 }
 
 // What a snapshot shows with individual steps (Gadget-2 io.c): each particle's velocity and
 // entropy predicted from its mid-step to now with its last accelerations and rates (a
 // particle whose step ends now has had its closing kick already); the store is unchanged.
-ParticleStore Simulation::predicted_particles() const {
+ParticleStore Integrator::predicted_particles() const {
   ParticleStore p = particles_;
   const std::size_t n_gas = p.count_gas();
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -170,14 +160,14 @@ ParticleStore Simulation::predicted_particles() const {
   return p;
 }
 
-std::vector<long long> Simulation::bin_counts() const {
+std::vector<long long> Integrator::bin_counts() const {
   std::vector<long long> counts(integrate::Timeline::kMaxBin + 1, 0);
   for (std::size_t i = 0; i < particles_.size(); ++i) ++counts[particles_.time_bin[i]];
   MPI_Allreduce(MPI_IN_PLACE, counts.data(), static_cast<int>(counts.size()), MPI_LONG_LONG, MPI_SUM, comm_);
   return counts;
 }
 
-int Simulation::wake_up(std::size_t i, int wanted, Ticks next_sync, double& heating, double& work) {
+int Integrator::wake_up(std::size_t i, int wanted, Ticks next_sync, double& heating, double& work) {
   // The opening half kick gave a dt_old / 2 of the step; this one adds a (t - t_mid), so that
   // the step's kicks total a (t - t_begin), the time that passed (Durier & Dalla Vecchia 2012
   // section 3). Old bin kMaxBin: the smallest bin from `wanted` of which ti is a boundary.
@@ -188,7 +178,7 @@ int Simulation::wake_up(std::size_t i, int wanted, Ticks next_sync, double& heat
 // One particle's half kick of length `half`: v, the entropy, and its share of the SPH heating
 // and the work against P_ext (docs/physics.md, "Energy budget"), at the rates of its last
 // force computation, as its acceleration.
-void Simulation::half_kick(std::size_t i, double half, std::size_t n_gas, double& heating, double& work) {
+void Integrator::half_kick(std::size_t i, double half, std::size_t n_gas, double& heating, double& work) {
   frame_.kick(particles_.velocity[i], particles_.position[i],
               particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], half);
   if (i >= n_gas) return;
@@ -202,7 +192,7 @@ void Simulation::half_kick(std::size_t i, double half, std::size_t n_gas, double
 // kick of now, src/run/sources.cpp), at most MaxSizeTimestep, a larger bin only where ti is
 // its boundary, no step past TimeMax; with TimestepLimiter 1, after a force computation, at
 // most 2 bins above the gas neighbours' (and inactive neighbours woken to begin a step now).
-void Simulation::begin_steps() {
+void Integrator::begin_steps() {
   ScopedTimer timer(timers_.kick);
   const Ticks next_sync = timeline_.end();  // TimeMax (outputs are written between step ends)
   if (next_sync <= ti_current_) return;  // at TimeMax: no step begins
@@ -256,4 +246,23 @@ void Simulation::begin_steps() {
   steps_begun_ = true;
 }
 
-}  // namespace gcturb
+void Integrator::begin_run(bool steps_begun) {
+  ti_current_ = timeline_.ticks_at_or_after(time_);
+  steps_begun_ = steps_begun;
+}
+
+void Integrator::mark_all_active() {
+  active_total_ = static_cast<long long>(total_particles_);
+  all_active_ = true;
+}
+
+std::string Integrator::log_bins(RunLog& log) {
+  const std::vector<long long> counts = bin_counts();
+  if (all_active_) {
+    log.time_bins(time_, counts, forces_per_bin_);
+    forces_per_bin_.fill(0);
+  }
+  return RunLog::bin_line(counts, active_total_, static_cast<long long>(total_particles_));
+}
+
+}  // namespace gcturb::run

@@ -82,7 +82,7 @@ void RunControl::write_outputs_due(double time, double dt, const std::function<b
                                    const std::function<ParticleStore()>& shown) {
   const double tol = 1e-9 * std::max(dt, std::numeric_limits<double>::min());
   // Individual steps: an output on this step end's tick (those before it were written within
-  // the step, hierarchical_step): compared on the timeline.
+  // the step, Simulation::individual_step): compared on the timeline.
   auto due = [&] { return reached ? reached(outputs_.next_time()) : outputs_.next_time() <= time + tol; };
   while (!outputs_.done() && due()) {
     if (!reached && outputs_.next_time() < time - tol)

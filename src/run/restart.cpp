@@ -391,25 +391,20 @@ void run::RunControl::move_aside_later_snapshots() {
 
 RunState Simulation::run_state() const {
   RunState s;
-  s.time = time_;
-  s.step = step_;
-  s.fixed_index = fixed_index_;
   s.injected_outflow = energy_.injected_outflow;
   s.injected_turbulence = energy_.injected_turbulence;
   s.sph_heating = energy_.sph_heating;
   s.external_work = energy_.external_work;
   s.log_step_end = log_step_end_;
   s.last_step = last_step_;
-  s.forces_per_bin = forces_per_bin_;
+  integrator_.save(s);
   control_.save(s);
   forces_.save(s);
   return s;
 }
 
 void Simulation::restore(const RunState& s) {
-  time_ = s.time;
-  step_ = s.step;
-  fixed_index_ = s.fixed_index;
+  integrator_.restore(s);
   energy_.injected_outflow = s.injected_outflow;
   energy_.injected_turbulence = s.injected_turbulence;
   energy_.sph_heating = s.sph_heating;
@@ -417,8 +412,7 @@ void Simulation::restore(const RunState& s) {
   forces_.restore(s);
   log_step_end_ = s.log_step_end;
   last_step_ = s.last_step;
-  forces_per_bin_ = s.forces_per_bin;
-  control_.restore(s, time_);
+  control_.restore(s, integrator_.time());
 }
 
 void Simulation::write_restart_files() {
@@ -530,7 +524,7 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
         sim->driver_.load(r);
         if (r.text("outflow.name") != config::Outflow::name) r.fail("written with another outflow module");
         sim->outflow_.load(r);
-        sim->control_.load_watchdog(r, sim->time_, start_notes);
+        sim->control_.load_watchdog(r, sim->integrator_.time(), start_notes);
         if (same_ranks) {
           r.value("domain.box", sim->forces_.decomposition().box);
           r.array("domain.first_key", sim->forces_.decomposition().first_key);
@@ -577,13 +571,13 @@ std::unique_ptr<Simulation> Simulation::from_restart(params::ParameterSet params
     start_notes.push_back("the restart files were written by " + std::to_string(files) +
                           " ranks; they are redistributed over " + std::to_string(ranks));
   }
-  if (statistics_spacing_changed) sim->control_.recount_statistics(sim->time_);
+  if (statistics_spacing_changed) sim->control_.recount_statistics(sim->integrator_.time());
   sim->control_.add_start_notes(start_notes);
   sim->control_.move_aside_later_snapshots();
   sim->control_.set_restart_set(set);
   std::vector<std::string> notes{"restart from set " + io::restart_set_manifest(dir, base, set) + " (" + name(0) +
                                  (files > 1 ? " to ." + std::to_string(files - 1) : std::string()) + ", step " +
-                                 std::to_string(sim->step_) + ", t = " + fmt(sim->time_) + ")"};
+                                 std::to_string(sim->integrator_.step()) + ", t = " + fmt(sim->integrator_.time()) + ")"};
   for (const std::string& why : passed_over)
     notes.push_back("warning: a newer restart set is not usable, so an older one is taken: " + why);
   // What a crashed write left: its temporaries and the files of sets it did not commit.
@@ -647,8 +641,7 @@ std::unique_ptr<Simulation> Simulation::from_snapshot(params::ParameterSet param
   sim->forces_.count_gas(sim->particles_);
   sim->check_neighbour_number(path);
   sph::wrap_into_box(sim->particles_.position, sim->forces_.hydro().box);
-  sim->time_ = t;
-  sim->fixed_index_ = index;
+  sim->integrator_.set_start(t, index);
   sim->control_.begin_after_snapshot(number, t);
   sim->control_.add_start_notes(notes);
   sim->control_.move_aside_later_snapshots();

@@ -42,25 +42,13 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
       frame_(config::Frame::from_params(params_, units_)),
       outflow_(config::Outflow::from_params(params_, units_)),
       driver_(config::Driver::from_params(params_, units_, comm)),
-      timestep_(integrate::Timestep::from_params(params_)),
       forces_(params_, units_, potential_, comm, timers_),
       control_(params_, units_, potential_, frame_, forces_.hydro().external_pressure, timers_, comm),
+      integrator_(params_, particles_, total_particles_, frame_, potential_, driver_, control_.outputs(), forces_,
+                  energy_, timers_, comm),
       start_(start) {
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &ranks_);
-  if (timestep_.individual()) {
-    timeline_ = integrate::Timeline(timestep_.time_begin(), timestep_.time_max(), timestep_.max_step());
-    // The outflow acts every SourceTimestep (eq. 4.7 is a push per thesis step), on its ticks.
-    if constexpr (config::Outflow::present) {
-      const double ticks = std::nearbyint(timestep_.source_step() / timeline_.tick());
-      if (!(ticks >= 1))
-        throw Error(params_.where("SourceTimestep") +
-                    ": SourceTimestep: individual time steps with the NSC outflow need the step it acts every "
-                    "(the thesis's fixed step), at least MaxSizeTimestep / 2^" +
-                    std::to_string(integrate::Timeline::kMaxBin));
-      source_ticks_ = static_cast<integrate::Timeline::Ticks>(ticks);
-    }
-  }
   check_output_names();
   if (start_ != Start::InitialConditions) return;  // from_restart() / from_snapshot() go on
 
@@ -77,17 +65,18 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
   check_neighbour_number(ic.first_file);
   // The density pass keeps every gas particle's neighbours: about 1.2 DesNumNgb 4-byte
   // entries each (sph/density.hpp), refused now rather than as std::bad_alloc in the first step.
-  if (forces_.hydro().total_gas > 0)
-    require_memory(1.2 * static_cast<double>(params_.integer("DesNumNgb")) * static_cast<double>(forces_.hydro().total_gas) *
+  const std::uint64_t total_gas = forces_.hydro().total_gas;
+  if (total_gas > 0)
+    require_memory(1.2 * static_cast<double>(params_.integer("DesNumNgb")) * static_cast<double>(total_gas) *
                        sizeof(std::uint32_t),
                    params_.where("DesNumNgb") + ": DesNumNgb " + std::to_string(params_.integer("DesNumNgb")) +
                        ": the SPH neighbour lists",
-                   std::to_string(forces_.hydro().total_gas) + " gas particles x 1.2 DesNumNgb x 4 bytes");
+                   std::to_string(total_gas) + " gas particles x 1.2 DesNumNgb x 4 bytes");
   // Adaptive steps divide by the softening: a present type with zero softening would give
   // dt = 0 at the first step, so say it now. Without self-gravity the gas's step is the
   // Courant step (Gadget-2's NOGRAVITY): the softening criterion applies to gas only when
   // SofteningGas > 0.
-  if (!timestep_.fixed())
+  if (!integrator_.timestep().fixed())
     for (int t = 0; t < kNumTypes; ++t)
       if (ic.total[t] > 0 && forces_.softening(t) == 0 && (t != kGasType || config::self_gravity))
         throw Error(params_.where(run::ForcePipeline::softening_key(t)) + ": " + run::ForcePipeline::softening_key(t) +
@@ -102,10 +91,11 @@ Simulation::Simulation(params::ParameterSet params, MPI_Comm comm, Start start)
       if (particles_.type[i] == kGasType) particles_.internal_energy[i] = u;
   }
   sph::wrap_into_box(particles_.position, forces_.hydro().box);  // Gadget-2 wraps the ICs too
-  time_ = params_.real("TimeBegin");
-  if (std::abs(ic.time - time_) > 1e-12 * std::max(1.0, std::abs(time_)) && rank_ == 0 && ic.time != 0)
+  const double time_begin = params_.real("TimeBegin");
+  integrator_.set_start(time_begin, 0);
+  if (std::abs(ic.time - time_begin) > 1e-12 * std::max(1.0, std::abs(time_begin)) && rank_ == 0 && ic.time != 0)
     std::printf("note: the ICs' header time %.10g differs from TimeBegin %.10g; the run starts at TimeBegin\n",
-                ic.time, time_);
+                ic.time, time_begin);
 }
 
 // The ICs' units must be the parameter file's: positions, velocities and masses are used as
@@ -185,7 +175,7 @@ void Simulation::check_neighbour_number(const std::string& gas_from) const {
 std::vector<std::string> Simulation::what_runs() const {
   std::vector<std::string> lines{"running on " + std::to_string(ranks_) + " MPI ranks, " +
                                      std::to_string(total_particles_) + " particles",
-                                 timestep_.describe()};
+                                 integrator_.timestep().describe()};
   if constexpr (config::self_gravity)
     lines.push_back(forces_.tree_gravity() ? "self-gravity by the octree (TypeOfOpeningCriterion " +
                                                  std::to_string(params_.integer("TypeOfOpeningCriterion")) +

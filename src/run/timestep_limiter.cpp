@@ -18,16 +18,15 @@
 #include <algorithm>
 #include <vector>
 
-#include "run/simulation.hpp"
+#include "run/integrator.hpp"
 #include "sph/neighbours.hpp"
 
-namespace gcturb {
+namespace gcturb::run {
 
-using Ticks = integrate::Timeline::Ticks;
 
-bool Simulation::limiter_has_pairs() const {
+bool Integrator::limiter_has_pairs() const {
   const std::size_t n_gas = particles_.count_gas();
-  const run::Hydro& hydro = forces_.hydro();
+  const Hydro& hydro = forces_.hydro();
   const sph::NeighbourLists& lists = hydro.lists;
   // The lists of this step's force computation (none when continuing from restart files:
   // those are written after begin_steps, so no step begins at the first call).
@@ -35,10 +34,10 @@ bool Simulation::limiter_has_pairs() const {
          lists.partner_begin.size() == n_gas + 1;
 }
 
-void Simulation::limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uint8_t>& begins, Ticks next_sync,
+void Integrator::limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uint8_t>& begins, Ticks next_sync,
                             double& heating, double& work) {
   if (!limiter_has_pairs()) return;
-  run::Hydro& hydro = forces_.hydro();
+  Hydro& hydro = forces_.hydro();
   const std::size_t n_gas = particles_.count_gas(), n_all = hydro.gas.size();
   const sph::NeighbourLists& lists = hydro.lists;
   std::vector<std::uint8_t> all(n_all), bound(n_all);
@@ -79,4 +78,4 @@ void Simulation::limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uin
   }
 }
 
-}  // namespace gcturb
+}  // namespace gcturb::run

@@ -151,7 +151,7 @@ void Watchdog::check(const ParticleStore& particles, const WatchdogSources& sour
     }
     const double m = particles.mass[i], phi = particles.potential[i];
     // Self-gravity counts each pair once (1/2), the external potential each particle once,
-    // as Simulation::energy_budget (energy.txt column 3).
+    // as RunControl::energy_budget (energy.txt column 3).
     double phi_external = 0;
     if constexpr (!config::self_gravity) phi_external = phi;
     else if constexpr (config::Potential::present) phi_external = potential_.potential(x);
