@@ -65,7 +65,6 @@ class Integrator {
   // The smallest end of any particle's step, all ranks.
   Ticks next_step_end_tick();
   Ticks next_output_tick() const;  // the next snapshot's tick (the timeline's end: none)
-  Ticks timeline_end() const { return timeline_.end(); }
   bool reached(double t) const { return timeline_.ticks_at_or_after(t) <= ti_current_; }  // output time t
   // Every particle drifted to tick ti, a stop inside the step (a snapshot's or a source's).
   void stop_at(Ticks ti);

@@ -72,7 +72,6 @@ class RunControl {
   // when `continuing`) and writes the notes of the start and the lines that say what runs.
   void open_outputs(const params::ParameterSet& params, bool continuing, const std::vector<std::string>& what_runs);
   RunLog& log() { return *log_; }
-  RunLog* log_or_null() { return log_.get(); }
 
   // energy.txt's line of the particles at `time`.
   EnergyBudget energy_budget(const ParticleStore& particles, double time, const EnergyLedger& ledger) const;

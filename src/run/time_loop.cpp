@@ -4,6 +4,7 @@
 // the snapshots' and the sources' ticks, the forces of the active particles, their closing
 // kicks, the new steps), each a list of calls to the integrator, the force pipeline and the
 // run control.
+#include <algorithm>
 #include <functional>
 #include <string>
 

@@ -633,7 +633,7 @@ MUTATIONS = [
          tests=["tests/physics/test_sources_individual_timesteps.py::test_energy_injected_is_the_kinetic_energy_of_the_velocities_of_then"]),
     dict(id="sources-at-step-ends-only", file="src/run/time_loop.cpp",
          find="const Ticks ti_source = integrator_.next_source_tick();",
-         replace="const Ticks ti_source = integrator_.timeline_end();",
+         replace="const Ticks ti_source = ti_next;",
          why="individual steps: a source inside the step waits for the next step end",
          setups=["driven_cloud"],
          tests=["tests/physics/test_sources_individual_timesteps.py::test_injection_at_its_own_time_on_every_particle"]),
