@@ -15,24 +15,15 @@
 #include "core/params.hpp"
 #include "core/particles.hpp"
 #include "core/run_log.hpp"
-#include "io/output_lock.hpp"
 
 namespace gcturb::io {
 struct IcInfo;
 }
 #include "core/units.hpp"
-#include "domain/decomposition.hpp"
-#include "gravity/tree_gravity.hpp"
-#include "gravity/treepm.hpp"
-#include "integrate/output_schedule.hpp"
-#include "integrate/timeline.hpp"
-#include "integrate/timestep.hpp"
-#include "sph/gas_set.hpp"
-#include "sph/ghosts.hpp"
-#include "sph/neighbours.hpp"
-#include "sph/sph_parameters.hpp"
+#include "run/force_pipeline.hpp"
+#include "run/integrator.hpp"
 #include "run/restart.hpp"
-#include "run/watchdog.hpp"
+#include "run/run_control.hpp"
 
 namespace gcturb {
 
@@ -54,79 +45,34 @@ class Simulation {
   End run();
 
  private:
-  void count_gas();  // hydro_.total_gas over all ranks
   void check_ic_units(const io::IcInfo& ic);  // the ICs' /Units against the parameter file's
   void check_output_names() const;             // file names below OutputDir have their directory
   void check_neighbour_number(const std::string& gas_from) const;  // DesNumNgb against the gas
-  void open_outputs();                          // OutputDir, the used values, the logs
-  // The domain and the forces (src/run/forces.cpp).
-  void decompose();
-  void update_domain();
+  std::vector<std::string> what_runs() const;  // info.txt's lines of the rank count, the steps, the gravity
+  // The forces of now (run/force_pipeline.hpp): the domain, then the active set, then the
+  // force stages.
   void compute_forces();
-  // SPH (src/run/simulation_hydro.cpp).
-  void setup_hydro();
-  // pairs_only: the density pass and the force partners into hydro_.gas and hydro_.lists,
-  // nothing stored in the particles (find_limiter_pairs).
-  void compute_hydro(bool pairs_only = false);
-  void sync_internal_energy();
-  std::string hydro_progress() const;
-  // The time loop (src/run/time_loop.cpp).
-  double next_step_end();
-  void global_step(double t_next);
+  // The time loop (src/run/time_loop.cpp): run()'s stages.
+  void begin_run();        // the logs; the first forces and outputs, or the restart's state; the first bins
+  double global_step();    // one kick-drift-kick step of every particle, the sources; returns its length
+  double individual_step();  // to the next step end of any particle; returns the system step
+  // The watchdog, statistics, outputs and new steps after one; returns the bins' line.
+  std::string after_individual_step(double dt, bool& wrote_at_time_max);
+  // The sources (src/run/sources.cpp): after a global step's closing kick, the outflow and the
+  // driving whose N_t cadence counts `count`; with individual steps their action at their own
+  // tick on the velocities of now (true: a particle was woken).
   void apply_sources(long count);
-  void check_watchdog();
-  void kick(double dt);
-  void drift(double dt);
-  double adaptive_step() const;
-  // The step particle i asks for: the acceleration criterion, the Courant step, the
-  // potential's limit (at most MaxSizeTimestep). extra_signal: a signal speed to add to its
-  // last one (a source's kick since its force computation).
-  double particle_timestep(std::size_t i, double extra_signal = 0) const;
-  // Throws on the rank that holds the particle asking for less than MinSizeTimestep (the
-  // others wait for its abort); `smallest` is this rank's smallest step, of particle `limiting`.
-  void check_min_step(double smallest, std::size_t limiting) const;
-  // Individual time steps (src/run/hierarchy.cpp).
-  double hierarchical_step();  // to the next step end of any particle; returns the system step
-  void begin_steps();          // new bins and opening half kicks of the particles whose step ended
-  void half_kick(std::size_t i, double half, std::size_t n_gas, double& heating, double& work);
-  void mark_active();          // active_ and the SPH prediction of this force computation
-  bool step_ended(std::size_t i) const;
-  double mid_step_time(std::size_t i) const;  // the time between particle i's half kicks
-  Vec3 predicted_velocity(std::size_t i) const;  // from its mid-step to now (its v if its step ended)
-  // Durier & Dalla Vecchia's wake-up of particle i, inside its step: its step is closed now
-  // and it begins one in the bin from `wanted` that the present tick allows; returns that bin.
-  int wake_up(std::size_t i, int wanted, integrate::Timeline::Ticks next_sync, double& heating, double& work);
-  // The sources at their own ticks (src/run/sources.cpp): the first tick after now at which
-  // one acts, whether one acts now, and their action now (true: a particle was woken).
-  integrate::Timeline::Ticks next_source_tick() const;
-  bool sources_due_now() const;
-  bool outflow_due_now() const;  // a tick of SourceTimestep (with the outflow: source_ticks_ > 0)
   bool apply_sources_now();
   void apply_outflow();  // thesis eq. 4.7 on the store's velocities; its energy, all ranks, counted
-  // Saitoh & Makino's limiter (src/run/timestep_limiter.cpp): raises `bin` of the gas that
-  // `begins` a step now to 2 below its neighbours' largest, wakes (closing kick, begins = 1)
-  // the inactive gas whose bin is more than 2 below a neighbour's that begins now.
-  void limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uint8_t>& begins,
-                  integrate::Timeline::Ticks next_sync, double& heating, double& work);
-  bool limiter_has_pairs() const;  // the pairs of this step's force computation are at hand
-  // The limiter's pairs of the stored positions and h, without changing the particles: for a
-  // continuation from restart files written where no step had begun (TimeMax), whose force
-  // computation the files do not hold (src/run/simulation_hydro.cpp).
-  void find_limiter_pairs();
-  // Individual steps: the bins' line of timings.txt for the bins just begun, and at a full
-  // synchronisation the timebins.txt line (src/run/time_loop.cpp).
-  std::string log_bins();
-  std::vector<long long> bin_counts() const;  // particles in each bin 0 .. kMaxBin, all ranks
-  // Outputs (src/run/outputs.cpp).
-  EnergyBudget energy_budget() const;
+  // Outputs (run control, src/run/outputs.cpp) of the particles as they are now.
+  ParticleStore shown_particles() const;  // what a snapshot shows now
   void write_snapshot();
-  ParticleStore predicted_particles() const;  // individual steps: v and A predicted to now
   void write_outputs_due(double dt);
   void write_statistics_if_due(bool force);
+  void check_watchdog();
   // Restart files (src/run/restart.cpp): every rank its file of a new set (io/restart_set.hpp).
   void write_restart_files();
   RunState run_state() const;
-  void move_aside_later_snapshots();
   void restore(const RunState& s);
 
   params::ParameterSet params_;
@@ -137,97 +83,22 @@ class Simulation {
   config::Frame frame_;
   config::Outflow outflow_;
   config::Driver driver_;  // turbulence driving (DRIVING=1)
-  integrate::Timestep timestep_;
-  integrate::OutputSchedule outputs_;
-  std::unique_ptr<RunLog> log_;
-
+  StepTimers timers_;      // cpu.txt: every part adds its wall time
+  run::ForcePipeline forces_;
+  run::RunControl control_;
   ParticleStore particles_;
-  domain::Decomposition decomposition_;
   std::uint64_t total_particles_ = 0;
-  std::array<double, kNumTypes> mass_table_{};  // the ICs' MassTable, kept for the snapshots
-  std::array<double, kNumTypes> softening_{};  // Plummer-equivalent, per type
-  std::vector<double> spline_support_;          // per particle: 2.8 x softening
-  bool tree_gravity_ = true;                    // GravitySolver tree (else direct summation)
-  bool rank_invariant_ = false;                 // RankCountInvariant: results independent of the rank count
-  bool remove_net_force_ = true;                // TreeRemoveNetForce: subtract the tree's net self-force
-  gravity::TreeGravityOptions tree_options_{};
-  std::unique_ptr<gravity::PmLongRange> pm_;    // TreePM mesh (builds with PMGRID > 0), else null
-  bool have_old_acceleration_ = false;          // false until the first force computation
+  // Cumulative, all ranks: the sources' energy, and the SPH heating and the work against
+  // P_ext integrated by the kicks that apply the forces they come from.
+  run::EnergyLedger energy_;
+  run::Integrator integrator_;
 
-  // Individual time steps: the timeline, its current tick, and per local particle whether it
-  // is active at this force computation (ending its step now); all_active_: every particle
-  // of every rank is (a full synchronisation: sources, statistics and outputs happen then).
-  integrate::Timeline timeline_;
-  integrate::Timeline::Ticks ti_current_ = 0;
-  bool steps_begun_ = false;  // false until the first bins are set
-  std::vector<std::uint8_t> active_;
-  bool all_active_ = true;
-  long long active_total_ = 0;
-  // Sources at their own ticks: SourceTimestep in ticks (the outflow's interval), and per local
-  // particle whether a source of this tick woke it, for the bins begun at this tick;
-  // ended_without_forces_: the step was cut short at a source's tick to wake particles, and no
-  // forces were computed.
-  integrate::Timeline::Ticks source_ticks_ = 0;
-  std::vector<std::uint8_t> source_woken_;
-  bool ended_without_forces_ = false;
-  // The force evaluations of each bin since the last timebins.txt line, all ranks.
-  std::array<long long, integrate::Timeline::kMaxBin + 1> forces_per_bin_{};
-  // The restart set at TimeMax is written before the bins' lines of the step that ended there;
-  // a continuation from it logs them (RunState::log_step_end) with that step's length.
+  // Individual steps: the restart set at TimeMax is written before the bins' lines of the step
+  // that ended there; a continuation from it logs them (RunState::log_step_end) with that
+  // step's length.
   bool log_step_end_ = false;
   double last_step_ = 0;
-
   Start start_ = Start::InitialConditions;
-  double time_ = 0;
-  long step_ = 0;
-  // fixed steps: time_ = TimeBegin + fixed_index_ * dt; individual steps: the number of full
-  // synchronisations
-  std::int64_t fixed_index_ = 0;
-  int snapshot_number_ = 0;
-  double statistics_every_ = 0;
-  std::int64_t statistics_count_ = 0;
-  long long forces_since_decomposition_ = 0, forces_total_ = 0;
-  double domain_update_frequency_ = 0;
-  StepTimers timers_;
-  double wall_start_ = 0;
-  double wall_earlier_jobs_ = 0;   // wall seconds of the jobs before a restart (cpu.txt totals)
-  double elapsed_at_last_restart_ = 0;  // rank 0's wall seconds into this job at the last restart files
-  double injected_outflow_ = 0;  // cumulative, all ranks
-  double injected_turbulence_ = 0;  // cumulative, all ranks
-  // Cumulative, all ranks: the SPH heating and the work against P_ext, integrated by the
-  // kicks that apply the forces they come from (docs/physics.md, "Energy budget").
-  double sph_heating_ = 0, external_work_ = 0;
-
-  // SPH (docs/physics.md): the gas of this rank plus its imported neighbours, the
-  // one neighbour list of the density and force passes, and the MPI halo.
-  struct Hydro {
-    sph::SphParameters parameters;
-    sph::Box box;
-    config::ExternalPressure external_pressure;
-    sph::GasSet gas;
-    sph::NeighbourLists lists;
-    sph::GhostExchange ghosts;
-    int threads = 1;                 // OMP_NUM_THREADS (threads per rank in the SPH passes)
-    std::uint64_t total_gas = 0;
-    bool have_entropy = false;       // A set from u after the first density
-    double predict_dt = 0;           // v and A are predicted this far ahead at the force time
-    std::vector<double> predict_dt_of;  // individual steps: per local gas particle (else empty)
-    double step = 0;                 // the step just ended (Gadget-2's viscosity limiter)
-    std::vector<double> step_lengths;
-    double min_h = 0, max_density = 0;  // all ranks, for the progress line
-    // sum_i m_i du_i/dt of the last force computation, all ranks: the heating and the work
-    // against P_ext (sph::GasSet::heating_rate, external_work_rate)
-    double heating_rate = 0, external_work_rate = 0;
-    bool isolated_reported = false;
-  };
-  Hydro hydro_;
-  run::Watchdog watchdog_{params_, potential_, frame_, hydro_.external_pressure};  // after each step
-  double watchdog_time_ = 0;  // the time of its last check
-  std::vector<std::string> start_notes_;  // from from_restart()/from_snapshot(), for info.txt
-  std::uint64_t restart_set_ = 0;         // the restart set this run began from or last wrote (0: none)
-  // Start flag 1: rank 0's log files and their lengths when the restart set was written.
-  std::vector<std::pair<std::string, std::int64_t>> log_lengths_;
-  io::OutputDirLock output_lock_;  // rank 0: held from the start of run() to the end
 };
 
 }  // namespace gcturb
