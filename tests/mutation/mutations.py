@@ -667,4 +667,10 @@ MUTATIONS = [
          why="the comparison counts the injections of a run with individual steps in MaxSizeTimesteps, not SourceTimesteps",
          setups=[],
          tests=["tests/analysis/test_thesis_comparison.py::test_injected_energy_read_at_the_common_time"]),
+    dict(id="outflow-ticks-not-stops", file="src/run/sources.cpp",
+         find="  if (source_ticks_ > 0) next = std::min(next, (ti_current_ / source_ticks_ + 1) * source_ticks_);",
+         replace="  if (source_ticks_ < 0) next = std::min(next, (ti_current_ / source_ticks_ + 1) * source_ticks_);",
+         why="individual steps: the drift does not stop at the outflow's SourceTimestep ticks, so it acts at step ends only",
+         setups=["nsc_orbits"],
+         tests=["tests/physics/test_galactic_centre_modules.py::test_outflow_with_individual_steps_acts_every_source_timestep"]),
 ]
