@@ -23,8 +23,9 @@ injects every N_t x SourceTimestep with SourceTimestep = the fixed step (docs/ph
 
     python3 bench/timesteps/time_vs_error.py --scene cmz [--start SNAP] [--myr 0.5] [--json F]
     python3 bench/timesteps/time_vs_error.py --scene cmz --start SNAP --alternate fixed_seed_1 eta_0.025_max_32x
-    python3 bench/timesteps/time_vs_error.py --scene cmz_1e5 --start SNAP --alternate ... --ranks 2   (the full
-            run's parameter file on a 1e5-particle state; also prints the ratio of the steps' seconds)
+    python3 bench/timesteps/time_vs_error.py --scene cmz_1e5 --start SNAP --alternate ... --layouts 2x1 1x2
+            (the full run's parameter file on a 1e5-particle state, each setting on its own
+            ranks x threads; also prints the ratio of the steps' seconds)
     python3 bench/timesteps/time_vs_error.py --plot F.json [F2.json ...] --png docs/figures/x.png
     python3 bench/timesteps/time_vs_error.py --table F.json
 
@@ -133,8 +134,9 @@ def run_all(a):
                        capture_output=True)
     t_end = t_begin + a.myr * 1000 * KYR
 
-    def run_one(name, overrides):
-        """Runs one setting in its directory; returns (wall seconds, the directory)."""
+    def run_one(name, overrides, ranks=a.ranks, threads=1):
+        """Runs one setting in its directory on `ranks` MPI ranks of `threads` threads (OpenMP
+        and the SPH pool); returns (wall seconds, the directory)."""
         d = work / name.replace(" ", "_")
         shutil.rmtree(d / "out", ignore_errors=True)
         d.mkdir(exist_ok=True)
@@ -145,10 +147,10 @@ def run_all(a):
         values.update(overrides)
         (d / "run.param").write_text("".join(f"{k:32s} {v}\n" for k, v in values.items()))
         cmd = [str(build / "gcturb"), "run.param"]
-        if a.ranks > 1:
-            cmd = MPIRUN + ["-np", str(a.ranks)] + cmd
+        if ranks > 1:
+            cmd = MPIRUN + ["-np", str(ranks)] + cmd
         start = time.perf_counter()
-        subprocess.run(cmd, cwd=d, check=True, capture_output=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
+        subprocess.run(cmd, cwd=d, check=True, capture_output=True, env=dict(os.environ, OMP_NUM_THREADS=str(threads)))
         return time.perf_counter() - start, d
 
     every = settings(a.scene, a.etas, a.factors)
@@ -156,10 +158,12 @@ def run_all(a):
         # Wall time as a ratio of alternating runs (A B A B ...): the machine's load changes
         # between minutes, not within one pair.
         first, second = (n.replace("_", " ") for n in a.alternate)
+        # each setting on its own layout (RANKSxTHREADS), default --ranks x 1
+        layout = [tuple(int(v) for v in spec.split("x")) for spec in (a.layouts or [f"{a.ranks}x1"] * 2)]
         ratios, step_ratios = [], []
         for _ in range(a.repeat):
-            wall_a, d_a = run_one(first, every[first])
-            wall_b, d_b = run_one(second, every[second])
+            wall_a, d_a = run_one(first, every[first], *layout[0])
+            wall_b, d_b = run_one(second, every[second], *layout[1])
             steps_a, steps_b = step_seconds(d_a), step_seconds(d_b)
             ratios.append(wall_a / wall_b)
             step_ratios.append(steps_a / steps_b)
@@ -170,7 +174,7 @@ def run_all(a):
             print(f"{what}({first}) / {what}({second}): median {np.median(r):.2f}, range {min(r):.2f}-"
                   f"{max(r):.2f} over {a.repeat} pairs")
         print("BENCH " + json.dumps(dict(bench="time_vs_error_alternate", scene=a.scene, pair=[first, second],
-                                         ratios=ratios, step_ratios=step_ratios, ranks=a.ranks,
+                                         ratios=ratios, step_ratios=step_ratios, layouts=layout,
                                          machine=os.uname().nodename)))
         return
     ref = ref_col = None
@@ -264,6 +268,8 @@ def main():
     ap.add_argument("--alternate", nargs=2, metavar="SETTING",
                     help="instead: run these two settings (e.g. fixed_seed_1 eta_0.025_max_32x) alternately")
     ap.add_argument("--repeat", type=int, default=3, help="pairs of --alternate runs")
+    ap.add_argument("--layouts", nargs=2, metavar="RANKSxTHREADS",
+                    help="--alternate: ranks x threads of each of the two settings (e.g. 2x1 1x2; default --ranks x 1)")
     ap.add_argument("--png", default="docs/figures/time_vs_error.png")
     ap.add_argument("--table", help="print the markdown table of this results file instead of running")
     a = ap.parse_args()
