@@ -114,7 +114,7 @@ void Integrator::end_step_without_forces() {
 
 // TimeMax exactly at the timeline's end (the loop stops there).
 void Integrator::drift_to_step_end(Ticks ti_next, double time_before) {
-  const double t_next = ti_next == timeline_.end() ? timestep_.time_max() : timeline_.time(ti_next);
+  const double t_next = step_end_time(ti_next);
   drift(t_next - time_);
   time_ = t_next;
   ti_current_ = ti_next;

@@ -140,7 +140,6 @@ double Integrator::next_step_end() {
 // inputs are predicted half a step ahead of the opening kick (hydro_stage.cpp).
 void Integrator::open_global_step(double t_next) {
   const double dt = t_next - time_;
-  global_dt_ = dt;
   kick(0.5 * dt);
   drift(dt);
   time_ = t_next;
@@ -148,8 +147,8 @@ void Integrator::open_global_step(double t_next) {
   forces_.hydro().step = dt;
 }
 
-void Integrator::close_global_step() {
-  kick(0.5 * global_dt_);
+void Integrator::close_global_step(double dt) {
+  kick(0.5 * dt);
   forces_.sync_internal_energy(particles_);
 }
 

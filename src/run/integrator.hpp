@@ -57,9 +57,9 @@ class Integrator {
   // exactly on the next output time or TimeMax.
   double next_step_end();
   // The opening half kick and the drift to t_next (Springel 2005 eq. 22), the SPH inputs
-  // predicted half a step ahead; then, after the forces, the closing half kick.
+  // predicted half a step ahead; then, after the forces, the closing half kick of the same dt.
   void open_global_step(double t_next);
-  void close_global_step();
+  void close_global_step(double dt);
 
   // --- individual steps ---
   // The smallest end of any particle's step, all ranks.
@@ -156,7 +156,6 @@ class Integrator {
   // fixed steps: time_ = TimeBegin + fixed_index_ * dt; individual steps: the number of full
   // synchronisations
   std::int64_t fixed_index_ = 0;
-  double global_dt_ = 0;  // the global step being made (open_global_step)
 
   // Individual time steps: the timeline, its current tick, and per local particle whether it
   // is active at this force computation (ending its step now); all_active_: every particle

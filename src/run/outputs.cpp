@@ -101,9 +101,13 @@ void RunControl::write_statistics_if_due(bool force, const ParticleStore& partic
                                 1e-9 * statistics_every_;
   if (!due) return;
   log_->energy(energy_budget(particles, time, ledger));
-  if (statistics_every_ > 0)
-    while (t0 + static_cast<double>(statistics_count_) * statistics_every_ <= time + 1e-9 * statistics_every_)
-      ++statistics_count_;
+  count_statistics_to(time);
+}
+
+void RunControl::count_statistics_to(double time) {
+  const double t0 = time_begin_, every = statistics_every_;
+  if (every > 0)
+    while (t0 + static_cast<double>(statistics_count_) * every <= time + 1e-9 * every) ++statistics_count_;
 }
 
 }  // namespace gcturb::run

@@ -278,10 +278,8 @@ void run::RunControl::begin_after_snapshot(int number, double time) {
 
 void run::RunControl::recount_statistics(double time) {
   // Count the statistics lines as if the new spacing had been used from TimeBegin.
-  const double t0 = time_begin_, every = statistics_every_;
   statistics_count_ = 0;
-  if (every > 0)
-    while (t0 + static_cast<double>(statistics_count_) * every <= time + 1e-9 * every) ++statistics_count_;
+  count_statistics_to(time);
 }
 
 namespace {

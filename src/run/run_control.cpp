@@ -27,6 +27,8 @@ RunControl::RunControl(const params::ParameterSet& params, const Units& units, c
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &ranks_);
   time_begin_ = params.real("TimeBegin");
+  time_limit_cpu_ = params.real("TimeLimitCPU");
+  cpu_time_between_restarts_ = params.real("CpuTimeBetRestartFile");
   statistics_every_ = params.real("TimeBetStatistics");
   if (statistics_every_ < 0)
     throw Error(params.where("TimeBetStatistics") + ": TimeBetStatistics: must not be negative");
@@ -86,15 +88,14 @@ StepEnd RunControl::after_step(const StepReport& r) {
     wall_last_progress_ = now;
   }
   // TimeLimitCPU: Gadget-2 stops at 85% of it so that restart files can still be written.
-  const double time_limit = params_.real("TimeLimitCPU");
   double elapsed = now - wall_start_;
   MPI_Bcast(&elapsed, 1, MPI_DOUBLE, 0, comm_);
-  if (elapsed > 0.85 * time_limit && r.time < r.time_max) {
-    log_->info("stopping at t = " + fmt(r.time) + ": 85% of TimeLimitCPU (" + fmt(time_limit) +
+  if (elapsed > 0.85 * time_limit_cpu_ && r.time < r.time_max) {
+    log_->info("stopping at t = " + fmt(r.time) + ": 85% of TimeLimitCPU (" + fmt(time_limit_cpu_) +
                " s) used; continue with start flag 1");
     return StepEnd::StopAtTimeLimit;
   }
-  if (r.time < r.time_max && elapsed - elapsed_at_last_restart_ >= params_.real("CpuTimeBetRestartFile")) {
+  if (r.time < r.time_max && elapsed - elapsed_at_last_restart_ >= cpu_time_between_restarts_) {
     elapsed_at_last_restart_ = elapsed;
     return StepEnd::WriteRestart;
   }

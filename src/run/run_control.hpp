@@ -118,6 +118,8 @@ class RunControl {
   std::array<double, kNumTypes>& mass_table() { return mass_table_; }
 
  private:
+  // statistics_count_ past every statistics time up to `time` (TimeBegin + k TimeBetStatistics).
+  void count_statistics_to(double time);
   const params::ParameterSet& params_;
   const Units& units_;
   const config::Potential& potential_;
@@ -144,6 +146,7 @@ class RunControl {
   double wall_start_ = 0;
   double wall_earlier_jobs_ = 0;   // wall seconds of the jobs before a restart (cpu.txt totals)
   double elapsed_at_last_restart_ = 0;  // rank 0's wall seconds into this job at the last restart files
+  double time_limit_cpu_ = 0, cpu_time_between_restarts_ = 0;  // TimeLimitCPU, CpuTimeBetRestartFile
   double wall_last_progress_ = 0, wall_recent_ = 0;  // the progress line's clock
   std::uint64_t restart_set_ = 0;         // the restart set this run began from or last wrote (0: none)
 };

@@ -114,7 +114,7 @@ double Simulation::global_step() {
   control_.log().begin_step(integrator_.step(), t_now, dt);
   integrator_.open_global_step(t_next);
   compute_forces();
-  integrator_.close_global_step();
+  integrator_.close_global_step(dt);
   integrator_.count_step();
   apply_sources(integrator_.step());
   integrator_.count_synchronisation();

@@ -23,7 +23,6 @@
 
 namespace gcturb::run {
 
-
 bool Integrator::limiter_has_pairs() const {
   const std::size_t n_gas = particles_.count_gas();
   const Hydro& hydro = forces_.hydro();
