@@ -149,8 +149,8 @@ def turb_steps(run_dir):
 
 
 def time_max_myr(runs):
-    """The largest TimeMax of the runs, in Myr."""
-    return max(float(used_values(v["dir"]).get("TimeMax", "nan")) * run_units(v["dir"]).myr for v in runs.values())
+    """The largest TimeMax of the runs, in Myr (collect reads each)."""
+    return max(v["time_max_myr"] for v in runs.values())
 
 
 def at_time(rows, t):
@@ -177,6 +177,7 @@ def collect(runs_root, runs=RUNS):
     for label, v in out.items():
         u = run_units(v["dir"])
         myr, erg = u.myr, u.mass_g * u.velocity_cm_per_s ** 2
+        v["time_max_myr"] = float(used_values(v["dir"]).get("TimeMax", "nan")) * myr
         nt, dt = turb_steps(v["dir"])
         e_in, t_reached = injected_energy(v["dir"], t_common, myr, erg)
         lz0 = v["rows"][0]["Lz_inertial_msun_km_s_pc"]

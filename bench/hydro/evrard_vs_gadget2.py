@@ -41,13 +41,14 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-for p in (ROOT, ROOT / "tests", ROOT / "bench/hydro"):
+for p in (ROOT, ROOT / "tests", ROOT / "tests/physics", ROOT / "bench/hydro"):
     sys.path.insert(0, str(p))
 
-from support import MPIRUN, read_parameters, run_gcturb, write_parameters  # noqa: E402
+from support import MPIRUN, read_parameters  # noqa: E402
 from ics import hydro_tests  # noqa: E402
 from analysis import snapshot  # noqa: E402
 import plot_energy  # noqa: E402
+import test_evrard  # noqa: E402
 
 T_MAX = 3.0
 MAX_STEP = 0.1
@@ -94,14 +95,12 @@ def run_gadget2(binary, d, ics, example, ranks, extra):
     return time.perf_counter() - start
 
 
-def run_gcturb_evrard(d, ics, example, ranks):
+def run_gcturb_evrard(d, n, ranks):
+    """gcturb's run: tests/physics/test_evrard.py's, with individual steps."""
     d.mkdir(parents=True, exist_ok=True)
-    hydro_tests.write_gas(d / "evrard_ics", ics)
-    params = dict(example)
-    params.update(InitCondFile="evrard_ics.hdf5", OutputDir="out", TimeMax=repr(T_MAX), TimeBetSnapshot=repr(T_MAX),
-                  IndividualTimesteps=1, MaxSizeTimestep=repr(MAX_STEP), MinSizeTimestep=0)
     start = time.perf_counter()
-    run_gcturb(write_parameters(d / "evrard.param", params), ranks=ranks, setup="generic")
+    test_evrard.run_evrard(d, n, t_max=T_MAX, ranks=ranks, solver="tree",
+                           extra={"IndividualTimesteps": 1, "MaxSizeTimestep": repr(MAX_STEP), "MinSizeTimestep": 0})
     return time.perf_counter() - start
 
 
@@ -120,7 +119,7 @@ def main():
     example = read_parameters(ROOT / "paramfiles/examples/evrard.param")
     ics = hydro_tests.evrard_ics(a.n)
     files = {"gcturb": d / "gcturb/out/energy.txt", "Gadget-2": d / "gadget2/out/energy.txt"}
-    runs = {"gcturb": lambda: run_gcturb_evrard(d / "gcturb", ics, example, a.ranks),
+    runs = {"gcturb": lambda: run_gcturb_evrard(d / "gcturb", a.n, a.ranks),
             "Gadget-2": lambda: run_gadget2(a.gadget2.resolve(), d / "gadget2", ics, example, a.ranks, a.gadget2_key)}
     walls = {}
     for name, run in runs.items():
