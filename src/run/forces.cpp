@@ -88,12 +88,8 @@ void ForcePipeline::compute(ParticleStore& particles, const ActiveSet& active, d
   // of their step's beginning. SPH solves the active gas alone, the gravity solvers take the
   // active targets against every source (Springel 2005 §5), and the potential is added for
   // them only.
-  struct Kept {
-    std::size_t i;
-    Vec3 gravity, hydro;
-    double potential, entropy_rate, pressure, max_signal_velocity, old_self_gravity, gravity_cost;
-  };
-  std::vector<Kept> kept;
+  std::vector<Kept>& kept = kept_;
+  kept.clear();
   if (!active.all)
     for (std::size_t i = 0; i < particles.size(); ++i)
       if (!active.flags[i])

@@ -45,6 +45,9 @@ void Integrator::limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uin
     hydro.ghosts.share(all, n_gas);
     std::fill(bound.begin(), bound.end(), std::uint8_t{0});
     for (std::size_t i = 0; i < n_gas; ++i) {
+      // The lists lie in the order the density pass solved them: fetch one a few ahead.
+      if (const std::size_t ahead = i + 4; ahead < n_gas && lists.has_list[ahead] && begins[ahead])
+        lists.prefetch(ahead);
       if (!lists.has_list[i] || !begins[i]) continue;
       const int bin_i = all[i];
       int bound_i = bound[i];

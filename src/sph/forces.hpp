@@ -152,10 +152,14 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
   auto wanted = [&](std::uint32_t i) { return i < n_local && (active.empty() || active[i]); };
   // Storage kept from step to step in `lists`.
   NeighbourLists::PartnerScratch& scratch = lists.partner_scratch;
-  // h^2 as the density pass computes it (a pair is in i's list iff r^2 < h_i * h_i).
+  // h^2 as the density pass computes it (a pair is in i's list iff r^2 < h_i * h_i); for a
+  // local particle that is not active, +infinity, so that the test on h_i below leaves it out
+  // of the transposed lists (and the vector path needs no active flags).
   std::vector<double>& h2 = scratch.h2;
   h2.resize(n_all);
-  for (std::size_t p = 0; p < n_all; ++p) h2[p] = gas.smoothing_length[p] * gas.smoothing_length[p];
+  for (std::size_t p = 0; p < n_all; ++p)
+    h2[p] = p < n_local && !active.empty() && !active[p] ? std::numeric_limits<double>::infinity()
+                                                         : gas.smoothing_length[p] * gas.smoothing_length[p];
   // Pairs (i, j seen from i) per chunk of j, merged in chunk order: the same for any thread count.
   const std::size_t per_chunk = 4096, chunks = (n_all + per_chunk - 1) / per_chunk;
   auto& chunk_i = scratch.chunk_i;
@@ -166,8 +170,8 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
   }
   // The partners among j's list entries i: i local (and active) with h_i not clearly above
   // h_j (h2_limit) and r_ij >= h_i, the separation from i's side as its search computed it.
-  // Appends i to pair_i and (j seen from i) to pair_entry. With AVX-512 and no active flags,
-  // eight entries at a time with gathers (a branch on h_i and r_ij per entry is taken about
+  // Appends i to pair_i and (j seen from i) to pair_entry. With AVX-512, eight entries at a
+  // time with gathers (a branch on h_i and r_ij per entry is taken about
   // half the time, in no predictable order).
   static_assert(sizeof(Vec3) == 3 * sizeof(double));
   bool shifted = false;
@@ -186,7 +190,7 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
     const __m256i index_mask = _mm256_set1_epi32(static_cast<int>(kIndexMask));
     const __m256i locals = _mm256_set1_epi32(static_cast<int>(n_local)), all_images = _mm256_set1_epi32(26);
     const __m256i j_entry = _mm256_set1_epi32(static_cast<int>(ju));
-    for (; active.empty() && k < count; k += 8) {
+    for (; k < count; k += 8) {
       const __mmask8 valid = static_cast<__mmask8>(count - k >= 8 ? 0xff : (1u << (count - k)) - 1);
       const __m256i entry = _mm256_maskz_loadu_epi32(valid, e + k);
       const __m256i i = _mm256_and_si256(entry, index_mask);
@@ -222,7 +226,7 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
 #endif
     for (; k < count; ++k) {
       const std::uint32_t i = neighbour_index(e[k]);
-      if (i >= n_local || h2[i] > h2_limit || (!active.empty() && !active[i])) continue;
+      if (i >= n_local || h2[i] > h2_limit) continue;
       const int code_from_i = opposite_image(neighbour_image(e[k]));
       if (detail::pair_r2(x[i], x[ju], shifts.shift[code_from_i]) >= h2[i]) {
         pair_i[m] = i;
@@ -265,7 +269,7 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
       if (j < lists.has_list.size() && lists.has_list[j]) {
         // r < h_j; with h_j clearly below h_i the pair is in i's list (the margin covers the
         // rounding of r computed from j's side rather than i's), so only larger h_i matter.
-        transpose_list(lists.entries.data() + lists.begin[j], lists.count[j], ju, h2[j] * (1 + 1e-12), pair_i,
+        transpose_list(lists.entries.data() + lists.begin[j], lists.count[j], ju, hj * hj * (1 + 1e-12), pair_i,
                        pair_entry);
       } else if (hj > 0 && !(active_tree && active_index.empty())) {
         cand.clear();
