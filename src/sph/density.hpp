@@ -502,7 +502,7 @@ DensityReport compute_density(GasSet& gas, const Finder& finder, const DensityCo
   // each searched once around its bounding box. Chunks of groups go to the threads.
   // Thread 0 writes its entries straight into lists.entries, the others into pools kept in
   // `lists` and appended at the end.
-  struct ThreadState {
+  struct alignas(64) ThreadState {  // one per thread, as sph::Candidates
     DensityReport report;
     std::vector<std::uint32_t> solved, members;
     std::vector<double> first_h;

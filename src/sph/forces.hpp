@@ -58,7 +58,7 @@ struct ForceConfig {
   bool canonical_order = false;
 };
 
-struct ForceReport {
+struct alignas(64) ForceReport {  // one per thread, as sph::Candidates
   std::size_t particles = 0;
   std::size_t pairs = 0;     // pair evaluations (i, j), both lists
   std::size_t partners = 0;  // of which pairs with h_i <= r_ij < h_j
@@ -74,7 +74,7 @@ inline double courant_timestep(double courant_fac, double h, double max_signal_v
 namespace detail {
 
 // Pair buffers of one particle, sized in whole lanes.
-struct PairBuffers {
+struct alignas(64) PairBuffers {  // one per thread, as sph::Candidates
   std::vector<double> dx, dy, dz, dvx, dvy, dvz, m, hinv, pf, c, rho, bal, dt;
   std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;  // canonical_order: the partners' sort
   void ensure(std::size_t n) {
@@ -255,8 +255,12 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
   }
   std::vector<Candidates> cands(static_cast<std::size_t>(std::max(threads, 1)));
   parallel_chunks(threads, chunks, [&](int t, std::size_t chunk) {
-    EntryVector& pair_i = chunk_i[chunk];
-    EntryVector& pair_entry = chunk_entry[chunk];
+    // Filled as locals and put back at the end: the chunks' vectors lie side by side, and a
+    // thread appending to one while another appends to its neighbour would share the cache
+    // line of their ends with it at every append.
+    EntryVector pair_i, pair_entry;
+    pair_i.swap(chunk_i[chunk]);
+    pair_entry.swap(chunk_entry[chunk]);
     pair_i.clear();
     pair_entry.clear();
     Candidates& cand = cands[static_cast<std::size_t>(t)];
@@ -291,6 +295,8 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
         }
       }
     }
+    chunk_i[chunk].swap(pair_i);
+    chunk_entry[chunk].swap(pair_entry);
   });
   // Counting sort by i (stable: each i's partners stay in ascending j).
   lists.partner_begin.assign(n_local + 1, 0);

@@ -77,7 +77,9 @@ SearchLimits search_limits(const std::vector<Vec3>& positions, const Box& box);
 // Every SPH pass computes separations in exactly this form, so a pair is within h the same
 // way in all of them.
 // Arrays are over-allocated by the finder; `n` entries are valid.
-struct Candidates {
+// One per thread, side by side in a vector: alignas(64) gives each its own cache lines (a
+// thread writing n while another reads its neighbour's would share one).
+struct alignas(64) Candidates {
   std::vector<std::uint32_t> packed;
   std::vector<double> dx, dy, dz, r2;
   std::size_t n = 0;
@@ -97,7 +99,7 @@ struct Candidates {
 // x_i - (x_j + s L) exactly as find() does. A finder may also describe the entries as runs
 // with the bounding box of their image positions, so that a member skips the runs beyond
 // its own radius (none: one run of all entries, no box).
-struct GroupCandidates {
+struct alignas(64) GroupCandidates {  // one per thread, as Candidates
   // The runs, as arrays (a member tests several run boxes at once): entries
   // [begin[r], end[r]) lie in the box lo[k][r] <= x_k <= hi[k][r].
   struct Runs {
