@@ -1,6 +1,8 @@
 // One turbulence injection over all ranks (kick_injector.hpp).
 #include "turbulence/kick_injector.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -216,21 +218,86 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
   // the construction then stalls on the full miss queue. A cell's library member is drawn
   // once per injection (MemberCache).
   const ActiveCells active = tiling_.active_cells(injection);
-  auto& index = scratch_.index;
-  auto& cell = scratch_.cell;
-  auto& u = scratch_.u;
-  auto& block = scratch_.block;
-  index.clear();
-  cell.clear();
-  u.clear();
+  const double sign = kick_.amplitude_mode == AmplitudeMode::Thesis ? 1.0 : rec.sign;
+  // The threads (OMP_NUM_THREADS) take contiguous ranges of the particles, each with its own
+  // block and member cache, and their kicked particles are joined in range order: the same u
+  // in the same order as one thread gives, and the sums below run over them in that order.
+  const int threads = std::max(1, std::min(omp_get_max_threads(), static_cast<int>(n / 4096) + 1));
+  if (scratch_.size() < static_cast<std::size_t>(threads)) scratch_.resize(static_cast<std::size_t>(threads));
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    Scratch& own = scratch_[static_cast<std::size_t>(t)];
+    own.index.clear();
+    own.cell.clear();
+    own.u.clear();
+    own.bad_density.clear();
+    own.bad_count = 0;
+    auto& block = own.block;
+    MemberCache members(tiling_, injection, own.members);
+    const std::size_t begin = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(threads);
+    const std::size_t end = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(threads);
+    for (std::size_t first = begin; first < end; first += block.size()) {
+      const std::size_t last = std::min(end, first + block.size());
+      std::size_t queued = 0;
+      for (std::size_t i = first; i < last; ++i) {
+        const auto at = tiling_.locate(gas.position[i]);
+        if (!at || !active.contains(at->cell)) continue;
+        const double rho = gas.density[i];
+        const bool usable = std::isfinite(rho) && (kick_.density_factor == DensityFactor::One || rho > 0);
+        if (!usable) {
+          if (own.bad_count == 0) {
+            std::ostringstream s;
+            s << "turbulence injection " << injection << ": " << particle_name(gas, i) << " has density " << rho
+              << ", which F(rho) of DensityDepenTurb " << static_cast<int>(kick_.density_factor)
+              << " cannot use (are the densities computed?)";
+            own.bad_density = s.str();
+          }
+          ++own.bad_count;
+          continue;
+        }
+        Pending& p = block[queued++];
+        p.stencil = cube_stencil(library_, members(at->cell), at->fx, at->fy, at->fz);
+        p.factor = sign * density_factor(kick_.density_factor, rho, kick_.gravity_constant);
+        p.particle = i;
+        p.cell = at->cell;
+      }
+      constexpr std::size_t ahead = 8;
+      for (std::size_t k = 0; k < std::min(ahead, queued); ++k) prefetch(block[k].stencil);
+      for (std::size_t k = 0; k < queued; ++k) {
+        if (k + ahead < queued) prefetch(block[k + ahead].stencil);
+        const Pending& p = block[k];
+        own.u.push_back(interpolate(p.stencil) * p.factor);
+        own.index.push_back(p.particle);
+        if (kick_.remove_cube_mean) own.cell.push_back(p.cell);
+      }
+    }
+  }
+  Scratch& joined = scratch_[0];
+  std::vector<std::size_t>& index = joined.index;
+  std::vector<std::uint32_t>& cell = joined.cell;
+  std::vector<Vec3>& u = joined.u;
+  std::string bad_density = joined.bad_density;
+  double bad_count = joined.bad_count;
+  for (std::size_t t = 1; t < static_cast<std::size_t>(threads); ++t) {
+    const Scratch& other = scratch_[t];
+    index.insert(index.end(), other.index.begin(), other.index.end());
+    cell.insert(cell.end(), other.cell.begin(), other.cell.end());
+    u.insert(u.end(), other.u.begin(), other.u.end());
+    if (bad_count == 0) bad_density = other.bad_density;
+    bad_count += other.bad_count;
+  }
+
   // a = 1/2 sum m |u|^2, b = sum m u.v over all ranks (thesis eq. 2.16, unequal masses),
-  // each rank's sum compensated and sent with its carry; summed as u is interpolated unless
-  // the cell means are removed first.
+  // each rank's sum compensated and sent with its carry, in the particles' order (after the
+  // cell means are removed, if they are).
   // (exact_sums: exact, so the same on any rank count.)
   CompensatedSum sum_a, sum_b;
   std::array<domain::ExactSum, 2> exact_ab;
-  auto accumulate = [&](std::size_t i, const Vec3& ui) {
-    const double ai = 0.5 * gas.mass[i] * norm2(ui), bi = gas.mass[i] * dot(ui, gas.velocity[i]);
+  if (kick_.remove_cube_mean) remove_cell_means(index, cell, gas.mass, u, comm, kick_.exact_sums);
+  for (std::size_t k = 0; k < index.size(); ++k) {
+    const std::size_t i = index[k];
+    const double ai = 0.5 * gas.mass[i] * norm2(u[k]), bi = gas.mass[i] * dot(u[k], gas.velocity[i]);
     if (kick_.exact_sums) {
       exact_ab[0].add(ai);
       exact_ab[1].add(bi);
@@ -238,54 +305,6 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
       sum_a.add(ai);
       sum_b.add(bi);
     }
-  };
-  std::string bad_density;
-  double bad_count = 0;
-  const double sign = kick_.amplitude_mode == AmplitudeMode::Thesis ? 1.0 : rec.sign;
-  MemberCache members(tiling_, injection, scratch_.members);
-  for (std::size_t first = 0; first < n; first += block.size()) {
-    const std::size_t last = std::min(n, first + block.size());
-    std::size_t queued = 0;
-    for (std::size_t i = first; i < last; ++i) {
-      const auto at = tiling_.locate(gas.position[i]);
-      if (!at || !active.contains(at->cell)) continue;
-      const double rho = gas.density[i];
-      const bool usable = std::isfinite(rho) && (kick_.density_factor == DensityFactor::One || rho > 0);
-      if (!usable) {
-        if (bad_count == 0) {
-          std::ostringstream s;
-          s << "turbulence injection " << injection << ": " << particle_name(gas, i) << " has density " << rho
-            << ", which F(rho) of DensityDepenTurb " << static_cast<int>(kick_.density_factor)
-            << " cannot use (are the densities computed?)";
-          bad_density = s.str();
-        }
-        ++bad_count;
-        continue;
-      }
-      Pending& p = block[queued++];
-      p.stencil = cube_stencil(library_, members(at->cell), at->fx, at->fy, at->fz);
-      p.factor = sign * density_factor(kick_.density_factor, rho, kick_.gravity_constant);
-      p.particle = i;
-      p.cell = at->cell;
-    }
-    constexpr std::size_t ahead = 8;
-    for (std::size_t k = 0; k < std::min(ahead, queued); ++k) prefetch(block[k].stencil);
-    for (std::size_t k = 0; k < queued; ++k) {
-      if (k + ahead < queued) prefetch(block[k + ahead].stencil);
-      const Pending& p = block[k];
-      const Vec3 ui = interpolate(p.stencil) * p.factor;
-      u.push_back(ui);
-      index.push_back(p.particle);
-      if (kick_.remove_cube_mean)
-        cell.push_back(p.cell);
-      else
-        accumulate(p.particle, ui);
-    }
-  }
-
-  if (kick_.remove_cube_mean) {
-    remove_cell_means(index, cell, gas.mass, u, comm, kick_.exact_sums);
-    for (std::size_t k = 0; k < index.size(); ++k) accumulate(index[k], u[k]);
   }
 
   // One reduction: the sums, the count kicked and the count of unusable densities (so every

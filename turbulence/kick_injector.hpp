@@ -91,14 +91,16 @@ class KickInjector {
     std::size_t particle = 0;
     std::uint32_t cell = 0;
   };
-  struct Scratch {
+  struct alignas(64) Scratch {  // one per thread (the first also holds the joined result)
     std::vector<std::size_t> index;   // the local particles kicked, in increasing order
     std::vector<std::uint32_t> cell;  // their cells (for the cube mean removal only)
     std::vector<Vec3> u;              // their sign F(rho) I(x), then minus the cell mean
     std::array<Pending, 256> block;   // one block's stencils (20 kB: in L1)
     std::array<std::uint64_t, 1024> members;  // MemberCache's slots (kick_injector.cpp; its type checks the size)
+    std::string bad_density;          // the first particle whose density F(rho) cannot use
+    double bad_count = 0;
   };
-  mutable Scratch scratch_;
+  mutable std::vector<Scratch> scratch_;
 };
 
 }  // namespace gcturb::turbulence

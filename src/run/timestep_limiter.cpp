@@ -15,6 +15,8 @@
 // pairs, the bins and the rounds do not depend on the rank count, so neither do the bins.
 // A woken particle computes no forces now: it enters the bounds as a neighbour of the
 // active particles and bounds its own neighbours at its next step end.
+#include <omp.h>
+
 #include <algorithm>
 #include <vector>
 
@@ -40,26 +42,40 @@ void Integrator::limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uin
   const std::size_t n_gas = particles_.count_gas(), n_all = hydro.gas.size();
   const sph::NeighbourLists& lists = hydro.lists;
   std::vector<std::uint8_t> all(n_all), bound(n_all);
+  // The pairs go to the threads in ranges of i, each raising the bounds in its own copy
+  // (thread 0 in `bound`); the bounds are the copies' maximum, whatever the split.
+  const int threads = std::max(1, hydro.threads);
+  std::vector<std::vector<std::uint8_t>> bound_of(static_cast<std::size_t>(threads - 1),
+                                                  std::vector<std::uint8_t>(n_all));
   for (;;) {
     std::copy(bin.begin(), bin.begin() + static_cast<std::ptrdiff_t>(n_gas), all.begin());
     hydro.ghosts.share(all, n_gas);
-    std::fill(bound.begin(), bound.end(), std::uint8_t{0});
-    for (std::size_t i = 0; i < n_gas; ++i) {
-      // The lists lie in the order the density pass solved them: fetch one a few ahead.
-      if (const std::size_t ahead = i + 4; ahead < n_gas && lists.has_list[ahead] && begins[ahead])
-        lists.prefetch(ahead);
-      if (!lists.has_list[i] || !begins[i]) continue;
-      const int bin_i = all[i];
-      int bound_i = bound[i];
-      const auto pair = [&](std::uint32_t entry) {
-        const std::uint32_t j = sph::neighbour_index(entry);
-        bound_i = std::max(bound_i, all[j] - 2);
-        bound[j] = static_cast<std::uint8_t>(std::max(static_cast<int>(bound[j]), bin_i - 2));
-      };
-      for (std::size_t q = 0; q < lists.count[i]; ++q) pair(lists.entries[lists.begin[i] + q]);
-      for (std::size_t q = lists.partner_begin[i]; q < lists.partner_begin[i + 1]; ++q) pair(lists.partner_entries[q]);
-      bound[i] = static_cast<std::uint8_t>(bound_i);
+#pragma omp parallel num_threads(threads)
+    {
+      const int t = omp_get_thread_num();
+      std::vector<std::uint8_t>& own = t == 0 ? bound : bound_of[static_cast<std::size_t>(t - 1)];
+      std::fill(own.begin(), own.end(), std::uint8_t{0});
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < n_gas; ++i) {
+        // The lists lie in the order the density pass solved them: fetch one a few ahead.
+        if (const std::size_t ahead = i + 4; ahead < n_gas && lists.has_list[ahead] && begins[ahead])
+          lists.prefetch(ahead);
+        if (!lists.has_list[i] || !begins[i]) continue;
+        const int bin_i = all[i];
+        int bound_i = own[i];
+        const auto pair = [&](std::uint32_t entry) {
+          const std::uint32_t j = sph::neighbour_index(entry);
+          bound_i = std::max(bound_i, all[j] - 2);
+          own[j] = static_cast<std::uint8_t>(std::max(static_cast<int>(own[j]), bin_i - 2));
+        };
+        for (std::size_t q = 0; q < lists.count[i]; ++q) pair(lists.entries[lists.begin[i] + q]);
+        for (std::size_t q = lists.partner_begin[i]; q < lists.partner_begin[i + 1]; ++q)
+          pair(lists.partner_entries[q]);
+        own[i] = static_cast<std::uint8_t>(bound_i);
+      }
     }
+    for (const std::vector<std::uint8_t>& other : bound_of)
+      for (std::size_t j = 0; j < n_all; ++j) bound[j] = std::max(bound[j], other[j]);
     hydro.ghosts.return_max(bound, n_gas);
 
     long long changed = 0;

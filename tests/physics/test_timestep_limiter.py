@@ -80,10 +80,12 @@ def test_without_limiter_the_same_criteria_fail(blasts):
 #   ranks in test_individual_timesteps.py). The limiter that leaves out the pairs with
 #   imported neighbours, or does not send their bounds back to the owners, gives other
 #   active counts and v off by 0.011.
+# - 1 rank with 1 and 2 threads: the same bins and state bit for bit (the limiter's pairs are
+#   split over the threads).
 MOMENTUM_TOLERANCE = 1.2e-5
 
 
-def run_warm_blast(d, ranks, extra=None):
+def run_warm_blast(d, ranks, extra=None, threads=1):
     ics = hydro_tests.sedov_ics(16)
     ics["u"] += 0.03 * (1 + 0.5 * np.sin(2 * np.pi * ics["pos"][:, 0]))
     ics["pos"] = (ics["pos"] + 0.1) % 1.0  # the blast at (0.6, 0.6, 0.6): off the ranks' boundary
@@ -91,7 +93,8 @@ def run_warm_blast(d, ranks, extra=None):
     params = read_parameters(ROOT / "paramfiles/examples/sedov.param")
     params.update(InitCondFile="sedov_ics.hdf5", OutputDir="out", TimeMax=0.06, TimeOfFirstSnapshot=0.03,
                   TimeBetSnapshot=0.03, MaxSizeTimestep=0.03, IndividualTimesteps=1, **(extra or {}))
-    run_gcturb(write_parameters(d / "sedov.param", params), ranks=ranks, setup="hydro")
+    run_gcturb(write_parameters(d / "sedov.param", params), ranks=ranks, setup="hydro",
+               env={"OMP_NUM_THREADS": str(threads)})
     momentum, final = [], None
     for path in sorted((d / "out").glob("snapshot_*.hdf5")):
         _, parts = snapshot.read_snapshot(str(path))
@@ -118,7 +121,9 @@ def parse_bins(line):
 
 @pytest.fixture(scope="module")
 def warm_blasts(tmp_path_factory):
-    return {ranks: run_warm_blast(tmp_path_factory.mktemp(f"warm_np{ranks}"), ranks) for ranks in (1, 2)}
+    runs = {ranks: run_warm_blast(tmp_path_factory.mktemp(f"warm_np{ranks}"), ranks) for ranks in (1, 2)}
+    runs["1x2"] = run_warm_blast(tmp_path_factory.mktemp("warm_np1_threads2"), 1, threads=2)
+    return runs
 
 
 def test_wake_up_conserves_momentum(warm_blasts):
@@ -134,6 +139,15 @@ def test_limited_bins_do_not_depend_on_the_rank_count(warm_blasts):
     assert one["forces"] == two["forces"]
     assert np.abs(one["density"] - two["density"]).max() < 1e-10 * one["density"].max()
     assert np.abs(one["velocity"] - two["velocity"]).max() < 1e-10
+
+
+def test_limited_bins_do_not_depend_on_the_thread_count(warm_blasts):
+    # the limiter's pairs split over 2 threads (each raising bounds in its own copy): the same
+    # bins and the same state bit for bit
+    one, threads = warm_blasts[1], warm_blasts["1x2"]
+    assert one["forces"] == threads["forces"]
+    assert np.array_equal(one["timebins"], threads["timebins"])
+    assert np.array_equal(one["velocity"], threads["velocity"])
 
 
 # --- The bins' log lines ---------------------------------------------------------------------

@@ -7,10 +7,12 @@
 // so one run compares the rank count in use with one rank.
 #include <gtest/gtest.h>
 #include <mpi.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include "core/error.hpp"
@@ -322,6 +324,53 @@ TEST(TurbulenceKick, CubeMeanRemovalZeroesEachCellsMomentum) {
     const InjectionRecord r2 = without.inject(injection, other.view(), MPI_COMM_WORLD);
     EXPECT_GT(norm(r2.momentum_added), 1e-3 * scale);
   }
+}
+
+// The injector's threads (OMP_NUM_THREADS) split the particles into ranges and join what they
+// kick in order: the kicks, the amplitude and the energy are bit for bit those of one thread,
+// with and without the cube mean removal, and a bad density is reported for the first such
+// particle whatever thread holds it.
+TEST(TurbulenceKick, ResultsDoNotDependOnTheThreadCount) {
+  const Gas global = global_gas(30000);  // several threads' ranges of 4096
+  for (bool remove_mean : {false, true}) {
+    Scene s = make_setup(DensityFactor::FreeFall);
+    s.kick.remove_cube_mean = remove_mean;
+    const KickInjector injector(s.library.view(), s.tiling, s.kick);
+    std::vector<Gas> kicked;
+    std::vector<InjectionRecord> records;
+    for (int threads : {1, 2, 3}) {
+      omp_set_num_threads(threads);
+      Gas mine = local_part(global);
+      records.push_back(injector.inject(3, mine.view(), MPI_COMM_WORLD));
+      kicked.push_back(mine);
+    }
+    omp_set_num_threads(1);
+    for (std::size_t r = 1; r < kicked.size(); ++r) {
+      EXPECT_EQ(records[r].amplitude, records[0].amplitude) << "remove_mean " << remove_mean;
+      EXPECT_EQ(records[r].energy_injected, records[0].energy_injected);
+      EXPECT_EQ(records[r].particles_kicked, records[0].particles_kicked);
+      for (std::size_t k = 0; k < kicked[0].size(); ++k)
+        ASSERT_TRUE(kicked[r].v[k] == kicked[0].v[k]) << "particle " << kicked[0].id[k] << ", " << r + 1 << " threads";
+    }
+  }
+  Scene s = make_setup(DensityFactor::FreeFall);
+  const KickInjector injector(s.library.view(), s.tiling, s.kick);
+  Gas bad = global_gas(30000);
+  // Two particles inside the domain, in the second and in the third of three threads' ranges.
+  const auto inside_from = [&](std::size_t i) {
+    while (!injector.tiling().locate(bad.x[i])) ++i;
+    return i;
+  };
+  const std::size_t first = inside_from(15000), second = inside_from(25000);
+  bad.rho[first] = bad.rho[second] = -1;
+  omp_set_num_threads(3);
+  try {
+    injector.inject(0, bad.view(), MPI_COMM_SELF);
+    ADD_FAILURE() << "no error for negative densities";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("ID " + std::to_string(bad.id[first]) + " "), std::string::npos) << e.what();
+  }
+  omp_set_num_threads(1);
 }
 
 // No particle in the domain: a = 0, a warning, no kick, no NaN, no exit.
