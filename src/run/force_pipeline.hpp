@@ -133,12 +133,12 @@ class ForcePipeline {
   double domain_update_frequency_ = 0;
   long long forces_since_decomposition_ = 0, forces_total_ = 0;
   Hydro hydro_;
-  // What the inactive particles keep through a force computation (compute), kept from step
-  // to step so that its memory is not requested anew each time.
+  // What the inactive particles keep through the gravity solvers, which give them zero
+  // (compute), kept from step to step so that its memory is not requested anew each time.
   struct Kept {
     std::size_t i;
-    Vec3 gravity, hydro;
-    double potential, entropy_rate, pressure, max_signal_velocity, old_self_gravity, gravity_cost;
+    Vec3 gravity;
+    double potential, old_self_gravity, gravity_cost;
   };
   std::vector<Kept> kept_;
 };

@@ -93,9 +93,7 @@ void ForcePipeline::compute(ParticleStore& particles, const ActiveSet& active, d
   if (!active.all)
     for (std::size_t i = 0; i < particles.size(); ++i)
       if (!active.flags[i])
-        kept.push_back({i, particles.gravity_acceleration[i], particles.hydro_acceleration[i],
-                        particles.potential[i], particles.entropy_rate[i], particles.pressure[i],
-                        particles.max_signal_velocity[i], particles.old_self_gravity[i],
+        kept.push_back({i, particles.gravity_acceleration[i], particles.potential[i], particles.old_self_gravity[i],
                         particles.gravity_cost[i]});
   {
     ScopedTimer timer(timers_.hydro);
@@ -113,10 +111,6 @@ void ForcePipeline::compute(ParticleStore& particles, const ActiveSet& active, d
     particles.gravity_acceleration[k.i] = k.gravity;
     particles.potential[k.i] = k.potential;
     particles.gravity_cost[k.i] = k.gravity_cost;
-    particles.hydro_acceleration[k.i] = k.hydro;
-    particles.entropy_rate[k.i] = k.entropy_rate;
-    particles.pressure[k.i] = k.pressure;
-    particles.max_signal_velocity[k.i] = k.max_signal_velocity;
     particles.old_self_gravity[k.i] = k.old_self_gravity;
   }
   // Force evaluations (Gadget-2's Nf): the active particles.

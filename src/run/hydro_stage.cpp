@@ -196,7 +196,7 @@ void ForcePipeline::compute_hydro(ParticleStore& particles, const ActiveSet& act
   });
 
   sph::store_density(gas, particles);
-  sph::store_forces(gas, particles);
+  sph::store_forces(gas, particles, active);
   // The du/dt rates of the particles solved now; the inactive keep those of their last solve,
   // which their half kicks integrate (src/run/hierarchy.cpp).
   for (std::size_t i = 0; i < n_gas; ++i)

@@ -59,8 +59,9 @@ void store_density(const GasSet& gas, ParticleStore& store) {
   }
 }
 
-void store_forces(const GasSet& gas, ParticleStore& store) {
+void store_forces(const GasSet& gas, ParticleStore& store, std::span<const std::uint8_t> active) {
   for (std::size_t i = 0; i < gas.n_local; ++i) {
+    if (!active.empty() && !active[i]) continue;
     store.pressure[i] = gas.pressure[i];
     store.hydro_acceleration[i] = gas.acceleration[i];
     store.entropy_rate[i] = gas.entropy_rate[i];

@@ -12,6 +12,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -72,8 +73,10 @@ struct GasSet {
 void load_local_gas(const ParticleStore& store, GasSet& gas);
 // Writes the density block of the local particles back to the store.
 void store_density(const GasSet& gas, ParticleStore& store);
-// Writes the force block (and the pressure) of the local particles back to the store.
-void store_forces(const GasSet& gas, ParticleStore& store);
+// Writes the force block (and the pressure) of the local particles back to the store; with
+// active flags (individual time steps), of the active ones only: the others keep those of
+// their last force computation.
+void store_forces(const GasSet& gas, ParticleStore& store, std::span<const std::uint8_t> active = {});
 
 // "gas particle ID 17 (index 3) at (x, y, z)", for error messages.
 std::string describe_particle(const GasSet& gas, std::size_t i);
