@@ -54,7 +54,7 @@ void ForcePipeline::setup_hydro(const params::ParameterSet& params, const Units&
         throw Error(params.where("BoxSize") + ": BoxSize: PeriodicBoundariesOn 1 needs a box side > 0 in x, y and z");
   hydro_.ghosts = sph::GhostExchange(hydro_.box, comm_);
   // Threads per rank of the SPH passes: OMP_NUM_THREADS, as for Gadget-2-style codes (the
-  // passes use std::thread; results do not depend on the count).
+  // passes use OpenMP threads; results do not depend on the count).
   if (const char* env = std::getenv("OMP_NUM_THREADS")) {
     char* end = nullptr;
     const long n = std::strtol(env, &end, 10);

@@ -1,16 +1,16 @@
-// Threads within a rank for the SPH passes. Every pass is
-// gather-only (each particle writes only its own results), so work is cut into chunks that
-// threads take in turn; results do not depend on the thread count or on which thread took a
-// chunk. std::thread needs no compiler flag; with threads <= 1 everything runs inline.
+// Threads within a rank for the SPH passes: OpenMP's (the same threads as the gravity solvers
+// and the sources use). Every pass is gather-only (each particle writes only its own results),
+// so work is cut into chunks that threads take in turn; results do not depend on the thread
+// count or on which thread took a chunk. With threads <= 1 everything runs inline.
 #pragma once
+
+#include <omp.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cstddef>
 #include <exception>
 #include <mutex>
-#include <thread>
-#include <vector>
 
 namespace gcturb::sph {
 
@@ -23,15 +23,16 @@ void parallel_chunks(int threads, std::size_t chunks, Work&& work) {
     for (std::size_t c = 0; c < chunks; ++c) work(0, c);
     return;
   }
-  std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
   std::mutex mutex;
   std::exception_ptr error;
   std::size_t error_chunk = chunks;
-  auto run = [&](int t) {
-    for (;;) {
-      const std::size_t c = next.fetch_add(1);
-      if (c >= chunks || failed.load()) return;
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+#pragma omp for schedule(dynamic, 1)
+    for (std::size_t c = 0; c < chunks; ++c) {
+      if (failed.load()) continue;
       try {
         work(t, c);
       } catch (...) {
@@ -40,11 +41,7 @@ void parallel_chunks(int threads, std::size_t chunks, Work&& work) {
         failed = true;
       }
     }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(run, t);
-  run(0);
-  for (auto& th : pool) th.join();
+  }
   if (error) std::rethrow_exception(error);
 }
 
