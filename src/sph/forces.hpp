@@ -237,11 +237,11 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
     pair_i.resize(m);
     pair_entry.resize(m);
   };
-  // Individual time steps with few active particles: a j without a density list (inactive)
-  // looks for its partners among the active ones only, in a tree of their positions, instead
-  // of finding all its neighbours in the whole set and dropping the inactive (which costs the
-  // same whatever the active count). The same pairs result, and the sort below puts them in
-  // the same order.
+  // Individual time steps: a j without a density list (inactive) looks for its partners
+  // among the active ones only, in a tree of their positions, instead of finding all its
+  // neighbours in the whole set and dropping the inactive (which costs the same whatever the
+  // active count; with half the gas active, the smaller tree is still faster). The same pairs
+  // result, and the sort below puts them in the same order.
   std::vector<std::uint32_t> active_index;
   std::optional<NeighbourTree> active_tree;
   if (!active.empty()) {
@@ -251,7 +251,7 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
         active_index.push_back(i);
         active_x.push_back(x[i]);
       }
-    if (2 * active_index.size() < n_local) active_tree.emplace(active_x, finder.box());
+    if (active_index.size() < n_local) active_tree.emplace(active_x, finder.box(), threads);
   }
   std::vector<Candidates> cands(static_cast<std::size_t>(std::max(threads, 1)));
   parallel_chunks(threads, chunks, [&](int t, std::size_t chunk) {
