@@ -10,7 +10,6 @@
 #include <memory>
 #include <numbers>
 #include <string>
-#include <thread>
 
 #include "core/error.hpp"
 #include "turbulence/philox.hpp"
@@ -199,19 +198,18 @@ void generate_cube_library_into(const CubeLibraryParams& p, float* dst, int thre
     work(0);
     return;
   }
-  // Exceptions cannot cross std::thread (generate() throws for a k range with no lattice
-  // mode, or out of memory): keep each thread's and rethrow the first here.
+  // On OpenMP's threads, as the rest of the code. Exceptions cannot leave a parallel region
+  // (generate() throws for a k range with no lattice mode, or out of memory): keep each
+  // thread's and rethrow the first here.
   std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      try {
-        work(t);
-      } catch (...) {
-        errors[static_cast<std::size_t>(t)] = std::current_exception();
-      }
-    });
-  for (auto& th : pool) th.join();
+#pragma omp parallel for num_threads(threads) schedule(static, 1)
+  for (int t = 0; t < threads; ++t) {
+    try {
+      work(t);
+    } catch (...) {
+      errors[static_cast<std::size_t>(t)] = std::current_exception();
+    }
+  }
   for (auto& e : errors)
     if (e) std::rethrow_exception(e);
 }
