@@ -6,7 +6,7 @@
 #include <string>
 #include <utility>
 
-#include "integrate/timeline.hpp"
+#include "integrate/source_clock.hpp"
 #include "integrate/timestep.hpp"
 #include "io/restart_file.hpp"
 #include "turbulence/driving_config.hpp"
@@ -31,42 +31,29 @@ InjectionRecord CubeKicks::inject(long step, std::int64_t tick, const GasParticl
   return rec;
 }
 
-std::int64_t CubeKicks::TimeLine::tick(double time) const {
-  return static_cast<std::int64_t>(std::llround((time - begin + slack) / tick_duration));
-}
 
 CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& units, MPI_Comm comm) {
   DrivingConfig c = driving_config_from_params(p, units);
   c.kick.exact_sums = p.integer("RankCountInvariant") != 0;  // an engine key: the run's choice
   const integrate::Timestep step = integrate::Timestep::from_params(p);
   const long steps_given = c.steps_between_injections;
-  TimeLine line;
-  line.begin = step.time_begin();
-  if (step.individual()) {
-    // Individual steps: the engine's timeline (integrate/timeline.hpp), whose ticks the time
-    // loop stops at to inject (src/run/hierarchy.cpp); step mode counts SourceTimestep steps.
-    if (steps_given > 0) {
-      if (!(step.source_step() > 0))
-        throw Error(p.where("SourceTimestep") +
-                    ": SourceTimestep: individual time steps with TurbStepsBetweenInjections > 0 need the step "
-                    "the injections count in (the thesis's fixed step); give it, or inject by "
-                    "TurbTimeBetweenInjections");
-      c.time_between_injections = static_cast<double>(steps_given) * step.source_step();
-      c.steps_between_injections = 0;
-    }
-    line.tick_duration = integrate::Timeline(step.time_begin(), step.time_max(), step.max_step()).tick();
-  } else {
-    // Fixed steps: one tick per step, so "every dt" is a whole number of steps and never slips
-    // by a rounding. Adaptive steps: 2^20 ticks per injection interval, so that injection k is
-    // due at exactly k 2^20 ticks (a tick rounded from the run's length would put it up to k/2
-    // ticks off); in step mode the ticks are not used.
-    const double interval = c.steps_between_injections == 0 ? c.time_between_injections : 1.0;
-    line.tick_duration = step.fixed() ? step.fixed_step() : std::ldexp(interval, -20);
-    line.slack = 1e-9 * c.time_between_injections;
+  // Individual steps: step mode counts SourceTimestep steps, at their ticks of the engine's
+  // timeline, which the time loop stops at to inject (src/run/sources.cpp).
+  if (step.individual() && steps_given > 0) {
+    if (!(step.source_step() > 0))
+      throw Error(p.where("SourceTimestep") +
+                  ": SourceTimestep: individual time steps with TurbStepsBetweenInjections > 0 need the step "
+                  "the injections count in (the thesis's fixed step); give it, or inject by "
+                  "TurbTimeBetweenInjections");
+    c.time_between_injections = static_cast<double>(steps_given) * step.source_step();
+    c.steps_between_injections = 0;
   }
+  // The interval in ticks of the run's clock, which the integrator keeps and gives drive()
+  // the ticks of (integrate/source_clock.hpp); in step mode the ticks are not used.
+  const double interval = c.steps_between_injections == 0 ? c.time_between_injections : 0.0;
   std::unique_ptr<CubeKicks> made;
   try {
-    made = make_cube_kicks(c, comm, line.tick_duration);
+    made = make_cube_kicks(c, comm, integrate::SourceClock::for_run(step, interval).tick_duration);
   } catch (const Error& e) {
     // ticks_for_interval's complaint, named by its key.
     if (c.steps_between_injections == 0 && std::string(e.what()).find("cadence") != std::string::npos)
@@ -74,7 +61,7 @@ CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& uni
     throw;
   }
   CubeKicks k = std::move(*made);
-  k.time_line_ = line;
+  k.injection_interval_ = interval;
   k.log_path_ = p.string("OutputDir") + "/" + c.log_file;
   std::ostringstream d;
   d << "turbulence driving: dE_in " << p.real("TurbEnergyIn") << " erg per injection, "
@@ -96,12 +83,12 @@ CubeKicks CubeKicks::from_params(const params::ParameterSet& p, const Units& uni
   return k;
 }
 
-double CubeKicks::drive(ParticleStore& particles, long step, double time, MPI_Comm comm, RunLog& info) {
+double CubeKicks::drive(ParticleStore& particles, long step, std::int64_t tick, double time, MPI_Comm comm,
+                        RunLog& info) {
   if (!log_) {
     log_ = std::make_unique<TurbulenceLog>(log_path_, info.writes(), info.appends(), log_cut_to_);
     info.info(description_);
   }
-  const std::int64_t tick = time_line_.tick(time);
   if (!due(step, tick)) return 0.0;
   const std::size_t n_gas = particles.count_gas();
   const GasParticles gas{std::span<const Vec3>(particles.position.data(), n_gas),

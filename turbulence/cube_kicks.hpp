@@ -1,18 +1,18 @@
 // The turbulence-driving module (DRIVING=1, config::Driver; README.md "Build options"):
 // the cube library, the tiling, the kick and its cadence together.
 //
-// In the time loop (src/run/simulation.cpp): built by from_params(), then drive() after the
-// closing kick of every step, when positions and velocities are synchronised. drive() converts
-// the time to a tick of the integer time line, injects when the cadence says so, writes the
-// record to the turbulence log (OutTestTurbFile in OutputDir, opened at the first call, when
-// a line describing the driving goes to info.txt) and
-// returns the energy injected, measured from the velocities before and after. The time line:
-// with fixed steps one tick is one step (TurbTimeBetweenInjections is rounded to whole steps);
-// with adaptive steps one tick is 2^-20 of the interval, and an injection happens at the
-// first step end at or after its time. In step mode (TurbStepsBetweenInjections = N_t)
-// adaptive steps inject every N_t steps whatever their length. With individual steps the
-// ticks are the engine's (integrate/timeline.hpp), step mode injects every N_t SourceTimestep,
-// and the time loop stops at each injection's tick (next_tick()) to inject there.
+// In the time loop (src/run/time_loop.cpp, src/run/sources.cpp): built by from_params(), then
+// drive() after the closing kick of every step, when positions and velocities are
+// synchronised, with the tick of that time on the run's clock, which the integrator keeps
+// (integrate/source_clock.hpp). drive() injects when the cadence says so, writes the record to
+// the turbulence log (OutTestTurbFile in OutputDir, opened at the first call, when a line
+// describing the driving goes to info.txt) and returns the energy injected, measured from the
+// velocities before and after. With fixed steps one tick is one step
+// (TurbTimeBetweenInjections is rounded to whole steps); with adaptive steps an injection
+// happens at the first step end at or after its time. In step mode (TurbStepsBetweenInjections
+// = N_t) adaptive steps inject every N_t steps whatever their length. With individual steps
+// step mode injects every N_t SourceTimestep, and the time loop stops at each injection's tick
+// (next_tick()) to inject there.
 //
 // Library-level use (tests, bench/): the constructor, due(step, tick) and inject().
 //
@@ -60,10 +60,13 @@ class CubeKicks {
   // the library is read from TurbLibraryFile or generated, identically on every rank count.
   static CubeKicks from_params(const params::ParameterSet& p, const Units& units, MPI_Comm comm);
 
-  // After the closing kick of step number `step` (steps done since the start), at `time`:
-  // injects if due, logs it, and returns the kinetic energy added over all ranks (0 when not
-  // due). Collective over comm. Warnings (no kick, missed injections) also go to `info`.
-  double drive(ParticleStore& particles, long step, double time, MPI_Comm comm, RunLog& info);
+  // After the closing kick of step number `step` (steps done since the start), at `time`,
+  // tick `tick` of the run's clock: injects if due, logs it, and returns the kinetic energy
+  // added over all ranks (0 when not due). Collective over comm. Warnings (no kick, missed
+  // injections) also go to `info`.
+  double drive(ParticleStore& particles, long step, std::int64_t tick, double time, MPI_Comm comm, RunLog& info);
+  // The interval of time mode in code time (0 in step mode), for the run's clock.
+  double injection_interval() const { return injection_interval_; }
   // max |dv| of the last injection of this job, all ranks (0: none yet); the run's watchdog
   // allows speeds up to a multiple of it (src/run/watchdog.hpp)
   double last_kick_speed() const { return last_kick_speed_; }
@@ -82,23 +85,12 @@ class CubeKicks {
   void load(io::RestartReader& r);
   const KickInjector& injector() const { return injector_; }
 
-  // The integer time line: tick = round((time - begin + slack) / tick_duration). The slack
-  // (1e-9 of the injection interval in time mode) keeps a step end that an accumulated sum
-  // of adaptive steps puts an ulp before an injection time from missing it by one tick (and
-  // every later injection then by one step, as measured here on a driven cloud).
-  struct TimeLine {
-    double begin = 0;
-    double tick_duration = 1;
-    double slack = 0;
-    std::int64_t tick(double time) const;
-  };
-
  private:
   std::shared_ptr<const void> library_owner_;
   KickInjector injector_;
   InjectionCadence cadence_;
   // Set by from_params only (the time loop's use).
-  TimeLine time_line_;
+  double injection_interval_ = 0;
   std::string log_path_;
   std::string description_;  // for info.txt, at the first drive()
   std::unique_ptr<TurbulenceLog> log_;

@@ -219,7 +219,7 @@ InjectionRecord KickInjector::inject(std::uint64_t injection, const GasParticles
   // once per injection (MemberCache).
   const ActiveCells active = tiling_.active_cells(injection);
   const double sign = kick_.amplitude_mode == AmplitudeMode::Thesis ? 1.0 : rec.sign;
-  // The threads (OMP_NUM_THREADS) take contiguous ranges of the particles, each with its own
+  // OpenMP's threads take contiguous ranges of the particles, each with its own
   // block and member cache, and their kicked particles are joined in range order: the same u
   // in the same order as one thread gives, and the sums below run over them in that order.
   const int threads = std::max(1, std::min(omp_get_max_threads(), static_cast<int>(n / 4096) + 1));

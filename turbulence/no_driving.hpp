@@ -3,8 +3,10 @@
 //
 // Driver interface (filled by turbulence::CubeKicks, DRIVING=1; cube_kicks.hpp):
 //   static D from_params(const ParameterSet&, const Units&, MPI_Comm);
-//   double drive(ParticleStore&, long step, double time, MPI_Comm, RunLog&);
-//       after the closing kick of each step: injects if due; the energy added, all ranks
+//   double drive(ParticleStore&, long step, std::int64_t tick, double time, MPI_Comm, RunLog&);
+//       after the closing kick of each step, at that tick of the run's clock
+//       (integrate/source_clock.hpp): injects if due; the energy added, all ranks
+//   double injection_interval() const;          time mode's interval (0: none, or step mode)
 //   double last_kick_speed() const;              max |dv| of the last injection (0: none yet)
 //   std::int64_t next_tick() const;             individual steps: the next injection's tick
 //   void save(io::RestartWriter&) const;        its state into the restart files (cadence
@@ -36,7 +38,8 @@ struct NoDriving {
   static constexpr bool present = false;
   static constexpr const char* name = "none";
   static NoDriving from_params(const params::ParameterSet&, const Units&, MPI_Comm) { return {}; }
-  double drive(ParticleStore&, long, double, MPI_Comm, RunLog&) { return 0.0; }
+  double drive(ParticleStore&, long, std::int64_t, double, MPI_Comm, RunLog&) { return 0.0; }
+  double injection_interval() const { return 0.0; }
   double last_kick_speed() const { return 0.0; }
   std::int64_t next_tick() const { return std::numeric_limits<std::int64_t>::max(); }
   void save(io::RestartWriter&) const {}

@@ -33,7 +33,8 @@ Integrator::Integrator(const params::ParameterSet& params, ParticleStore& partic
       energy_(energy),
       timers_(timers),
       comm_(comm),
-      timestep_(integrate::Timestep::from_params(params)) {
+      timestep_(integrate::Timestep::from_params(params)),
+      source_clock_(integrate::SourceClock::for_run(timestep_, driver.injection_interval())) {
   if (timestep_.individual()) {
     timeline_ = integrate::Timeline(timestep_.time_begin(), timestep_.time_max(), timestep_.max_step());
     // The outflow acts every SourceTimestep (eq. 4.7 is a push per thesis step), on its ticks.

@@ -19,6 +19,7 @@
 #include "core/particles.hpp"
 #include "core/run_log.hpp"
 #include "integrate/output_schedule.hpp"
+#include "integrate/source_clock.hpp"
 #include "integrate/timeline.hpp"
 #include "integrate/timestep.hpp"
 #include "run/force_pipeline.hpp"
@@ -98,6 +99,9 @@ class Integrator {
   // The first tick after now at which one acts, whether one acts now, and whether the outflow
   // does (a tick of SourceTimestep).
   Ticks next_source_tick() const;
+  // The tick of now on the sources' clock (integrate/source_clock.hpp), for the driver's
+  // cadence whatever the steps.
+  std::int64_t source_tick() const { return source_clock_.tick(time_); }
   bool sources_due_now() const;
   bool outflow_due_now() const;
   // The gas's velocities of now put in the store for the sources to act on (`now`; the
@@ -166,11 +170,13 @@ class Integrator {
   std::vector<std::uint8_t> active_;
   bool all_active_ = true;
   long long active_total_ = 0;
-  // Sources at their own ticks: SourceTimestep in ticks (the outflow's interval), and per local
-  // particle whether a source of this tick woke it, for the bins begun at this tick;
+  // Sources at their own ticks: SourceTimestep in ticks (the outflow's interval), the clock of
+  // the driver's cadence (whatever the steps), and per local particle whether a source of this
+  // tick woke it, for the bins begun at this tick;
   // ended_without_forces_: the step was cut short at a source's tick to wake particles, and no
   // forces were computed.
   Ticks source_ticks_ = 0;
+  integrate::SourceClock source_clock_;
   std::vector<std::uint8_t> source_woken_;
   bool ended_without_forces_ = false;
   // The force evaluations of each bin since the last timebins.txt line, all ranks.

@@ -103,7 +103,8 @@ bool Simulation::apply_sources_now() {
     if (integrator_.outflow_due_now()) apply_outflow();
   if constexpr (config::Driver::present)
     energy_.injected_turbulence +=
-        driver_.drive(particles_, integrator_.step(), integrator_.time(), comm_, control_.log());
+        driver_.drive(particles_, integrator_.step(), integrator_.source_tick(), integrator_.time(), comm_,
+                      control_.log());
   return integrator_.take_impulses(velocities);
 }
 

@@ -39,7 +39,8 @@ void Simulation::apply_sources(long count) {
   if constexpr (config::Driver::present) {
     // Turbulence driving hook (thesis eq. 4.4): on the synchronised x and v, every N_t steps.
     ScopedTimer timer(timers_.sources);
-    energy_.injected_turbulence += driver_.drive(particles_, count, integrator_.time(), comm_, control_.log());
+    energy_.injected_turbulence +=
+        driver_.drive(particles_, count, integrator_.source_tick(), integrator_.time(), comm_, control_.log());
   }
 }
 

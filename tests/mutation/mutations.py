@@ -155,7 +155,7 @@ MUTATIONS = [
          why="with threads, the limiter's bounds from the other threads' pairs are lost: a particle keeps a step more than 4x its neighbours'",
          setups=["hydro"],
          tests=["tests/physics/test_timestep_limiter.py::test_limited_bins_do_not_depend_on_the_thread_count"]),
-    dict(id="cadence-ticks-from-time-zero", file="turbulence/cube_kicks.cpp",
+    dict(id="cadence-ticks-from-time-zero", file="src/integrate/source_clock.cpp",
          find="std::llround((time - begin + slack) / tick_duration)",
          replace="std::llround((time + slack) / tick_duration)",
          why="time mode counts intervals from t = 0, not TimeBegin (a late start injects at once)",
