@@ -126,6 +126,10 @@ std::vector<KeySpec> engine_keys() {
           "size)"),
       key("MinSizeTimestep", Real, "0", "code time", G::Accuracy, ">= 0",
           "smallest timestep, <= MaxSizeTimestep (0: no lower limit)"),
+      key("NoStopBelowMinTimestep", Integer, "0", "-", G::Accuracy, "0,1",
+          "0: a run stops when a particle's criterion falls below MinSizeTimestep (Gadget-2); 1: such "
+          "a particle takes MinSizeTimestep (the bin of it with individual steps), the first "
+          "crossing noted in info.txt (Gadget-2's NOSTOP_WHEN_BELOW_MINTIMESTEP)"),
       key("TimestepLimiter", Integer, "1", "-", G::Accuracy, "0,1",
           "with IndividualTimesteps 1: 1 Saitoh & Makino's (2009) limiter, no gas particle's step more "
           "than 4 times the smallest of its SPH neighbours', inactive neighbours woken (Durier & Dalla "

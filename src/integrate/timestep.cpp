@@ -30,6 +30,7 @@ Timestep Timestep::from_params(const params::ParameterSet& p) {
   s.fixed_ = s.min_ == s.max_;
   s.individual_ = !s.fixed_ && p.integer("IndividualTimesteps") != 0;
   s.limited_ = s.individual_ && p.integer("TimestepLimiter") != 0;
+  s.floor_at_min_ = !s.fixed_ && s.min_ > 0 && p.integer("NoStopBelowMinTimestep") != 0;
   if (!s.fixed_ && !(s.eta_ > 0))
     throw Error(p.where("ErrTolIntAccuracy") + ": ErrTolIntAccuracy: must be positive for adaptive steps");
   if (s.fixed_ && (s.t_max_ - s.t_begin_) / s.max_ > 1e12)
@@ -50,13 +51,16 @@ std::string Timestep::describe() const {
   } else if (individual_) {
     o << "individual time steps: each particle in a bin MaxSizeTimestep / 2^k (MaxSizeTimestep " << max_
       << ") of min(sqrt(2 ErrTolIntAccuracy epsilon / |a|), the Courant step, module limits) (ErrTolIntAccuracy "
-      << eta_ << "), not below MinSizeTimestep " << min_
+      << eta_ << "), "
+      << (floor_at_min_ ? "at least MinSizeTimestep " : "not below MinSizeTimestep ") << min_
+      << (floor_at_min_ ? " (criteria below it raised to it: NoStopBelowMinTimestep 1)" : "")
       << (limited_ ? "; no gas particle's step above 4 times its SPH neighbours' smallest (TimestepLimiter 1)" : "")
       << "; all particles synchronise at every multiple of MaxSizeTimestep and at TimeMax; snapshots and "
          "the sources (every SourceTimestep " << source_step_ << ") act at their own times on every particle";
   } else {
     o << "adaptive global time step: min over particles of sqrt(2 ErrTolIntAccuracy epsilon / |a|) "
       << "(ErrTolIntAccuracy " << eta_ << ") and module limits, between MinSizeTimestep " << min_
+      << (floor_at_min_ ? " (criteria below it raised to it: NoStopBelowMinTimestep 1)" : "")
       << " and MaxSizeTimestep " << max_ << ", ending on output times (Gadget-2's individual steps, which take "
          "far fewer force evaluations: IndividualTimesteps 1)";
   }

@@ -28,6 +28,9 @@ class Timestep {
   double fixed_step() const { return max_; }
   double max_step() const { return max_; }
   double min_step() const { return min_; }
+  // NoStopBelowMinTimestep 1: MinSizeTimestep is a floor the criteria are raised to, not a
+  // limit that stops the run.
+  bool floor_at_min() const { return floor_at_min_; }
   double accuracy() const { return eta_; }
   // SourceTimestep: with individual steps the interval of the per-step sources (0: not given).
   double source_step() const { return source_step_; }
@@ -47,7 +50,7 @@ class Timestep {
   double time_max() const { return t_max_; }
 
  private:
-  bool fixed_ = false, individual_ = false, limited_ = false;
+  bool fixed_ = false, individual_ = false, limited_ = false, floor_at_min_ = false;
   double max_ = 0, min_ = 0, eta_ = 0, t_begin_ = 0, t_max_ = 0, source_step_ = 0;
 };
 

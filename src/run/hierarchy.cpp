@@ -203,8 +203,9 @@ void Integrator::begin_steps() {
   const auto woken_by_source = [&](std::size_t i) { return source_woken_.size() == n && source_woken_[i] != 0; };
   for (std::size_t i = 0; i < n; ++i) {
     if (!step_ended(i) && !woken_by_source(i)) continue;
-    wanted[i] = particle_timestep(i);
-    if (wanted[i] < smallest) { smallest = wanted[i]; limiting = i; }
+    const double criterion = criterion_timestep(i);
+    wanted[i] = floored(criterion);
+    if (criterion < smallest) { smallest = criterion; limiting = i; }
   }
   check_min_step(smallest, limiting);
   double heating = 0, work = 0;

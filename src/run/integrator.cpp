@@ -72,7 +72,7 @@ void Integrator::drift(double dt) {
 }
 
 // The step particle i asks for (Springel 2005 eq. 34, the Courant step, the potential's limit).
-double Integrator::particle_timestep(std::size_t i, double extra_signal) const {
+double Integrator::criterion_timestep(std::size_t i, double extra_signal) const {
   const bool gas = particles_.type[i] == kGasType;
   double eps = forces_.softening(particles_.type[i]);
   const bool courant_only = gas && eps == 0;  // gas without self-gravity: the Courant step alone
@@ -96,6 +96,15 @@ double Integrator::particle_timestep(std::size_t i, double extra_signal) const {
 void Integrator::check_min_step(double smallest, std::size_t limiting) const {
   double global = smallest;
   MPI_Allreduce(&smallest, &global, 1, MPI_DOUBLE, MPI_MIN, comm_);
+  if (timestep_.floor_at_min()) {
+    if (global < timestep_.min_step() && !floor_noted_ && log_) {
+      log_->info("note: at t = " + fmt(time_) + " a particle's time step criterion, " + fmt(global) +
+                 ", is below MinSizeTimestep " + fmt(timestep_.min_step()) +
+                 ": NoStopBelowMinTimestep 1, so such particles take MinSizeTimestep (noted once)");
+      floor_noted_ = true;
+    }
+    return;
+  }
   if (global < timestep_.min_step() && smallest == global && limiting < particles_.size()) {
     const std::size_t i = limiting;
     const Vec3 x = particles_.position[i];
@@ -119,11 +128,11 @@ double Integrator::adaptive_step() const {
   double local = timestep_.max_step();
   std::size_t limiting = particles_.size();
   for (std::size_t i = 0; i < particles_.size(); ++i)
-    if (const double dt = particle_timestep(i); dt < local) { local = dt; limiting = i; }
+    if (const double dt = criterion_timestep(i); dt < local) { local = dt; limiting = i; }
   check_min_step(local, limiting);
   double global = local;
   MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MIN, comm_);
-  return global;
+  return floored(global);
 }
 
 // Where the next step ends: the next fixed step, or the adaptive step shortened to end

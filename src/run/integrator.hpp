@@ -7,6 +7,7 @@
 // alone (src/run/integrator.cpp, hierarchy.cpp, timestep_limiter.cpp).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -90,6 +91,7 @@ class Integrator {
   // Individual steps: the bins' line of timings.txt for the bins just begun, and at a full
   // synchronisation the timebins.txt line.
   std::string log_bins(RunLog& log);
+  void set_log(RunLog* log) { log_ = log; }
   std::vector<long long> bin_counts() const;  // particles in each bin 0 .. kMaxBin, all ranks
   const std::array<long long, integrate::Timeline::kMaxBin + 1>& forces_per_bin() const { return forces_per_bin_; }
   // The lines of a step that ended at TimeMax, logged by the continued run: all were active.
@@ -125,9 +127,17 @@ class Integrator {
   // The step particle i asks for: the acceleration criterion, the Courant step, the
   // potential's limit (at most MaxSizeTimestep). extra_signal: a signal speed to add to its
   // last one (a source's kick since its force computation).
-  double particle_timestep(std::size_t i, double extra_signal = 0) const;
-  // Throws on the rank that holds the particle asking for less than MinSizeTimestep (the
-  // others wait for its abort); `smallest` is this rank's smallest step, of particle `limiting`.
+  double criterion_timestep(std::size_t i, double extra_signal = 0) const;
+  // The step it takes: its criterion, raised to MinSizeTimestep with NoStopBelowMinTimestep 1.
+  double particle_timestep(std::size_t i, double extra_signal = 0) const {
+    return floored(criterion_timestep(i, extra_signal));
+  }
+  double floored(double dt) const {
+    return timestep_.floor_at_min() ? std::max(dt, timestep_.min_step()) : dt;
+  }
+  // `smallest`: this rank's smallest criterion, of particle `limiting`. Below MinSizeTimestep:
+  // throws on the rank that holds the particle (the others wait for its abort), or with
+  // NoStopBelowMinTimestep 1 notes the first crossing in info.txt.
   void check_min_step(double smallest, std::size_t limiting) const;
   void half_kick(std::size_t i, double half, std::size_t n_gas, double& heating, double& work);
   bool step_ended(std::size_t i) const;
@@ -154,6 +164,8 @@ class Integrator {
   StepTimers& timers_;
   MPI_Comm comm_;
   integrate::Timestep timestep_;
+  RunLog* log_ = nullptr;
+  mutable bool floor_noted_ = false;  // NoStopBelowMinTimestep 1: the first crossing is in info.txt
 
   double time_ = 0;
   long step_ = 0;

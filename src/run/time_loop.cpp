@@ -73,6 +73,7 @@ void Simulation::check_watchdog() {
 void Simulation::begin_run() {
   control_.open_outputs(params_, start_ != Start::InitialConditions, what_runs());
   forces_.set_log(&control_.log());
+  integrator_.set_log(&control_.log());
   const double time = integrator_.time();
   if (start_ != Start::RestartFiles) control_.set_watchdog_time(time);  // else the restart files' (restart.cpp)
   // Restart files are written after begin_steps: their bins and step beginnings hold.

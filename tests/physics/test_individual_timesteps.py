@@ -87,6 +87,32 @@ def test_two_ranks_agree_to_the_bit(runs, tmp_path):
     assert np.array_equal(x1, x2) and np.array_equal(v1, v2)
 
 
+# MinSizeTimestep 0.05 / 8 (bin 3), above the light body's criterion near pericentre (about
+# 0.002, bin 5): the run stops, naming the particle; with NoStopBelowMinTimestep 1 it goes on
+# with the light body held at bin 3 there (Gadget-2's NOSTOP_WHEN_BELOW_MINTIMESTEP), notes
+# the crossing once in info.txt, and no step uses a bin above 3 (before the last
+# MaxSizeTimestep, whose steps are cut to end on TimeMax). The energy error then grows (measured
+# 5.1e-3 against 3.5e-4): the floor trades accuracy for steps, which is its point.
+def test_min_step_stops_the_run_or_is_a_floor(runs, tmp_path):
+    floor = {**INDIVIDUAL, "MinSizeTimestep": 0.05 / 8}
+    with pytest.raises(AssertionError, match="below MinSizeTimestep .* particle ID"):
+        run_pair(tmp_path / "stop", floor)
+    error, _, _, forces = run_pair(tmp_path / "floor", {**floor, "NoStopBelowMinTimestep": 1})
+    info = (tmp_path / "floor/out/info.txt").read_text()
+    assert info.count("NoStopBelowMinTimestep 1, so such particles take MinSizeTimestep") == 1
+    bins, t = set(), 0.0
+    for line in (tmp_path / "floor/out/timings.txt").read_text().splitlines():
+        if line.startswith("Step="):
+            t = float(line.split()[3])
+        elif line.startswith("bins:") and t < ORBITS * PERIOD - 0.05:
+            bins |= {int(c.split(":")[0]) for c in line.split(";")[1].split()}
+    print(f"floor: bins used {sorted(bins)}, energy error {error:.3g} (without the floor "
+          f"{runs['individual'][0]:.3g}), {len(forces)} steps (without {len(runs['individual'][3])})")
+    assert max(bins) == 3
+    assert len(forces) < len(runs["individual"][3])
+    assert error < 0.05
+
+
 # The same pair with the tree (two particles: the walk opens the leaf, an exact pair force
 # in single-precision separations) and TreeRemoveNetForce 1: at a step where only the light
 # body is active, the "net force" of the new forces is the light body's own pull, which is no
