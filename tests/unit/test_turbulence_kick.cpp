@@ -331,6 +331,12 @@ TEST(TurbulenceKick, CubeMeanRemovalZeroesEachCellsMomentum) {
 // with and without the cube mean removal, and a bad density is reported for the first such
 // particle whatever thread holds it.
 TEST(TurbulenceKick, ResultsDoNotDependOnTheThreadCount) {
+  // The thread count this test sets is given back at its end, however it ends, so that the
+  // tests after it run with the binary's own.
+  struct RestoreThreads {
+    int count = omp_get_max_threads();
+    ~RestoreThreads() { omp_set_num_threads(count); }
+  } restore;
   const Gas global = global_gas(30000);  // several threads' ranges of 4096
   for (bool remove_mean : {false, true}) {
     Scene s = make_setup(DensityFactor::FreeFall);
@@ -344,7 +350,6 @@ TEST(TurbulenceKick, ResultsDoNotDependOnTheThreadCount) {
       records.push_back(injector.inject(3, mine.view(), MPI_COMM_WORLD));
       kicked.push_back(mine);
     }
-    omp_set_num_threads(1);
     for (std::size_t r = 1; r < kicked.size(); ++r) {
       EXPECT_EQ(records[r].amplitude, records[0].amplitude) << "remove_mean " << remove_mean;
       EXPECT_EQ(records[r].energy_injected, records[0].energy_injected);
@@ -370,7 +375,6 @@ TEST(TurbulenceKick, ResultsDoNotDependOnTheThreadCount) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("ID " + std::to_string(bad.id[first]) + " "), std::string::npos) << e.what();
   }
-  omp_set_num_threads(1);
 }
 
 // No particle in the domain: a = 0, a warning, no kick, no NaN, no exit.
