@@ -16,11 +16,13 @@ namespace {
 
 // LSD radix sort of (key, index) pairs by key: 6 passes of 11 bits cover the 63-bit keys.
 // Stable, so particles with equal keys keep their input order (deterministic trees).
-void radix_sort_by_key(std::vector<std::uint64_t>& keys, std::vector<std::uint32_t>& index) {
+// keys_tmp, index_tmp: working space (resized here).
+void radix_sort_by_key(std::vector<std::uint64_t>& keys, std::vector<std::uint32_t>& index,
+                       std::vector<std::uint64_t>& keys_tmp, std::vector<std::uint32_t>& index_tmp) {
   constexpr int kBits = 11, kBuckets = 1 << kBits, kPasses = 6;
   const std::size_t n = keys.size();
-  std::vector<std::uint64_t> keys_tmp(n);
-  std::vector<std::uint32_t> index_tmp(n);
+  keys_tmp.resize(n);
+  index_tmp.resize(n);
   std::array<std::uint32_t, kBuckets> count{};
   for (int pass = 0; pass < kPasses; ++pass) {
     const int shift = pass * kBits;
@@ -64,16 +66,12 @@ float float_up(double x) {
 }
 
 struct Builder {
+  using Moments = Octree::NodeMoments;
   const OctreeOptions& options;
   Octree& tree;
   // Double-precision moments and boxes per node, so that sums up the tree keep their digits.
-  struct Moments {
-    double mass = 0;
-    Vec3 com, lower, upper;
-    std::array<double, 6> q{};
-    double max_softening = 0;
-  };
-  std::vector<Moments> moments;
+  std::vector<Moments>& moments;
+  std::vector<Vec3>& cube_centre;
 
   void leaf_moments(std::uint32_t n) {
     const TreeNode& node = tree.nodes[n];
@@ -204,8 +202,6 @@ struct Builder {
     }
     store(n);
   }
-
-  std::vector<Vec3> cube_centre;
 };
 
 }  // namespace
@@ -215,6 +211,7 @@ Octree Octree::build(std::span<const Vec3> position, std::span<const double> mas
                      const std::optional<Cube>& root) {
   Octree tree;
   tree.rebuild(position, mass, softening, options, root);
+  tree.scratch_ = {};  // a tree built once keeps no working space
   return tree;
 }
 
@@ -266,7 +263,7 @@ void Octree::rebuild(std::span<const Vec3> position_in, std::span<const double> 
     key[i] = morton_key(cell[0], cell[1], cell[2]);
     particle_index[i] = static_cast<std::uint32_t>(i);
   }
-  radix_sort_by_key(key, particle_index);
+  radix_sort_by_key(key, particle_index, scratch_.sort_keys, scratch_.sort_index);
   if (!tie_id.empty())  // runs of equal keys (rare: one finest cell) in ID order
     for (std::size_t b = 0, e = 0; b < n; b = e) {
       for (e = b + 1; e < n && key[e] == key[b]; ++e) {}
@@ -285,9 +282,11 @@ void Octree::rebuild(std::span<const Vec3> position_in, std::span<const double> 
   // An octree with leaves of up to L particles has ~2n/L nodes plus single-child chains.
   const std::size_t guess = 3 * n / static_cast<std::size_t>(options.max_leaf_size) + 64;
   nodes.reserve(guess);
-  Builder builder{options, *this, {}, {}};
-  builder.moments.reserve(guess);
-  builder.cube_centre.reserve(guess);
+  scratch_.moments.clear();
+  scratch_.cube_centre.clear();
+  scratch_.moments.reserve(guess);
+  scratch_.cube_centre.reserve(guess);
+  Builder builder{options, *this, scratch_.moments, scratch_.cube_centre};
   builder.allocate(1);
   builder.build(0, 0, static_cast<std::uint32_t>(n), 0, root.centre, root.side);
 }

@@ -259,21 +259,23 @@ std::vector<std::uint32_t> tree_gravity_mpi(ParticleStore& local, const std::vec
                                             const std::vector<double>& old_acceleration_magnitude, double G,
                                             const TreeGravityOptions& options, MPI_Comm comm,
                                             TreeGravityStats* stats, EssentialTreeStats* exchange,
-                                            std::span<const std::uint8_t> active) {
+                                            std::span<const std::uint8_t> active, Octree* tree_memory) {
   if (options.rank_invariant) {
     const double t0 = MPI_Wtime();
     auto cost = tree_gravity_replicated(local, spline_support, old_acceleration_magnitude, G, options, comm, stats,
-                                        active);
+                                        active, tree_memory);
     if (exchange) exchange->walk_seconds += MPI_Wtime() - t0;
     return cost;
   }
   int ranks = 1, rank = 0;
   MPI_Comm_size(comm, &ranks);
   MPI_Comm_rank(comm, &rank);
+  Octree temporary;
+  Octree& tree = tree_memory ? *tree_memory : temporary;
 
   if (ranks == 1) {  // the single-rank tree, nothing added
     const double t0 = MPI_Wtime();
-    const Octree tree = Octree::build(local.position, local.mass, spline_support);
+    tree.rebuild(local.position, local.mass, spline_support);
     const double t1 = MPI_Wtime();
     GravityField field = tree_gravity(tree, old_acceleration_magnitude, G, options, stats, active);
     local.gravity_acceleration = std::move(field.acceleration);
@@ -291,7 +293,6 @@ std::vector<std::uint32_t> tree_gravity_mpi(ParticleStore& local, const std::vec
   const domain::BoundingBox box = domain::global_bounding_box(local, comm);
   const Cube root{0.5 * (box.lower + box.upper), box.upper.x - box.lower.x};
   std::string problem;
-  Octree tree;
   try {
     tree.rebuild(local.position, local.mass, spline_support, OctreeOptions{}, root);
   } catch (const Error& e) {

@@ -33,6 +33,7 @@ namespace gcturb::gravity {
 std::vector<std::uint32_t> tree_gravity_replicated(ParticleStore& local, const std::vector<double>& spline_support,
                                                    const std::vector<double>& old_acceleration_magnitude, double G,
                                                    const TreeGravityOptions& options, MPI_Comm comm,
-                                                   TreeGravityStats* stats, std::span<const std::uint8_t> active);
+                                                   TreeGravityStats* stats, std::span<const std::uint8_t> active,
+                                                   Octree* tree = nullptr);
 
 }  // namespace gcturb::gravity

@@ -12,7 +12,7 @@ std::vector<std::uint32_t> treepm_gravity_mpi(ParticleStore& local, const std::v
                                               const std::vector<double>& old_acceleration_magnitude, double G,
                                               TreeGravityOptions options, PmLongRange& pm, MPI_Comm comm,
                                               TreeGravityStats* stats, EssentialTreeStats* exchange,
-                                              std::span<const std::uint8_t> active) {
+                                              std::span<const std::uint8_t> active, Octree* tree) {
   const PmOptions& pmo = pm.options();
   if (pmo.periodic()) {
     for (Vec3& x : local.position)
@@ -24,7 +24,8 @@ std::vector<std::uint32_t> treepm_gravity_mpi(ParticleStore& local, const std::v
   options.split = pm.prepare(local.position, comm);
   options.period = pmo.period;
   const std::vector<std::uint32_t> cost =
-      tree_gravity_mpi(local, spline_support, old_acceleration_magnitude, G, options, comm, stats, exchange, active);
+      tree_gravity_mpi(local, spline_support, old_acceleration_magnitude, G, options, comm, stats, exchange, active,
+                       tree);
   pm.add_long_range(local.position, local.mass, G, local.gravity_acceleration, local.potential, comm, local.id);
   return cost;
 }

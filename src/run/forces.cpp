@@ -127,9 +127,9 @@ void ForcePipeline::compute_gravity(ParticleStore& particles, const ActiveSet& a
       static const std::vector<double> none;
       const auto& old = have_old_acceleration_ ? particles.old_self_gravity : none;
       const auto cost = pm_ ? gravity::treepm_gravity_mpi(particles, spline_support_, old, G_, tree_options_, *pm_,
-                                                          comm_, nullptr, nullptr, targets)  // TreePM hook
+                                                          comm_, nullptr, nullptr, targets, &gravity_tree_)  // TreePM hook
                             : gravity::tree_gravity_mpi(particles, spline_support_, old, G_, tree_options_, comm_,
-                                                        nullptr, nullptr, targets);
+                                                        nullptr, nullptr, targets, &gravity_tree_);
       for (std::size_t i = 0; i < particles.size(); ++i) particles.gravity_cost[i] = cost[i];
       // TreeRemoveNetForce hook: the tree's net self-force is pure error (net_force.hpp).
       // Only where every particle has a new force: the forces of a subset have no reason

@@ -242,10 +242,12 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
   // neighbours in the whole set and dropping the inactive (which costs the same whatever the
   // active count; with half the gas active, the smaller tree is still faster). The same pairs
   // result, and the sort below puts them in the same order.
-  std::vector<std::uint32_t> active_index;
+  std::vector<std::uint32_t>& active_index = scratch.active_index;
   std::optional<NeighbourTree> active_tree;
+  active_index.clear();
   if (!active.empty()) {
-    std::vector<Vec3> active_x;
+    std::vector<Vec3>& active_x = scratch.active_position;
+    active_x.clear();
     for (std::uint32_t i = 0; i < n_local; ++i)
       if (active[i]) {
         active_index.push_back(i);
@@ -307,7 +309,8 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
   }
   for (std::size_t i = 0; i < n_local; ++i) lists.partner_begin[i + 1] += lists.partner_begin[i];
   lists.partner_entries.resize(total);
-  std::vector<std::size_t> fill(lists.partner_begin.begin(), lists.partner_begin.end() - 1);
+  std::vector<std::size_t>& fill = scratch.fill;
+  fill.assign(lists.partner_begin.begin(), lists.partner_begin.end() - 1);
   for (std::size_t c = 0; c < chunks; ++c)
     for (std::size_t k = 0; k < chunk_i[c].size(); ++k) lists.partner_entries[fill[chunk_i[c][k]]++] = chunk_entry[c][k];
   return total;

@@ -207,6 +207,9 @@ struct NeighbourLists {
   struct PartnerScratch {  // of find_force_partners
     std::vector<double> h2;
     std::vector<EntryVector> chunk_i, chunk_entry;  // per chunk of j
+    std::vector<std::uint32_t> active_index;        // the active gas and its positions
+    std::vector<Vec3> active_position;
+    std::vector<std::size_t> fill;                  // the counting sort's write positions
   } partner_scratch;
 
   // Asks the cache for particle p's density list (the lists lie in the order the density
