@@ -128,11 +128,10 @@ double Integrator::step_end_time(Ticks ti_next) const {
 // Closing half kicks: from each active particle's mid-step to now (Springel 2005 eq. 23).
 void Integrator::close_steps() {
   ScopedTimer timer(timers_.kick);
-  const std::size_t n_gas = particles_.count_gas();
   double heating = 0, work = 0;
   for (std::size_t i = 0; i < particles_.size(); ++i) {
     if (!active_[i]) continue;
-    half_kick(i, time_ - mid_step_time(i), n_gas, heating, work);
+    half_kick(i, time_ - mid_step_time(i), heating, work);
   }
   std::array<double, 2> sums{heating, work};
   MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
@@ -171,17 +170,17 @@ int Integrator::wake_up(std::size_t i, int wanted, Ticks next_sync, double& heat
   // The opening half kick gave a dt_old / 2 of the step; this one adds a (t - t_mid), so that
   // the step's kicks total a (t - t_begin), the time that passed (Durier & Dalla Vecchia 2012
   // section 3). Old bin kMaxBin: the smallest bin from `wanted` of which ti is a boundary.
-  half_kick(i, time_ - mid_step_time(i), particles_.count_gas(), heating, work);
+  half_kick(i, time_ - mid_step_time(i), heating, work);
   return integrate::Timeline::allowed_bin(ti_current_, integrate::Timeline::kMaxBin, wanted, next_sync);
 }
 
 // One particle's half kick of length `half`: v, the entropy, and its share of the SPH heating
 // and the work against P_ext (docs/physics.md, "Energy budget"), at the rates of its last
 // force computation, as its acceleration.
-void Integrator::half_kick(std::size_t i, double half, std::size_t n_gas, double& heating, double& work) {
+void Integrator::half_kick(std::size_t i, double half, double& heating, double& work) {
   frame_.kick(particles_.velocity[i], particles_.position[i],
               particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], half);
-  if (i >= n_gas) return;
+  if (particles_.type[i] != kGasType) return;
   if constexpr (config::Eos::entropy_evolves) particles_.entropy[i] += particles_.entropy_rate[i] * half;
   heating += particles_.mass[i] * particles_.heating_rate[i] * half;
   work += particles_.mass[i] * particles_.external_work_rate[i] * half;
@@ -196,7 +195,7 @@ void Integrator::begin_steps() {
   ScopedTimer timer(timers_.kick);
   const Ticks next_sync = timeline_.end();  // TimeMax (outputs are written between step ends)
   if (next_sync <= ti_current_) return;  // at TimeMax: no step begins
-  const std::size_t n = particles_.size(), n_gas = particles_.count_gas();
+  const std::size_t n = particles_.size();
   double smallest = timestep_.max_step();
   std::size_t limiting = n;
   std::vector<double> wanted(n, 0.0);
@@ -238,7 +237,7 @@ void Integrator::begin_steps() {
     particles_.time_bin[i] = bin[i];
     particles_.step_begin[i] = ti_current_;
     const double half = timeline_.time(ti_current_ + integrate::Timeline::bin_ticks(bin[i]) / 2) - time_;
-    half_kick(i, half, n_gas, heating, work);
+    half_kick(i, half, heating, work);
   }
   std::array<double, 2> sums{heating, work};
   MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
