@@ -14,6 +14,7 @@
 #include "core/build_info.hpp"
 #include "core/error.hpp"
 #include "core/params.hpp"
+#include "core/threads.hpp"
 #include "run/simulation.hpp"
 
 namespace {
@@ -90,6 +91,7 @@ int main(int argc, char** argv) {
         throw gcturb::Error("snapshot number '" + n + "' is not a number\n" + kUsage);
       snapshot_number = std::stoi(n);
     }
+    gcturb::set_threads_per_rank();
     const std::string text = read_text_on_root(first, MPI_COMM_WORLD, rank);
     auto params = gcturb::params::parse_parameter_text(text, first, gcturb::current_build());
     if (flag == "1") sim = gcturb::Simulation::from_restart(std::move(params), MPI_COMM_WORLD);

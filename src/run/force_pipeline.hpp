@@ -56,7 +56,7 @@ struct Hydro {
   sph::GasSet gas;
   sph::NeighbourLists lists;
   sph::GhostExchange ghosts;
-  int threads = 1;                 // OMP_NUM_THREADS (threads per rank in the SPH passes)
+  int threads = 1;                 // threads per rank of the SPH passes (core/threads.hpp)
   std::uint64_t total_gas = 0;
   bool have_entropy = false;       // A set from u after the first density
   double predict_dt = 0;           // v and A are predicted this far ahead at the force time

@@ -2,10 +2,11 @@
 // Gadget-2's entropy formulation on the library in src/sph, under MPI through the halo of
 // sph::GhostExchange. ForcePipeline::compute() calls it before gravity, so that the
 // velocities and entropies it predicts to the force time use the previous accelerations.
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <numbers>
 #include <optional>
@@ -53,15 +54,9 @@ void ForcePipeline::setup_hydro(const params::ParameterSet& params, const Units&
       if (!(hydro_.box.length[static_cast<std::size_t>(k)] > 0))
         throw Error(params.where("BoxSize") + ": BoxSize: PeriodicBoundariesOn 1 needs a box side > 0 in x, y and z");
   hydro_.ghosts = sph::GhostExchange(hydro_.box, comm_);
-  // Threads per rank of the SPH passes: OMP_NUM_THREADS, as for Gadget-2-style codes (the
-  // passes use OpenMP threads; results do not depend on the count).
-  if (const char* env = std::getenv("OMP_NUM_THREADS")) {
-    char* end = nullptr;
-    const long n = std::strtol(env, &end, 10);
-    if (end == env || *end != '\0' || n < 1 || n > 1024)
-      throw Error("OMP_NUM_THREADS='" + std::string(env) + "': not a thread count from 1 to 1024");
-    hydro_.threads = static_cast<int>(n);
-  }
+  // The SPH passes use OpenMP's count (core/threads.hpp: OMP_NUM_THREADS, 1 when not set, for
+  // a run); results do not depend on it.
+  hydro_.threads = omp_get_max_threads();
 }
 
 void ForcePipeline::count_gas(const ParticleStore& particles) {

@@ -218,16 +218,28 @@ TEST(Octree, DegenerateInputsBuildFiniteTrees) {
   }
 }
 
+// A rebuild reuses the tree's arrays and its builder's working space: from a larger set to
+// a smaller one and back, every node must equal that of a fresh build bit for bit.
 TEST(Octree, RebuildReusesTheTree) {
   const Set a = clumpy(3, 200), b = clumpy(2, 150);
-  Octree t = Octree::build(a.x, a.m, a.h);
-  t.rebuild(b.x, b.m, b.h);
-  check_tree(t, b, {});
-  const Octree fresh = Octree::build(b.x, b.m, b.h);
-  ASSERT_EQ(t.nodes.size(), fresh.nodes.size());
-  for (std::size_t n = 0; n < t.nodes.size(); ++n) {
-    EXPECT_EQ(t.nodes[n].com, fresh.nodes[n].com);
-    EXPECT_EQ(t.nodes[n].count, fresh.nodes[n].count);
+  Octree t;
+  for (const Set* s : {&a, &b, &a}) {
+    t.rebuild(s->x, s->m, s->h);
+    check_tree(t, *s, {});
+    const Octree fresh = Octree::build(s->x, s->m, s->h);
+    ASSERT_EQ(t.nodes.size(), fresh.nodes.size());
+    for (std::size_t n = 0; n < t.nodes.size(); ++n) {
+      const TreeNode &x = t.nodes[n], &y = fresh.nodes[n];
+      EXPECT_EQ(x.com, y.com);
+      EXPECT_EQ(x.count, y.count);
+      EXPECT_EQ(x.mass, y.mass);
+      EXPECT_EQ(x.max_softening, y.max_softening);
+      for (int k = 0; k < 6; ++k) EXPECT_EQ(x.quadrupole[k], y.quadrupole[k]) << "node " << n;
+      for (int d = 0; d < 3; ++d) {
+        EXPECT_EQ(x.lower_offset[d], y.lower_offset[d]);
+        EXPECT_EQ(x.upper_offset[d], y.upper_offset[d]);
+      }
+    }
   }
 }
 
