@@ -74,9 +74,9 @@ class Octree {
                       std::span<const double> softening, const OctreeOptions& options = {},
                       const std::optional<Cube>& root = std::nullopt);
   // The same, reusing this tree's memory, its working space included (every step rebuilds
-  // the tree). tie_id (empty, or
-  // one per particle): particles of equal Morton key in the order of these IDs rather than
-  // in input order, so that the tree does not depend on the input order at all.
+  // the tree). tie_id (empty, or one per particle): particles of equal Morton key in the
+  // order of these IDs rather than in input order, so that the tree does not depend on the
+  // input order at all.
   void rebuild(std::span<const Vec3> position, std::span<const double> mass, std::span<const double> softening,
                const OctreeOptions& options = {}, const std::optional<Cube>& root = std::nullopt,
                std::span<const std::uint64_t> tie_id = {});
