@@ -10,7 +10,7 @@
 
 namespace gcturb {
 
-int set_threads_per_rank() {
+void set_threads_per_rank() {
   int threads = 1;
   if (const char* env = std::getenv("OMP_NUM_THREADS")) {
     char* end = nullptr;
@@ -20,7 +20,6 @@ int set_threads_per_rank() {
     threads = static_cast<int>(n);
   }
   omp_set_num_threads(threads);
-  return threads;
 }
 
 }  // namespace gcturb

@@ -6,8 +6,8 @@ namespace gcturb {
 // The run's threads per rank: OMP_NUM_THREADS, or 1 when it is not set (one rank per core, as
 // Gadget-2 is run), made OpenMP's count for every parallel region of the process (the cube
 // library, gravity, the SPH passes, the injections, the limiter), so that no part of a step
-// takes all the cores unasked while the other ranks want them too. Returns the count.
-// Throws gcturb::Error naming the value when it is not a count from 1 to 1024.
-int set_threads_per_rank();
+// takes all the cores unasked while the other ranks want them too (omp_get_max_threads()
+// then gives it). Throws gcturb::Error naming the value when it is not a count from 1 to 1024.
+void set_threads_per_rank();
 
 }  // namespace gcturb
