@@ -125,7 +125,7 @@ UNIT_BIN := $(patsubst tests/unit/%.cpp,$(BUILD)/tests/%,$(UNIT_SRC))
 # Keep the test main object (make would delete it as an intermediate and relink every time).
 .SECONDARY:
 
-.PHONY: all deps test test-deps docs clean demo reference mutate stress bench bench-bins bench-turbulence FORCE
+.PHONY: all deps test test-deps unit-tests scalar-tests docs clean demo reference mutate stress bench bench-bins bench-turbulence FORCE
 all: $(BUILD)/gcturb $(BUILD)/gcturb-cubes $(BUILD)/gcturb-ics
 
 # The flags stamp: rewritten only when the flags change, and every object depends on it,
@@ -197,6 +197,20 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/unit/%.o $(BUILD)/obj/tests/unit/gtest_mpi_
 
 unit-tests: $(UNIT_BIN)
 
+# The SIMD layer's plain side (sph/simd.hpp without AVX-512), which a native build on an
+# AVX-512 machine never compiles: the layer's and the SPH kernels' unit tests built for
+# x86-64-v2 (SSE4.2, no AVX) into build/x86-64-v2/tests, linked with the SPH objects of that
+# build alone (the whole engine would double make test's compile time). make test runs them.
+SCALAR := build/x86-64-v2
+SCALAR_BIN := $(addprefix $(SCALAR)/tests/,test_simd test_kernel test_sph_density test_sph_forces test_sph_neighbours)
+SCALAR_SPH_OBJ := $(patsubst %,$(SCALAR)/common/obj/src/sph/%.o,cell_grid gas_set ghosts neighbour_tree)
+$(SCALAR_BIN): $(SCALAR)/tests/%: $(SCALAR)/obj/tests/unit/%.o $(SCALAR)/obj/tests/unit/gtest_mpi_main.o $(SCALAR_SPH_OBJ)
+	@mkdir -p $(@D)
+	@echo "LD $@"
+	$(Q)$(CXX) $(LDFLAGS) $^ -lgtest -lpthread -o $@
+scalar-tests:
+	@$(MAKE) --no-print-directory SETUP=generic OPT="-O3 -march=x86-64-v2" BUILD=$(SCALAR) COMMON=$(SCALAR)/common $(SCALAR_BIN)
+
 # --- benchmarks: one binary per bench/<area>/<name>.cpp, each prints its table and a
 # machine-readable line (README.md, "Benchmarks"); `make bench` builds and runs all.
 BENCH_SRC := $(wildcard bench/*/*.cpp)
@@ -217,7 +231,8 @@ deps:
 test-deps:
 	@sh scripts/install-deps.sh test
 
-# make test builds generic with the unit tests, then every other setup, then runs every test;
+# make test builds generic with the unit tests, then every other setup and the x86-64-v2 unit
+# tests (scalar-tests), then runs every test;
 # the last line is "N passed, N failed".
 # Every setup of paramfiles/setups is built: the scenes' regression cases
 # (tests/regression/cases.py) run REGRESSION_SETUPS, and every scene parameter file is parsed
@@ -230,8 +245,8 @@ TEST_SETUPS := $(filter-out defaults generic,$(basename $(notdir $(wildcard para
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 test: test-deps
 	@$(MAKE) --no-print-directory -j$(JOBS) SETUP=generic all unit-tests
-	@$(MAKE) --no-print-directory -j$(JOBS) $(addprefix setup-build-,$(TEST_SETUPS))
-	@$(PYTHON) tests/run_tests.py --build build/generic
+	@$(MAKE) --no-print-directory -j$(JOBS) $(addprefix setup-build-,$(TEST_SETUPS)) scalar-tests
+	@$(PYTHON) tests/run_tests.py --build build/generic --also-unit $(SCALAR)
 setup-build-%:
 	@$(MAKE) --no-print-directory SETUP=$* all
 

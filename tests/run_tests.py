@@ -3,11 +3,13 @@
 
 - Unit tests: each GoogleTest binary <build>/tests/test_X, on the rank counts listed for it
   in tests/unit/ranks.txt (1 rank when it is not listed); every test case on every rank count
-  counts once.
+  counts once. --also-unit DIR runs DIR/tests/test_X as well (make test: the x86-64-v2 build
+  of the SIMD layer's plain side, `make scalar-tests`).
 - Python tests (physics, files, command line): pytest over tests/, with the binaries found
   under GCTURB_BUILD_ROOT (default build/).
 
-Usage: python3 tests/run_tests.py [--build build/generic] [-k PATTERN] [--no-unit] [--no-pytest]
+Usage: python3 tests/run_tests.py [--build build/generic] [--also-unit DIR] [-k PATTERN] [--no-unit]
+       [--no-pytest]
 """
 import argparse
 import json
@@ -33,7 +35,7 @@ def rank_counts():
     return counts
 
 
-def run_gtest(binary, ranks, pattern):
+def run_gtest(binary, ranks, pattern, label):
     """Returns (passed, failed, names of failures)."""
     with tempfile.TemporaryDirectory() as tmp:
         report = Path(tmp) / "report.json"
@@ -43,7 +45,7 @@ def run_gtest(binary, ranks, pattern):
         if ranks > 1:
             cmd = MPIRUN + ["-np", str(ranks)] + cmd
         proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-        label = f"{binary.name} (np {ranks})"
+        label = f"{label} (np {ranks})"
         if not report.exists():
             sys.stdout.write(proc.stdout[-4000:] + proc.stderr[-4000:])
             return 0, 1, [f"{label}: crashed (exit {proc.returncode})"]
@@ -107,6 +109,8 @@ def run_pytest(build_root, pattern):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", default="build/generic", help="build directory holding tests/ (unit tests)")
+    ap.add_argument("--also-unit", action="append", default=[], metavar="DIR",
+                    help="another build directory whose tests/test_* also run")
     ap.add_argument("-k", dest="pattern", default="", help="run only tests whose name contains this")
     ap.add_argument("--no-unit", action="store_true")
     ap.add_argument("--no-pytest", action="store_true")
@@ -116,15 +120,17 @@ def main():
     failures = []
     if not args.no_unit:
         counts = rank_counts()
-        binaries = sorted(p for p in (build / "tests").glob("test_*") if p.is_file() and os.access(p, os.X_OK))
-        if not binaries:
-            print(f"run_tests: no unit-test binaries in {build}/tests (run make unit-tests)")
-            failed += 1
-        for b in binaries:
-            for n in counts.get(b.name, [1]):
-                p, f, names = run_gtest(b, n, args.pattern)
-                print(f"unit  {b.name:32s} np {n}: {p} passed, {f} failed", flush=True)
-                passed, failed, failures = passed + p, failed + f, failures + names
+        for d in [build] + [(ROOT / a).resolve() for a in args.also_unit]:
+            binaries = sorted(p for p in (d / "tests").glob("test_*") if p.is_file() and os.access(p, os.X_OK))
+            if not binaries:
+                print(f"run_tests: no unit-test binaries in {d}/tests (run make unit-tests or make scalar-tests)")
+                failed += 1
+            for b in binaries:
+                label = b.name if d == build else f"{d.name}/{b.name}"
+                for n in counts.get(b.name, [1]):
+                    p, f, names = run_gtest(b, n, args.pattern, label)
+                    print(f"unit  {label:32s} np {n}: {p} passed, {f} failed", flush=True)
+                    passed, failed, failures = passed + p, failed + f, failures + names
     if not args.no_pytest:
         p, f, names = run_pytest(build.parent, args.pattern)
         print(f"pytest: {p} passed, {f} failed", flush=True)

@@ -21,7 +21,7 @@ With individual steps the sources keep their times: the scene's step mode (CMZ: 
 injects every N_t x SourceTimestep with SourceTimestep = the fixed step (docs/physics.md,
 "Sources with individual time steps"); time mode (CND) is unchanged.
 
-    python3 bench/timesteps/time_vs_error.py --scene cmz [--start SNAP] [--myr 0.5] [--json F]
+    python3 bench/timesteps/time_vs_error.py --scene cmz [--start SNAP] [--myr 0.5] [--floor] [--json F]
     python3 bench/timesteps/time_vs_error.py --scene cmz --start SNAP --alternate fixed_seed_1 eta_0.025_max_32x
     python3 bench/timesteps/time_vs_error.py --scene cmz_1e5 --start SNAP --alternate ... --layouts 2x1 1x2
             (the full run's parameter file on a 1e5-particle state, each setting on its own
@@ -70,14 +70,19 @@ ETAS = (0.0125, 0.025, 0.05)
 FACTORS = (2, 8, 32, 64)
 
 
-def settings(scene, etas, factors):
+def settings(scene, etas, factors, floor=False):
+    """The reference, the seed spread and the individual-step settings; with floor, the
+    individual steps take the fixed step as MinSizeTimestep with NoStopBelowMinTimestep 1 (no
+    particle steps below the thesis's step, as under the fixed step; docs/parameters.md)."""
     step = SCENES[scene]["step"]
     runs = {"fixed seed 1": {}, "fixed seed 2": {"TurbSeed": "2"}}
     for eta in etas:
         for k in factors:
-            runs[f"eta {eta} max {k}x"] = {"MaxSizeTimestep": repr(k * step), "MinSizeTimestep": "0",
-                                           "IndividualTimesteps": "1", "TimestepLimiter": "1",
-                                           "ErrTolIntAccuracy": repr(eta), "SourceTimestep": repr(step)}
+            s = {"MaxSizeTimestep": repr(k * step), "MinSizeTimestep": "0", "IndividualTimesteps": "1",
+                 "TimestepLimiter": "1", "ErrTolIntAccuracy": repr(eta), "SourceTimestep": repr(step)}
+            if floor:
+                s.update(MinSizeTimestep=repr(step), NoStopBelowMinTimestep="1")
+            runs[f"eta {eta} max {k}x" + (" floor" if floor else "")] = s
     return runs
 
 
@@ -153,7 +158,7 @@ def run_all(a):
         subprocess.run(cmd, cwd=d, check=True, capture_output=True, env=dict(os.environ, OMP_NUM_THREADS=str(threads)))
         return time.perf_counter() - start, d
 
-    every = settings(a.scene, a.etas, a.factors)
+    every = settings(a.scene, a.etas, a.factors, a.floor)
     if a.alternate:
         # Wall time as a ratio of alternating runs (A B A B ...): the machine's load changes
         # between minutes, not within one pair.
@@ -262,6 +267,8 @@ def main():
     ap.add_argument("--etas", type=float, nargs="+", default=ETAS)
     ap.add_argument("--factors", type=int, nargs="+", default=FACTORS, help="MaxSizeTimestep / the fixed step")
     ap.add_argument("--build", type=Path)
+    ap.add_argument("--floor", action="store_true",
+                    help="individual steps no shorter than the fixed step (MinSizeTimestep, NoStopBelowMinTimestep 1)")
     ap.add_argument("--work", help="directory for the runs (default: a new temporary one)")
     ap.add_argument("--json", help="write the results here")
     ap.add_argument("--plot", nargs="+", help="plot these results files instead of running")

@@ -29,6 +29,7 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -352,8 +353,8 @@ class DensitySolver {
   static std::size_t padded(std::size_t n) { return (n + kLanes - 1) / kLanes * kLanes; }
 
   // Selects the candidates with r < radius of x, in order, into sel_, r2_ and m_ (padded
-  // with zeros), r^2 = |x - (x_j + s L)|^2 computed as find() computes it. With AVX-512 a
-  // register compress of 8 candidates at a time (the memory form is slow on AMD Zen 4).
+  // with zeros), r^2 = |x - (x_j + s L)|^2 computed as find() computes it (with blocks, eight
+  // candidates at a time).
   void select(const CandidateData& c, const Vec3& x, double radius) {
     const GroupCandidates& g = c.set;
     const std::size_t n = g.n;
@@ -365,34 +366,27 @@ class DensitySolver {
     }
     const double r2max = radius * radius;
     std::size_t m = 0;
+    using namespace simd;
+    const D8 cx = splat(x.x), cy = splat(x.y), cz = splat(x.z);
     const auto select_run = [&](std::size_t begin, std::size_t end) {
-      std::size_t k = begin;
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-      const __m512d cx = _mm512_set1_pd(x.x), cy = _mm512_set1_pd(x.y), cz = _mm512_set1_pd(x.z);
-      const __m512d limit = _mm512_set1_pd(r2max);
-      const __m256i lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-      for (; k < end; k += 8) {
-        const __mmask8 valid = static_cast<__mmask8>(end - k >= 8 ? 0xff : (1u << (end - k)) - 1);
-        const __m512d dx = _mm512_sub_pd(cx, _mm512_maskz_loadu_pd(valid, &g.x[k]));
-        const __m512d dy = _mm512_sub_pd(cy, _mm512_maskz_loadu_pd(valid, &g.y[k]));
-        const __m512d dz = _mm512_sub_pd(cz, _mm512_maskz_loadu_pd(valid, &g.z[k]));
-        const __m512d r2 =
-            _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-        const __mmask8 in = _mm512_mask_cmp_pd_mask(valid, r2, limit, _CMP_LT_OQ);
-        _mm512_storeu_pd(&r2_[m], _mm512_maskz_compress_pd(in, r2));
-        _mm512_storeu_pd(&m_[m], _mm512_maskz_compress_pd(in, _mm512_maskz_loadu_pd(valid, &c.m[k])));
-        const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(k)), lanes);
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(&sel_[m]), _mm256_maskz_compress_epi32(in, idx));
-        m += static_cast<std::size_t>(__builtin_popcount(in));
-      }
-#endif
-      for (; k < end; ++k) {  // branch-free compaction
-        const double dx = x.x - g.x[k], dy = x.y - g.y[k], dz = x.z - g.z[k];
-        const double r2 = dx * dx + dy * dy + dz * dz;
-        sel_[m] = static_cast<std::uint32_t>(k);
-        r2_[m] = r2;
-        m_[m] = c.m[k];
-        m += r2 < r2max;
+      if constexpr (kBlocks) {
+        const D8 limit = splat(r2max);
+        for (std::size_t k = begin; k < end; k += kBlock) {
+          const Lanes valid = first_lanes(end - k);
+          const D8 r2 = norm2(cx - load(&g.x[k], valid), cy - load(&g.y[k], valid), cz - load(&g.z[k], valid));
+          const Lanes inside = less(r2, limit, valid);
+          m += store_selected(inside, into(&r2_[m], r2), into(&m_[m], load(&c.m[k], valid)),
+                              into(&sel_[m], iota(static_cast<std::uint32_t>(k))));
+        }
+      } else {
+        for (std::size_t k = begin; k < end; ++k) {  // branch-free compaction
+          const double dx = x.x - g.x[k], dy = x.y - g.y[k], dz = x.z - g.z[k];
+          const double r2 = dx * dx + dy * dy + dz * dz;
+          sel_[m] = static_cast<std::uint32_t>(k);
+          r2_[m] = r2;
+          m_[m] = c.m[k];
+          m += r2 < r2max;
+        }
       }
     };
     if (g.runs.empty()) {
@@ -401,38 +395,33 @@ class DensitySolver {
       // Runs beyond the radius are skipped: every entry of a run is at least as far as its box
       // (the rounded distances are monotonic in the coordinates; the margin covers a
       // different contraction of the sums into fused multiply-adds), so none would be selected.
+      // With blocks, eight run boxes at a time: one mask of the runs to scan instead of a
+      // hard-to-predict branch per run.
       const GroupCandidates::Runs& runs = g.runs;
       const double run_r2max = r2max * (1 + 1e-12);
       const std::size_t n_runs = runs.size();
-      std::size_t r = 0;
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-      // Eight run boxes at a time: one mask of the runs to scan instead of a hard-to-predict
-      // branch per run.
-      const __m512d cx = _mm512_set1_pd(x.x), cy = _mm512_set1_pd(x.y), cz = _mm512_set1_pd(x.z);
-      const __m512d run_limit = _mm512_set1_pd(run_r2max), zero = _mm512_setzero_pd();
-      for (; r < n_runs; r += 8) {
-        const __mmask8 valid = static_cast<__mmask8>(n_runs - r >= 8 ? 0xff : (1u << (n_runs - r)) - 1);
-        const auto gap = [&](const __m512d& centre, int k) {
-          const __m512d below = _mm512_sub_pd(_mm512_maskz_loadu_pd(valid, &runs.lo[k][r]), centre);
-          const __m512d above = _mm512_sub_pd(centre, _mm512_maskz_loadu_pd(valid, &runs.hi[k][r]));
-          return _mm512_maskz_max_pd(valid, zero, _mm512_maskz_max_pd(valid, below, above));
-        };
-        const __m512d dx = gap(cx, 0), dy = gap(cy, 1), dz = gap(cz, 2);
-        const __m512d d2 =
-            _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-        for (unsigned in = _mm512_mask_cmp_pd_mask(valid, d2, run_limit, _CMP_LT_OQ); in; in &= in - 1) {
-          const std::size_t q = r + static_cast<std::size_t>(__builtin_ctz(in));
-          select_run(runs.begin[q], runs.end[q]);
+      if constexpr (kBlocks) {
+        const D8 run_limit = splat(run_r2max), zero = splat(0.0);
+        for (std::size_t r = 0; r < n_runs; r += kBlock) {
+          const Lanes valid = first_lanes(n_runs - r);
+          const auto gap = [&](const D8& centre, int k) {
+            return max(zero, max(load(&runs.lo[k][r], valid) - centre, centre - load(&runs.hi[k][r], valid)));
+          };
+          for (Lanes near = less(norm2(gap(cx, 0), gap(cy, 1), gap(cz, 2)), run_limit, valid); near;
+               near &= near - 1) {
+            const std::size_t q = r + static_cast<std::size_t>(std::countr_zero(near));
+            select_run(runs.begin[q], runs.end[q]);
+          }
         }
-      }
-#endif
-      for (; r < n_runs; ++r) {
-        double d2 = 0;
-        for (int k = 0; k < 3; ++k) {
-          const double d = std::max({0.0, runs.lo[k][r] - x[k], x[k] - runs.hi[k][r]});
-          d2 += d * d;
+      } else {
+        for (std::size_t r = 0; r < n_runs; ++r) {
+          double d2 = 0;
+          for (int k = 0; k < 3; ++k) {
+            const double d = std::max({0.0, runs.lo[k][r] - x[k], x[k] - runs.hi[k][r]});
+            d2 += d * d;
+          }
+          if (d2 < run_r2max) select_run(runs.begin[r], runs.end[r]);
         }
-        if (d2 < run_r2max) select_run(runs.begin[r], runs.end[r]);
       }
     }
     n_sel_ = m;

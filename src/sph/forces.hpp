@@ -170,68 +170,61 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
   }
   // The partners among j's list entries i: i local (and active) with h_i not clearly above
   // h_j (h2_limit) and r_ij >= h_i, the separation from i's side as its search computed it.
-  // Appends i to pair_i and (j seen from i) to pair_entry. With AVX-512, eight entries at a
-  // time with gathers (a branch on h_i and r_ij per entry is taken about
-  // half the time, in no predictable order).
+  // Appends i to pair_i and (j seen from i) to pair_entry. With blocks, eight entries at a
+  // time with gathers (a branch on h_i and r_ij per entry is taken about half the time, in no
+  // predictable order).
   static_assert(sizeof(Vec3) == 3 * sizeof(double));
   bool shifted = false;
   for (const Vec3& s : shifts.shift) shifted = shifted || s.x != 0 || s.y != 0 || s.z != 0;
   const auto transpose_list = [&](const std::uint32_t* e, std::uint32_t count, std::uint32_t ju, double h2_limit,
                                   EntryVector& pair_i, EntryVector& pair_entry) {
-    std::size_t m = pair_i.size(), k = 0;
-    pair_i.resize(m + count + 8);
-    pair_entry.resize(m + count + 8);
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-    const double* xs = &x[0].x;
-    const double* ss = &shifts.shift[0].x;
-    const Vec3& xj = x[ju];
-    const __m512d zero = _mm512_setzero_pd(), limit = _mm512_set1_pd(h2_limit);
-    const __m512d xjx = _mm512_set1_pd(xj.x), xjy = _mm512_set1_pd(xj.y), xjz = _mm512_set1_pd(xj.z);
-    const __m256i index_mask = _mm256_set1_epi32(static_cast<int>(kIndexMask));
-    const __m256i locals = _mm256_set1_epi32(static_cast<int>(n_local)), all_images = _mm256_set1_epi32(26);
-    const __m256i j_entry = _mm256_set1_epi32(static_cast<int>(ju));
-    for (; k < count; k += 8) {
-      const __mmask8 valid = static_cast<__mmask8>(count - k >= 8 ? 0xff : (1u << (count - k)) - 1);
-      const __m256i entry = _mm256_maskz_loadu_epi32(valid, e + k);
-      const __m256i i = _mm256_and_si256(entry, index_mask);
-      const __mmask8 local = _mm256_mask_cmplt_epu32_mask(valid, i, locals);
-      const __m512d h2i = _mm512_mask_i32gather_pd(zero, local, i, h2.data(), 8);
-      const __mmask8 maybe = _mm512_mask_cmp_pd_mask(local, h2i, limit, _CMP_LE_OQ);
-      if (!maybe) continue;
-      const __m256i i3 = _mm256_add_epi32(i, _mm256_add_epi32(i, i));
-      const __m512d xix = _mm512_mask_i32gather_pd(zero, maybe, i3, xs, 8);
-      const __m512d xiy = _mm512_mask_i32gather_pd(zero, maybe, i3, xs + 1, 8);
-      const __m512d xiz = _mm512_mask_i32gather_pd(zero, maybe, i3, xs + 2, 8);
-      const __m256i code_from_i = _mm256_sub_epi32(all_images, _mm256_srli_epi32(entry, kImageShiftBits));
-      __m512d dx, dy, dz;  // x_i - (x_j + s L), as pair_r2
-      if (shifted) {
-        const __m256i c3 = _mm256_add_epi32(code_from_i, _mm256_add_epi32(code_from_i, code_from_i));
-        dx = _mm512_sub_pd(xix, _mm512_add_pd(xjx, _mm512_mask_i32gather_pd(zero, maybe, c3, ss, 8)));
-        dy = _mm512_sub_pd(xiy, _mm512_add_pd(xjy, _mm512_mask_i32gather_pd(zero, maybe, c3, ss + 1, 8)));
-        dz = _mm512_sub_pd(xiz, _mm512_add_pd(xjz, _mm512_mask_i32gather_pd(zero, maybe, c3, ss + 2, 8)));
-      } else {
-        dx = _mm512_sub_pd(xix, xjx);
-        dy = _mm512_sub_pd(xiy, xjy);
-        dz = _mm512_sub_pd(xiz, xjz);
+    using namespace simd;
+    std::size_t m = pair_i.size();
+    pair_i.resize(m + count + kBlock);
+    pair_entry.resize(m + count + kBlock);
+    if constexpr (kBlocks) {
+      const double* xs = &x[0].x;
+      const double* ss = &shifts.shift[0].x;
+      const Vec3& xj = x[ju];
+      const D8 limit = splat(h2_limit), xjx = splat(xj.x), xjy = splat(xj.y), xjz = splat(xj.z);
+      const U8 index_mask = splat(kIndexMask), locals = splat(static_cast<std::uint32_t>(n_local));
+      const U8 all_images = splat(std::uint32_t{26}), j_entry = splat(ju);
+      for (std::uint32_t k = 0; k < count; k += kBlock) {
+        const Lanes valid = first_lanes(count - k);
+        const U8 entry = load(e + k, valid);
+        const U8 i = entry & index_mask;
+        const Lanes local = below(i, locals, valid);
+        const D8 h2i = gather(h2.data(), i, local);
+        const Lanes maybe = less_equal(h2i, limit, local);
+        if (!maybe) continue;
+        const U8 i3 = i + (i + i);
+        const D8 xix = gather(xs, i3, maybe), xiy = gather(xs + 1, i3, maybe), xiz = gather(xs + 2, i3, maybe);
+        const U8 code_from_i = all_images - shift_right<kImageShiftBits>(entry);
+        D8 dx, dy, dz;  // x_i - (x_j + s L), as pair_r2
+        if (shifted) {
+          const U8 c3 = code_from_i + (code_from_i + code_from_i);
+          dx = xix - (xjx + gather(ss, c3, maybe));
+          dy = xiy - (xjy + gather(ss + 1, c3, maybe));
+          dz = xiz - (xjz + gather(ss + 2, c3, maybe));
+        } else {
+          dx = xix - xjx;
+          dy = xiy - xjy;
+          dz = xiz - xjz;
+        }
+        const Lanes partner = greater_equal(norm2(dx, dy, dz), h2i, maybe);
+        m += store_selected(partner, into(pair_i.data() + m, i),
+                            into(pair_entry.data() + m, j_entry | shift_left<kImageShiftBits>(code_from_i)));
       }
-      const __m512d r2 =
-          _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-      const __mmask8 partner = _mm512_mask_cmp_pd_mask(maybe, r2, h2i, _CMP_GE_OQ);
-      const __m256i packed = _mm256_or_si256(j_entry, _mm256_slli_epi32(code_from_i, kImageShiftBits));
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(pair_i.data() + m), _mm256_maskz_compress_epi32(partner, i));
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(pair_entry.data() + m),
-                          _mm256_maskz_compress_epi32(partner, packed));
-      m += static_cast<std::size_t>(__builtin_popcount(partner));
-    }
-#endif
-    for (; k < count; ++k) {
-      const std::uint32_t i = neighbour_index(e[k]);
-      if (i >= n_local || h2[i] > h2_limit) continue;
-      const int code_from_i = opposite_image(neighbour_image(e[k]));
-      if (detail::pair_r2(x[i], x[ju], shifts.shift[code_from_i]) >= h2[i]) {
-        pair_i[m] = i;
-        pair_entry[m] = pack_neighbour(ju, code_from_i);
-        ++m;
+    } else {
+      for (std::uint32_t k = 0; k < count; ++k) {
+        const std::uint32_t i = neighbour_index(e[k]);
+        if (i >= n_local || h2[i] > h2_limit) continue;
+        const int code_from_i = opposite_image(neighbour_image(e[k]));
+        if (detail::pair_r2(x[i], x[ju], shifts.shift[code_from_i]) >= h2[i]) {
+          pair_i[m] = i;
+          pair_entry[m] = pack_neighbour(ju, code_from_i);
+          ++m;
+        }
       }
     }
     pair_i.resize(m);

@@ -8,11 +8,8 @@
 
 #include "core/error.hpp"
 #include "gravity/morton.hpp"
+#include "sph/simd.hpp"
 #include "sph/threads.hpp"
-
-#if defined(__AVX512F__)
-#include <immintrin.h>
-#endif
 
 namespace gcturb::sph {
 
@@ -198,39 +195,32 @@ void NeighbourTree::find(const Vec3& center, double radius, Candidates& out) con
   walk(center, center, radius, [&](const Node& leaf, int code, const Vec3& s) {
     const std::uint32_t first = leaf.begin, last = leaf.end;
     const std::uint32_t image = static_cast<std::uint32_t>(code) << kImageShiftBits;
-    out.reserve_more(last - first + 8);
+    out.reserve_more(last - first + simd::kBlock);
     std::size_t m = out.n;
-    std::uint32_t p = first;
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-    // Eight at a time, kept by a register compress (the same arithmetic as below).
-    const __m512d limit = _mm512_set1_pd(r2max);
-    const __m512d sx = _mm512_set1_pd(s.x), sy = _mm512_set1_pd(s.y), sz = _mm512_set1_pd(s.z);
-    const __m512d qx = _mm512_set1_pd(center.x), qy = _mm512_set1_pd(center.y), qz = _mm512_set1_pd(center.z);
-    for (; p < last; p += 8) {
-      const __mmask8 valid = static_cast<__mmask8>(last - p >= 8 ? 0xff : (1u << (last - p)) - 1);
-      const __m512d dx = _mm512_sub_pd(qx, _mm512_add_pd(_mm512_maskz_loadu_pd(valid, &x_[p]), sx));
-      const __m512d dy = _mm512_sub_pd(qy, _mm512_add_pd(_mm512_maskz_loadu_pd(valid, &y_[p]), sy));
-      const __m512d dz = _mm512_sub_pd(qz, _mm512_add_pd(_mm512_maskz_loadu_pd(valid, &z_[p]), sz));
-      const __m512d r2 =
-          _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-      const __mmask8 in = _mm512_mask_cmp_pd_mask(valid, r2, limit, _CMP_LT_OQ);
-      const __m256i packed =
-          _mm256_or_si256(_mm256_maskz_loadu_epi32(valid, &index_[p]), _mm256_set1_epi32(static_cast<int>(image)));
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(&out.packed[m]), _mm256_maskz_compress_epi32(in, packed));
-      _mm512_storeu_pd(&out.dx[m], _mm512_maskz_compress_pd(in, dx));
-      _mm512_storeu_pd(&out.dy[m], _mm512_maskz_compress_pd(in, dy));
-      _mm512_storeu_pd(&out.dz[m], _mm512_maskz_compress_pd(in, dz));
-      _mm512_storeu_pd(&out.r2[m], _mm512_maskz_compress_pd(in, r2));
-      m += static_cast<std::size_t>(__builtin_popcount(in));
-    }
-#endif
-    for (; p < last; ++p) {
-      // d = x_i - (x_j + s L), the one form every SPH pass uses.
-      const double dx = center.x - (x_[p] + s.x), dy = center.y - (y_[p] + s.y), dz = center.z - (z_[p] + s.z);
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      out.packed[m] = index_[p] | image;  // branch-free append: write always, advance when inside
-      out.dx[m] = dx; out.dy[m] = dy; out.dz[m] = dz; out.r2[m] = r2;
-      m += r2 < r2max;
+    // d = x_i - (x_j + s L), the one form every SPH pass uses; the entries inside kept in order.
+    if constexpr (simd::kBlocks) {  // eight at a time
+      using namespace simd;
+      const D8 limit = splat(r2max), sx = splat(s.x), sy = splat(s.y), sz = splat(s.z);
+      const D8 qx = splat(center.x), qy = splat(center.y), qz = splat(center.z);
+      const U8 image8 = splat(image);
+      for (std::uint32_t p = first; p < last; p += kBlock) {
+        const Lanes valid = first_lanes(last - p);
+        const D8 dx = qx - (load(&x_[p], valid) + sx);
+        const D8 dy = qy - (load(&y_[p], valid) + sy);
+        const D8 dz = qz - (load(&z_[p], valid) + sz);
+        const D8 r2 = norm2(dx, dy, dz);
+        const Lanes inside = less(r2, limit, valid);
+        m += store_selected(inside, into(&out.packed[m], load(&index_[p], valid) | image8), into(&out.dx[m], dx),
+                            into(&out.dy[m], dy), into(&out.dz[m], dz), into(&out.r2[m], r2));
+      }
+    } else {
+      for (std::uint32_t p = first; p < last; ++p) {
+        const double dx = center.x - (x_[p] + s.x), dy = center.y - (y_[p] + s.y), dz = center.z - (z_[p] + s.z);
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        out.packed[m] = index_[p] | image;  // branch-free append: write always, advance when inside
+        out.dx[m] = dx; out.dy[m] = dy; out.dz[m] = dz; out.r2[m] = r2;
+        m += r2 < r2max;
+      }
     }
     out.n = m;
   });
