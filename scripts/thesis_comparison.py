@@ -3,7 +3,9 @@
 Delta E_in = 1e47 erg, 1000-yr steps or individual steps with SourceTimestep 1000 yr, to their TimeMax) set against the thesis's numbers (§2.6, §2.9).
 
 Reads the snapshots that exist of each run (RUN/output/snapshot_*.hdf5; runs still going are
-read as far as they got) and measures, per snapshot, with the analysis package:
+read as far as they got; a run continued from one of its snapshots in a branch directory, RUNS,
+is read up to the branch's TimeBegin and from the branch after) and measures, per snapshot, with
+the analysis package:
   - the mass-weighted density PDF of x = ln(n/n0), n0 the volume-weighted mean, and its
     lognormal fit (mu, sigma) of thesis eq. 2.17 (analysis.pdf.measure);
   - n_ave, the mass-weighted mean number density sum(m n)/sum(m) (analysis.pdf's n_mean, the
@@ -43,9 +45,12 @@ sys.path.insert(0, str(ROOT))
 from analysis import angular_momentum, common, pdf, profiles  # noqa: E402
 from scene_runs import write_section  # noqa: E402
 
-# label -> run directory under --runs (/work/runs/README.txt says how each was started)
-RUNS = (("exact s1", "cmz_long_exact_seed1"), ("thesis s1", "cmz_long_thesis_seed1"),
-        ("exact s2", "cmz_long_exact_seed2"))
+# label -> the run's directories under --runs (README.txt in each says how it was started): the
+# run, then the branches that continue it from one of its snapshots (docs/thesis_comparison.md
+# says why the long runs branch)
+RUNS = (("exact s1", ("cmz_long_exact_seed1", "cmz_long_exact_seed1_from029")),
+        ("thesis s1", ("cmz_long_thesis_seed1", "cmz_long_thesis_seed1_from028")),
+        ("exact s2", ("cmz_long_exact_seed2", "cmz_long_exact_seed2_from025")))
 SPREAD = ("exact s1", "exact s2")
 SECTION = "CMZ rows (scripts/thesis_comparison.py)"
 CAVITY_RADIUS_PC = 30.0        # thesis §2.5: the clouds' annulus starts at 30 pc
@@ -83,36 +88,58 @@ def measure_snapshot(path):
             "Lz_inertial_msun_km_s_pc": float(np.sum(m_msun * j_in[:, 2]))}
 
 
-def injected_energy(run_dir, t_myr, myr_per_code_time, erg_per_code_energy):
+def segments(runs_root, names):
+    """[(directory, from, to)] in Myr: the run's directories that hold snapshots, each counting
+    for from < t <= to. A branch continues the run from the snapshot at its TimeBegin, so the
+    directory before it counts up to there (that snapshot included) and the branch after."""
+    names = (names,) if isinstance(names, str) else tuple(names)
+    dirs = [Path(runs_root) / n for n in names if snapshot_paths(Path(runs_root) / n)]
+    begins = [-np.inf] + [float(used_values(d)["TimeBegin"]) * run_units(d).myr for d in dirs[1:]]
+    return list(zip(dirs, begins, begins[1:] + [np.inf]))
+
+
+def injected_energy(segs, t_myr, myr_per_code_time, erg_per_code_energy):
     """(energy injected by the kicks up to t_myr in erg, the last time of energy.txt in Myr);
-    (None, None) without energy.txt."""
-    path = Path(run_dir) / "output" / "energy.txt"
-    if not path.exists():
-        return None, None
-    e = np.loadtxt(path, ndmin=2)
-    if e.shape[1] <= E_TURB:
-        return None, None
-    k = np.searchsorted(e[:, E_TIME] * myr_per_code_time, t_myr * (1 + 1e-9), side="right") - 1
-    return float(e[max(k, 0), E_TURB]) * erg_per_code_energy, float(e[-1, E_TIME]) * myr_per_code_time
+    (None, None) without energy.txt. Each branch's energy.txt counts from its own start, so
+    the value is the sum over the segments, each read at the end of its share of [0, t_myr]."""
+    total, last = 0.0, None
+    for d, begin, end in segs:
+        path = Path(d) / "output" / "energy.txt"
+        if not path.exists():
+            return None, None
+        e = np.loadtxt(path, ndmin=2)
+        if e.shape[1] <= E_TURB:
+            return None, None
+        last = float(e[-1, E_TIME]) * myr_per_code_time
+        if t_myr > begin:
+            k = np.searchsorted(e[:, E_TIME] * myr_per_code_time, min(t_myr, end) * (1 + 1e-9), side="right") - 1
+            total += float(e[max(k, 0), E_TURB]) * erg_per_code_energy
+    return total, last
 
 
-def kick_angular_momentum(run_dir, t_myr, units):
+def kick_angular_momentum(segs, t_myr, units):
     """The z angular momentum the kicks added up to t_myr (turbulence log, sum m x cross dv
-    about the origin), in Msun km/s pc; None without the log."""
-    path = Path(run_dir) / "output" / "turb.txt"
-    if not path.exists():
-        return None
-    t = np.loadtxt(path, ndmin=2)
-    if t.size == 0:
-        return 0.0
-    sel = t[:, T_TIME] * units.myr <= t_myr * (1 + 1e-9)
-    return float(t[sel, T_DLZ].sum()) * units.msun * units.pc * units.km_s
+    about the origin; each segment's injections in its share of the time), in Msun km/s pc;
+    None without the log."""
+    total = 0.0
+    for d, begin, end in segs:
+        path = Path(d) / "output" / "turb.txt"
+        if not path.exists():
+            return None
+        t = np.loadtxt(path, ndmin=2)
+        if t.size == 0:
+            continue
+        time = t[:, T_TIME] * units.myr
+        sel = (time > begin * (1 + 1e-9)) & (time <= min(t_myr, end) * (1 + 1e-9))
+        total += float(t[sel, T_DLZ].sum())
+    return total * units.msun * units.pc * units.km_s
 
 
-def run_series(run_dir):
-    """Every snapshot's measurement, with the changes of l since the first snapshot, and the
-    run's N_t, units and injected energy at each time."""
-    rows = [measure_snapshot(p) for p in snapshot_paths(run_dir)]
+def run_series(segs):
+    """Every snapshot's measurement (of each segment, in its share of the time), with the
+    changes of l since the first snapshot."""
+    rows = [r for d, begin, end in segs for r in map(measure_snapshot, snapshot_paths(d))
+            if begin * (1 + 1e-9) < r["time_myr"] <= end * (1 + 1e-9)]
     if not rows:
         return rows
     for r in rows:
@@ -166,22 +193,23 @@ def collect(runs_root, runs=RUNS):
     """{label: {"dir", "rows", "energy"}} for the runs that have a snapshot, and the latest
     common time (Myr)."""
     out = {}
-    for label, name in runs:
-        d = Path(runs_root) / name
-        rows = run_series(d) if d.is_dir() else []
+    for label, names in runs:
+        segs = segments(runs_root, names)
+        rows = run_series(segs) if segs else []
         if rows:
-            out[label] = {"dir": str(d), "rows": rows}
+            out[label] = {"dir": str(segs[0][0]), "dirs": [str(d) for d, _, _ in segs], "segments": segs,
+                          "rows": rows}
     if not out:
-        raise SystemExit("no snapshots under %s for any of %s" % (runs_root, ", ".join(n for _, n in runs)))
+        raise SystemExit("no snapshots under %s for any of %s" % (runs_root, ", ".join(str(n) for _, n in runs)))
     t_common = min(v["rows"][-1]["time_myr"] for v in out.values())
     for label, v in out.items():
         u = run_units(v["dir"])
         myr, erg = u.myr, u.mass_g * u.velocity_cm_per_s ** 2
         v["time_max_myr"] = float(used_values(v["dir"]).get("TimeMax", "nan")) * myr
         nt, dt = turb_steps(v["dir"])
-        e_in, t_reached = injected_energy(v["dir"], t_common, myr, erg)
+        e_in, t_reached = injected_energy(v["segments"], t_common, myr, erg)
         lz0 = v["rows"][0]["Lz_inertial_msun_km_s_pc"]
-        dlz = kick_angular_momentum(v["dir"], t_common, u)
+        dlz = kick_angular_momentum(v["segments"], t_common, u)
         v["kicks_dLz_over_Lz0"] = None if dlz is None else dlz / lz0
         # the late rates: from the last snapshot at or before t_c/2 to t_c (the thesis's -3% is
         # from 50 to 250 Myr, after the settling; the early change is mostly the settling's)
@@ -191,7 +219,7 @@ def collect(runs_root, runs=RUNS):
         v["late_window_myr"] = (early["time_myr"], late["time_myr"])
         v["late_dl_per_myr"] = (late["l_inertial"] - early["l_inertial"]) / v["rows"][0]["l_inertial"] / span \
             if span > 0 else None
-        dlz_early = kick_angular_momentum(v["dir"], early["time_myr"], u)
+        dlz_early = kick_angular_momentum(v["segments"], early["time_myr"], u)
         v["late_kicks_dLz_per_myr"] = (dlz - dlz_early) / lz0 / span if span > 0 and dlz is not None else None
         injections = int(round(t_common / (dt * myr) + 1e-6)) // nt
         v["energy"] = {"injected_erg": e_in, "injections": injections, "t_reached_myr": t_reached,
@@ -346,7 +374,8 @@ def main(argv=None):
         print(text)
     if args.json:
         common.write_json(args.json, {"t_common_myr": t_common,
-                                      "runs": {k: {"dir": v["dir"], "rows": v["rows"], "energy": v["energy"],
+                                      "runs": {k: {"dir": v["dir"], "dirs": v["dirs"], "rows": v["rows"],
+                                                   "energy": v["energy"],
                                                    "kicks_dLz_over_Lz0": v["kicks_dLz_over_Lz0"],
                                                    "late_window_myr": v["late_window_myr"],
                                                    "late_dl_per_myr": v["late_dl_per_myr"],

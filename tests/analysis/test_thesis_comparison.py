@@ -201,3 +201,44 @@ def test_markdown_rows_and_seed_spread(result):
     line = next(x for x in md.splitlines() if x.startswith("| cavity filling"))
     assert line.endswith("exact s1 fills; thesis s1 fills; exact s2 fills |")
     assert md.count("\n| 2 |") == 1 and md.count("\n| 1 |") == 1     # the time series: one row per time
+
+
+def test_a_branch_continues_its_run(tmp_path):
+    """A run stopped after 1 Myr and continued from its 0.5-Myr snapshot in a branch (TimeBegin
+    0.5 Myr): the series takes the run's snapshots up to 0.5 Myr and the branch's after (not the
+    run's own 1-Myr one); the kick energy adds the run's count at 0.5 Myr to the branch's, which
+    starts at 0; the kicks' angular momentum sums the run's injections up to 0.5 Myr and the
+    branch's after. A name without snapshots is skipped."""
+    rng = np.random.default_rng(3)
+    run, branch = tmp_path / "run" / "output", tmp_path / "run_from001" / "output"
+    for d in (run, branch):
+        d.mkdir(parents=True)
+    for k, spec in enumerate([ANNULUS0, HALF, (1.0, 0.0, 100.0, 50.0, np.log(5e3), 1.0)]):
+        write_snapshot(run / ("snapshot_%03d" % k), *spec, rng)
+    for k, spec in enumerate([(1.0, 0.0, 100.0, 95.0, np.log(5e3), 1.0), (1.5, 0.0, 100.0, 90.0, np.log(3e3), 1.2)]):
+        write_snapshot(branch / ("snapshot_%03d" % k), *spec, rng)
+    (run / "parameters-usedvalues").write_text("TimeBegin 0\n")
+    (branch / "parameters-usedvalues").write_text("TimeBegin %r\n" % (0.5 / MYR))
+    for d, times, injected in ((run, [0.0, 0.5, 1.0], [0.0, 10.0, 20.0]), (branch, [0.5, 1.0, 1.5], [0.0, 3.0, 6.0])):
+        rows = np.zeros((3, 34))
+        rows[:, 0] = np.array(times) / MYR
+        rows[:, 29] = injected
+        np.savetxt(d / "energy.txt", rows)
+    for d, times, dlz in ((run, [0.25, 0.5, 0.75], [1.0, 2.0, 4.0]), (branch, [0.75, 1.25], [8.0, 16.0])):
+        log = np.zeros((len(times), 15))
+        log[:, 0] = np.array(times) / MYR
+        log[:, 12] = dlz
+        np.savetxt(d / "turb.txt", log)
+    segs = thesis_comparison.segments(tmp_path, ("run", "run_from001", "missing"))
+    assert [d.name for d, _, _ in segs] == ["run", "run_from001"]
+    assert segs[1][1] == pytest.approx(0.5, rel=1e-12)
+    series = thesis_comparison.run_series(segs)
+    assert [r["time_myr"] for r in series] == pytest.approx([0.0, 0.5, 1.0, 1.5], abs=1e-9)
+    assert series[2]["l_inertial"] == pytest.approx(l_sums(0.0, 100.0, 95.0)[0], rel=1e-3)  # the branch's
+    units = thesis_comparison.run_units(tmp_path / "run")
+    for t, want in ((0.5, 10.0), (1.0, 13.0), (1.5, 16.0)):
+        e, last = thesis_comparison.injected_energy(segs, t, units.myr, 1.0)
+        assert e == pytest.approx(want) and last == pytest.approx(1.5)
+    scale = units.msun * units.pc * units.km_s
+    for t, want in ((0.5, 3.0), (1.0, 11.0), (1.5, 27.0)):
+        assert thesis_comparison.kick_angular_momentum(segs, t, units) == pytest.approx(want * scale)
