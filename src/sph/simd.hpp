@@ -78,8 +78,7 @@ inline U8 splat(std::uint32_t a) { return {_mm256_set1_epi32(static_cast<int>(a)
 // Lanes outside `valid` are 0 and their memory is not read.
 inline D8 load(const double* p, Lanes valid) { return {_mm512_maskz_loadu_pd(mask8(valid), p)}; }
 inline U8 load(const std::uint32_t* p, Lanes valid) { return {_mm256_maskz_loadu_epi32(mask8(valid), p)}; }
-// base[index[l]] for the lanes of m, 0 elsewhere. Every lane's index must address an element
-// (the plain form reads them all).
+// base[index[l]] for the lanes of m, 0 elsewhere.
 inline D8 gather(const double* base, const U8& index, Lanes m) {
   return {_mm512_mask_i32gather_pd(_mm512_setzero_pd(), mask8(m), index.v, base, 8)};
 }
@@ -119,11 +118,6 @@ inline std::size_t store_selected(std::uint32_t* out, Lanes m, const U8& a) {
   _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), _mm256_maskz_compress_epi32(mask8(m), a.v));
   return count(m);
 }
-// Several blocks under one mask (store_selected(m, into(out, block), ...)): a compress each.
-template <class... Into> inline std::size_t store_selected(Lanes m, const Into&... outputs) {
-  (store_selected(outputs.out, m, outputs.block), ...);
-  return count(m);
-}
 #else
 // Worked lane by lane, the blocks are slower than the kernels' own scalar loops (the SPH passes
 // 11% slower for x86-64-v2, 18% for x86-64-v3, measured), so the kernels take those where
@@ -148,18 +142,14 @@ template <class F> inline Lanes lanes_where(Lanes within, F f) {
 inline bool has_lane(Lanes m, std::size_t l) { return (m >> l) & 1u; }
 inline D8 splat(double a) { return lanewise<D8>([&](std::size_t) { return a; }); }
 inline U8 splat(std::uint32_t a) { return lanewise<U8>([&](std::size_t) { return a; }); }
-// Whole blocks (all but a list's last) take the plain copy: one well-predicted branch.
-template <class B, class T> inline B load_lanes(const T* p, Lanes valid) {
-  if (valid == first_lanes(kBlock)) return lanewise<B>([&](std::size_t l) { return p[l]; });
-  return lanewise<B>([&](std::size_t l) { return has_lane(valid, l) ? p[l] : T{}; });
+inline D8 load(const double* p, Lanes valid) {
+  return lanewise<D8>([&](std::size_t l) { return has_lane(valid, l) ? p[l] : 0.0; });
 }
-inline D8 load(const double* p, Lanes valid) { return load_lanes<D8>(p, valid); }
-inline U8 load(const std::uint32_t* p, Lanes valid) { return load_lanes<U8>(p, valid); }
+inline U8 load(const std::uint32_t* p, Lanes valid) {
+  return lanewise<U8>([&](std::size_t l) { return has_lane(valid, l) ? p[l] : 0u; });
+}
 inline D8 gather(const double* base, const U8& index, Lanes m) {
-  return lanewise<D8>([&](std::size_t l) {
-    const double v = base[index.v[l]];  // read unconditionally: a select, not a branch per lane
-    return has_lane(m, l) ? v : 0.0;
-  });
+  return lanewise<D8>([&](std::size_t l) { return has_lane(m, l) ? base[index.v[l]] : 0.0; });
 }
 inline U8 iota(std::uint32_t first) {
   return lanewise<U8>([&](std::size_t l) { return first + static_cast<std::uint32_t>(l); });
@@ -206,18 +196,13 @@ template <class T, class B> inline std::size_t store_selected_lanes(T* out, Lane
 }
 inline std::size_t store_selected(double* out, Lanes m, const D8& a) { return store_selected_lanes(out, m, a); }
 inline std::size_t store_selected(std::uint32_t* out, Lanes m, const U8& a) { return store_selected_lanes(out, m, a); }
-// Several blocks under one mask in one pass over the lanes (one compress per block would
-// test every lane's bit once per block).
-template <class... Into> inline std::size_t store_selected(Lanes m, const Into&... outputs) {
-  std::size_t kept = 0;
-  for (std::size_t l = 0; l < kBlock; ++l) {
-    ((outputs.out[kept] = outputs.block.v[l]), ...);
-    kept += has_lane(m, l);
-  }
-  return kept;
-}
 #endif
 
+// Several blocks under one mask: store_selected(m, into(out, block), ...), a compress each.
+template <class... Into> inline std::size_t store_selected(Lanes m, const Into&... outputs) {
+  (store_selected(outputs.out, m, outputs.block), ...);
+  return count(m);
+}
 inline Into<double, D8> into(double* out, const D8& block) { return {out, block}; }
 inline Into<std::uint32_t, U8> into(std::uint32_t* out, const U8& block) { return {out, block}; }
 

@@ -131,6 +131,24 @@ TEST(SimdLayer, GatherReadsOnlyTheMaskedLanes) {
   }
 }
 
+TEST(SimdLayer, SeveralBlocksUnderOneMaskAsEachAlone) {
+  std::mt19937_64 rng(5);
+  const Lists l = lists(kBlock, rng);
+  const D8 a = load(l.a.data(), first_lanes(kBlock));
+  const U8 u = load(l.u.data(), first_lanes(kBlock));
+  for (Lanes m = 0; m <= first_lanes(kBlock); ++m) {
+    std::vector<double> a_one(kBlock), a_both(kBlock);
+    std::vector<std::uint32_t> u_one(kBlock), u_both(kBlock);
+    const std::size_t n = store_selected(a_one.data(), m, a);
+    ASSERT_EQ(store_selected(u_one.data(), m, u), n);
+    ASSERT_EQ(store_selected(m, into(a_both.data(), a), into(u_both.data(), u)), n) << "mask " << m;
+    for (std::size_t q = 0; q < n; ++q) {
+      EXPECT_EQ(bits(a_both[q]), bits(a_one[q])) << "mask " << m << " entry " << q;
+      EXPECT_EQ(u_both[q], u_one[q]) << "mask " << m << " entry " << q;
+    }
+  }
+}
+
 TEST(SimdLayer, CompactWithinMatchesAPlainLoop) {
   std::mt19937_64 rng(3);
   for (std::size_t n = 0; n <= 45; ++n) {
