@@ -197,8 +197,7 @@ def collect(runs_root, runs=RUNS):
         segs = segments(runs_root, names)
         rows = run_series(segs) if segs else []
         if rows:
-            out[label] = {"dir": str(segs[0][0]), "dirs": [str(d) for d, _, _ in segs], "segments": segs,
-                          "rows": rows}
+            out[label] = {"dir": str(segs[0][0]), "segments": segs, "rows": rows}
     if not out:
         raise SystemExit("no snapshots under %s for any of %s" % (runs_root, ", ".join(str(n) for _, n in runs)))
     t_common = min(v["rows"][-1]["time_myr"] for v in out.values())
@@ -374,7 +373,7 @@ def main(argv=None):
         print(text)
     if args.json:
         common.write_json(args.json, {"t_common_myr": t_common,
-                                      "runs": {k: {"dir": v["dir"], "dirs": v["dirs"], "rows": v["rows"],
+                                      "runs": {k: {"dir": v["dir"], "dirs": [str(d) for d, _, _ in v["segments"]], "rows": v["rows"],
                                                    "energy": v["energy"],
                                                    "kicks_dLz_over_Lz0": v["kicks_dLz_over_Lz0"],
                                                    "late_window_myr": v["late_window_myr"],
