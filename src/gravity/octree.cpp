@@ -6,40 +6,15 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <omp.h>
 #include <string>
 
 #include "core/error.hpp"
+#include "core/radix_sort.hpp"
 #include "gravity/morton.hpp"
 
 namespace gcturb::gravity {
 namespace {
-
-// LSD radix sort of (key, index) pairs by key: 6 passes of 11 bits cover the 63-bit keys.
-// Stable, so particles with equal keys keep their input order (deterministic trees).
-// keys_tmp, index_tmp: working space (resized here).
-void radix_sort_by_key(std::vector<std::uint64_t>& keys, std::vector<std::uint32_t>& index,
-                       std::vector<std::uint64_t>& keys_tmp, std::vector<std::uint32_t>& index_tmp) {
-  constexpr int kBits = 11, kBuckets = 1 << kBits, kPasses = 6;
-  const std::size_t n = keys.size();
-  keys_tmp.resize(n);
-  index_tmp.resize(n);
-  std::array<std::uint32_t, kBuckets> count{};
-  for (int pass = 0; pass < kPasses; ++pass) {
-    const int shift = pass * kBits;
-    count.fill(0);
-    for (std::size_t i = 0; i < n; ++i) ++count[(keys[i] >> shift) & (kBuckets - 1)];
-    if (count[(keys[0] >> shift) & (kBuckets - 1)] == n) continue;  // this digit is constant
-    std::uint32_t sum = 0;
-    for (auto& c : count) { const std::uint32_t t = c; c = sum; sum += t; }
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t dst = count[(keys[i] >> shift) & (kBuckets - 1)]++;
-      keys_tmp[dst] = keys[i];
-      index_tmp[dst] = index[i];
-    }
-    keys.swap(keys_tmp);
-    index.swap(index_tmp);
-  }
-}
 
 Cube bounding_cube(std::span<const Vec3> position) {
   Vec3 lo = position[0], hi = position[0];
@@ -68,13 +43,15 @@ float float_up(double x) {
 struct Builder {
   using Moments = Octree::NodeMoments;
   const OctreeOptions& options;
-  Octree& tree;
+  const Octree& tree;  // its particles, sorted
+  std::vector<TreeNode>& nodes;
   // Double-precision moments and boxes per node, so that sums up the tree keep their digits.
   std::vector<Moments>& moments;
   std::vector<Vec3>& cube_centre;
+  int depth = 0;
 
   void leaf_moments(std::uint32_t n) {
-    const TreeNode& node = tree.nodes[n];
+    const TreeNode& node = nodes[n];
     Moments& mo = moments[n];
     Vec3 mx{}, lo = tree.position[node.first], hi = lo;
     for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
@@ -101,7 +78,7 @@ struct Builder {
 
   // From the children, with the parallel-axis theorem for Q.
   void internal_moments(std::uint32_t n) {
-    const TreeNode& node = tree.nodes[n];
+    const TreeNode& node = nodes[n];
     Moments& mo = moments[n];
     Vec3 mx{};
     mo.lower = moments[node.child].lower;
@@ -131,7 +108,7 @@ struct Builder {
   }
 
   void store(std::uint32_t n) {
-    TreeNode& node = tree.nodes[n];
+    TreeNode& node = nodes[n];
     const Moments& mo = moments[n];
     node.com = mo.com;
     node.mass = static_cast<float>(mo.mass);
@@ -145,62 +122,119 @@ struct Builder {
   }
 
   std::uint32_t allocate(std::uint32_t k) {
-    const auto first = static_cast<std::uint32_t>(tree.nodes.size());
-    tree.nodes.resize(first + k);
+    const auto first = static_cast<std::uint32_t>(nodes.size());
+    nodes.resize(first + k);
     moments.resize(first + k);
     cube_centre.resize(first + k);
     return first;
   }
 
+  // Starts node n (already allocated) for the sorted particle range [b, e) at `level`; true
+  // when it is a leaf.
+  bool start(std::uint32_t n, std::uint32_t b, std::uint32_t e, int level, const Vec3& centre, double side) {
+    TreeNode& node = nodes[n];
+    node = TreeNode{};
+    node.first = b;
+    node.count = e - b;
+    node.level = static_cast<std::uint8_t>(level);
+    node.side = static_cast<float>(side);
+    moments[n] = Moments{};
+    cube_centre[n] = centre;
+    depth = std::max(depth, level);
+    return e - b <= static_cast<std::uint32_t>(options.max_leaf_size) || level >= options.max_depth ||
+           tree.key[b] == tree.key[e - 1];
+  }
+
+  // The children of node n: their particle ranges [bound[c], bound[c + 1]) (keys are sorted,
+  // so the octants at this level are consecutive runs) and cube centres, allocated after the
+  // nodes there are; returns their number.
+  int split(std::uint32_t n, std::uint32_t b, std::uint32_t e, int level, const Vec3& centre, double side,
+            std::uint32_t (&bound)[9], Vec3 (&child_centre)[8]) {
+    int nchild = 0;
+    std::uint32_t s = b;
+    const auto key_begin = tree.key.begin();
+    const double q = 0.25 * side;
+    for (int oct = 0; oct < 8 && s < e; ++oct) {
+      const auto t = static_cast<std::uint32_t>(
+          std::partition_point(key_begin + s, key_begin + e,
+                               [&](std::uint64_t k) { return morton_octant(k, level) <= oct; }) -
+          key_begin);
+      if (t > s) {
+        bound[nchild] = s;
+        child_centre[nchild++] = {centre.x + ((oct & 4) ? q : -q), centre.y + ((oct & 2) ? q : -q),
+                                  centre.z + ((oct & 1) ? q : -q)};
+      }
+      s = t;
+    }
+    bound[nchild] = e;
+    nodes[n].child = allocate(static_cast<std::uint32_t>(nchild));
+    nodes[n].child_count = static_cast<std::uint8_t>(nchild);
+    return nchild;
+  }
+
   // Fills node n (already allocated) for the sorted particle range [b, e) at `level`.
   void build(std::uint32_t n, std::uint32_t b, std::uint32_t e, int level, const Vec3& centre, double side) {
-    {
-      TreeNode& node = tree.nodes[n];
-      node = TreeNode{};
-      node.first = b;
-      node.count = e - b;
-      node.level = static_cast<std::uint8_t>(level);
-      node.side = static_cast<float>(side);
-      moments[n] = Moments{};
-      cube_centre[n] = centre;
-    }
-    tree.depth = std::max(tree.depth, level);
-    const bool leaf = e - b <= static_cast<std::uint32_t>(options.max_leaf_size) ||
-                      level >= options.max_depth || tree.key[b] == tree.key[e - 1];
-    if (leaf) {
+    if (start(n, b, e, level, centre, side)) {
       leaf_moments(n);
     } else {
-      // keys are sorted, so the octants at this level are consecutive runs
       std::uint32_t bound[9];
-      int octant[8];
-      int nchild = 0;
-      std::uint32_t s = b;
-      const auto key_begin = tree.key.begin();
-      for (int oct = 0; oct < 8 && s < e; ++oct) {
-        const auto t = static_cast<std::uint32_t>(
-            std::partition_point(key_begin + s, key_begin + e,
-                                 [&](std::uint64_t k) { return morton_octant(k, level) <= oct; }) -
-            key_begin);
-        if (t > s) {
-          bound[nchild] = s;
-          octant[nchild++] = oct;
-        }
-        s = t;
-      }
-      bound[nchild] = e;
-      const std::uint32_t first_child = allocate(static_cast<std::uint32_t>(nchild));
-      tree.nodes[n].child = first_child;
-      tree.nodes[n].child_count = static_cast<std::uint8_t>(nchild);
-      const double q = 0.25 * side;
-      for (int c = 0; c < nchild; ++c) {
-        const int oct = octant[c];
-        const Vec3 cc{centre.x + ((oct & 4) ? q : -q), centre.y + ((oct & 2) ? q : -q),
-                      centre.z + ((oct & 1) ? q : -q)};
-        build(first_child + static_cast<std::uint32_t>(c), bound[c], bound[c + 1], level + 1, cc, 0.5 * side);
-      }
+      Vec3 child_centre[8];
+      const int nchild = split(n, b, e, level, centre, side, bound, child_centre);
+      const std::uint32_t first_child = nodes[n].child;
+      for (int c = 0; c < nchild; ++c)
+        build(first_child + static_cast<std::uint32_t>(c), bound[c], bound[c + 1], level + 1, child_centre[c],
+              0.5 * side);
       internal_moments(n);
     }
     store(n);
+  }
+
+  // build() of the root with its children's subtrees on `threads` threads, each into arrays
+  // of its own, spliced in the order build() lays them out (each subtree's nodes after its
+  // elder sibling's): the same nodes, in the same places.
+  void build_root_in_parallel(std::uint32_t e, const Vec3& centre, double side, int threads,
+                              std::vector<Octree::Subtree>& parts) {
+    if (start(0, 0, e, 0, centre, side)) {
+      leaf_moments(0);
+      store(0);
+      return;
+    }
+    std::uint32_t bound[9];
+    Vec3 child_centre[8];
+    const int nchild = split(0, 0, e, 0, centre, side, bound, child_centre);
+    parts.resize(8);
+    int part_depth[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+    for (int c = 0; c < nchild; ++c) {
+      Octree::Subtree& part = parts[static_cast<std::size_t>(c)];
+      part.nodes.clear();
+      part.moments.clear();
+      part.cube_centre.clear();
+      Builder sub{options, tree, part.nodes, part.moments, part.cube_centre};
+      sub.allocate(1);
+      sub.build(0, bound[c], bound[c + 1], 1, child_centre[c], 0.5 * side);
+      part_depth[c] = sub.depth;
+    }
+    // child c in slot 1 + c, its descendants (local index L >= 1) from `base` on
+    std::size_t base = nodes.size();
+    for (int c = 0; c < nchild; ++c) {
+      const Octree::Subtree& part = parts[static_cast<std::size_t>(c)];
+      const std::size_t count = part.nodes.size();
+      nodes.resize(base + count - 1);
+      const auto place = [&](std::uint32_t local) {
+        return local == 0 ? static_cast<std::uint32_t>(1 + c) : static_cast<std::uint32_t>(base + local - 1);
+      };
+      for (std::uint32_t local = 0; local < count; ++local) {
+        TreeNode node = part.nodes[local];
+        if (node.child_count > 0) node.child = place(node.child);
+        nodes[place(local)] = node;
+      }
+      moments[static_cast<std::size_t>(1 + c)] = part.moments[0];
+      depth = std::max(depth, part_depth[c]);
+      base += count - 1;
+    }
+    internal_moments(0);
+    store(0);
   }
 };
 
@@ -228,14 +262,21 @@ void Octree::rebuild(std::span<const Vec3> position_in, std::span<const double> 
     throw Error("Octree::build: " + std::to_string(n) + " particles on one rank is more than the tree indexes");
   if (options.max_leaf_size < 1 || options.max_depth < 0 || options.max_depth > kMortonBitsPerDim)
     throw Error("Octree::build: max_leaf_size must be >= 1 and max_depth in [0, 21]");
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!is_finite(position_in[i]))
-      throw Error("Octree::build: particle " + std::to_string(i) + " has a non-finite position");
-    if (!(mass_in[i] >= 0) || !(softening_in[i] >= 0) || !std::isfinite(mass_in[i]) ||
-        !std::isfinite(softening_in[i]))
-      throw Error("Octree::build: particle " + std::to_string(i) +
-                  " has a negative or non-finite mass or softening");
-  }
+  // The checks, keys and copies run on OpenMP's threads (every particle on its own: the tree
+  // does not depend on their number); a failed check is reported for the first such particle.
+  const int threads = omp_get_max_threads();
+  const auto bad_input = [&](std::size_t i) {
+    return !is_finite(position_in[i]) || !(mass_in[i] >= 0) || !(softening_in[i] >= 0) ||
+           !std::isfinite(mass_in[i]) || !std::isfinite(softening_in[i]);
+  };
+  std::size_t first_bad = n;
+#pragma omp parallel for num_threads(threads) reduction(min : first_bad) if (n >= 16384)
+  for (std::size_t i = 0; i < n; ++i)
+    if (bad_input(i)) first_bad = std::min(first_bad, i);
+  if (first_bad < n)
+    throw Error("Octree::build: particle " + std::to_string(first_bad) +
+                (is_finite(position_in[first_bad]) ? " has a negative or non-finite mass or softening"
+                                                   : " has a non-finite position"));
 
   depth = 0;
   nodes.clear();
@@ -252,26 +293,23 @@ void Octree::rebuild(std::span<const Vec3> position_in, std::span<const double> 
   const Vec3 lower = root.centre - Vec3{1, 1, 1} * (0.5 * root.side);
   const double cells_per_length = kMortonCellsPerDim / root.side;
 
+  std::size_t first_outside = n;
+#pragma omp parallel for num_threads(threads) reduction(min : first_outside) if (n >= 16384)
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t cell[3];
     for (int d = 0; d < 3; ++d) {
       const double c = std::floor((position_in[i][d] - lower[d]) * cells_per_length);
-      if (root_cube && (c < 0 || c >= kMortonCellsPerDim))
-        throw Error("Octree::build: particle " + std::to_string(i) + " lies outside the given root cube");
+      if (root_cube && (c < 0 || c >= kMortonCellsPerDim)) first_outside = std::min(first_outside, i);
       cell[d] = static_cast<std::uint32_t>(std::clamp(c, 0.0, static_cast<double>(kMortonCellsPerDim - 1)));
     }
     key[i] = morton_key(cell[0], cell[1], cell[2]);
     particle_index[i] = static_cast<std::uint32_t>(i);
   }
-  radix_sort_by_key(key, particle_index, scratch_.sort_keys, scratch_.sort_index);
-  if (!tie_id.empty())  // runs of equal keys (rare: one finest cell) in ID order
-    for (std::size_t b = 0, e = 0; b < n; b = e) {
-      for (e = b + 1; e < n && key[e] == key[b]; ++e) {}
-      if (e - b > 1)
-        std::sort(particle_index.begin() + static_cast<std::ptrdiff_t>(b),
-                  particle_index.begin() + static_cast<std::ptrdiff_t>(e),
-                  [&](std::uint32_t x, std::uint32_t y) { return tie_id[x] != tie_id[y] ? tie_id[x] < tie_id[y] : x < y; });
-    }
+  if (first_outside < n)
+    throw Error("Octree::build: particle " + std::to_string(first_outside) + " lies outside the given root cube");
+  radix_sort_by_key(key, particle_index, scratch_.sort_keys, scratch_.sort_index, threads, 3 * kMortonBitsPerDim);
+  if (!tie_id.empty()) order_equal_keys_by_id(key, particle_index, tie_id);
+#pragma omp parallel for num_threads(threads) if (n >= 16384)
   for (std::size_t k = 0; k < n; ++k) {
     const std::uint32_t i = particle_index[k];
     position[k] = position_in[i];
@@ -286,9 +324,13 @@ void Octree::rebuild(std::span<const Vec3> position_in, std::span<const double> 
   scratch_.cube_centre.clear();
   scratch_.moments.reserve(guess);
   scratch_.cube_centre.reserve(guess);
-  Builder builder{options, *this, scratch_.moments, scratch_.cube_centre};
+  Builder builder{options, *this, nodes, scratch_.moments, scratch_.cube_centre};
   builder.allocate(1);
-  builder.build(0, 0, static_cast<std::uint32_t>(n), 0, root.centre, root.side);
+  if (threads > 1 && n >= 65536)
+    builder.build_root_in_parallel(static_cast<std::uint32_t>(n), root.centre, root.side, threads, scratch_.parts);
+  else
+    builder.build(0, 0, static_cast<std::uint32_t>(n), 0, root.centre, root.side);
+  depth = builder.depth;
 }
 
 std::vector<std::uint32_t> Octree::groups(std::uint32_t max_particles) const {

@@ -111,7 +111,13 @@ class Octree {
     double q[6] = {0, 0, 0, 0, 0, 0};
     double max_softening = 0;
   };
+  struct Subtree {  // a subtree of the root built on a thread of its own
+    std::vector<TreeNode> nodes;
+    std::vector<NodeMoments> moments;
+    std::vector<Vec3> cube_centre;
+  };
   struct BuildScratch {
+    std::vector<Subtree> parts;
     std::vector<NodeMoments> moments;
     std::vector<Vec3> cube_centre;
     std::vector<std::uint64_t> sort_keys;

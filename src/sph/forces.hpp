@@ -141,11 +141,19 @@ inline PairSums pair_sums(const PairBuffers& b, std::size_t padded, const ForceS
 
 }  // namespace detail
 
+// Which side finds the pairs of a j without a density list (the results are the same);
+// from_active needs a finder that can (NeighbourTree) and holds every particle of the set.
+enum class PartnerSearch { automatic, from_inactive, from_active };
+// automatic: from the active side below this fraction of the gas active (on the evolved 1e6
+// CMZ state, docs/scene_runs.md: faster at 2% active, slower at 9%).
+inline constexpr double kFromActiveBelow = 0.05;
+
 // Finds i's force partners (h_i <= r_ij < h_j) into lists.partner_*; needs the density lists
 // and h of every particle (imported ones from their owners).
 template <NeighbourFinder Finder>
 std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const Finder& finder,
-                                std::span<const std::uint8_t> active, int threads = 1) {
+                                std::span<const std::uint8_t> active, int threads = 1,
+                                PartnerSearch search = PartnerSearch::automatic) {
   const std::size_t n_local = gas.n_local, n_all = gas.size();
   const ImageShifts& shifts = finder.shifts();
   const std::vector<Vec3>& x = gas.position;
@@ -157,11 +165,45 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
   // of the transposed lists (and the vector path needs no active flags).
   std::vector<double>& h2 = scratch.h2;
   h2.resize(n_all);
-  for (std::size_t p = 0; p < n_all; ++p)
-    h2[p] = p < n_local && !active.empty() && !active[p] ? std::numeric_limits<double>::infinity()
-                                                         : gas.smoothing_length[p] * gas.smoothing_length[p];
-  // Pairs (i, j seen from i) per chunk of j, merged in chunk order: the same for any thread count.
-  const std::size_t per_chunk = 4096, chunks = (n_all + per_chunk - 1) / per_chunk;
+  const std::size_t fill_chunk = 65536;
+  parallel_chunks(threads, (n_all + fill_chunk - 1) / fill_chunk, [&](int, std::size_t c) {
+    for (std::size_t p = c * fill_chunk; p < std::min(n_all, (c + 1) * fill_chunk); ++p)
+      h2[p] = p < n_local && !active.empty() && !active[p] ? std::numeric_limits<double>::infinity()
+                                                           : gas.smoothing_length[p] * gas.smoothing_length[p];
+  });
+  // Individual time steps: a j without a density list (inactive, or imported) looks for its
+  // partners among the active ones only, instead of finding all its neighbours in the whole
+  // set and dropping the inactive (which costs the same whatever the active count). With
+  // fewer active than such j, the other way round is cheaper: each active i finds the j
+  // whose h_j reaches it (NeighbourTree::find_reaching), with r_ij computed from j's side as
+  // j's search would. Either way the same pairs result, and the sorts below put them in the
+  // same order (each i's partners in ascending j).
+  constexpr bool kReaching = requires(const Finder& f, const Vec3& c, const NeighbourReach& r, Candidates& out) {
+    f.find_reaching(c, r, out);
+  };
+  std::vector<std::uint32_t>& active_index = scratch.active_index;
+  std::optional<NeighbourTree> active_tree;
+  active_index.clear();
+  bool from_active = false;
+  if (!active.empty()) {
+    for (std::uint32_t i = 0; i < n_local; ++i)
+      if (active[i]) active_index.push_back(i);
+    // (not when gas was imported after the finder was built: that j is not in it)
+    if constexpr (kReaching)
+      from_active = finder.size() == n_all && search != PartnerSearch::from_inactive &&
+                    (search == PartnerSearch::from_active ||
+                    kFromActiveBelow * static_cast<double>(n_all) > static_cast<double>(active_index.size()));
+    if (!from_active && active_index.size() < n_local) {
+      std::vector<Vec3>& active_x = scratch.active_position;
+      active_x.clear();
+      for (std::uint32_t i : active_index) active_x.push_back(x[i]);
+      active_tree.emplace(active_x, finder.box(), threads);
+    }
+  }
+  // Pairs (i, j seen from i) per chunk of j, merged in chunk order: the same for any thread
+  // count. From the active side, only the j with a list (the active) are visited here.
+  const std::size_t n_visited = from_active ? active_index.size() : n_all;
+  const std::size_t per_chunk = 4096, chunks = (n_visited + per_chunk - 1) / per_chunk;
   auto& chunk_i = scratch.chunk_i;
   auto& chunk_entry = scratch.chunk_entry;
   if (chunk_i.size() < chunks) {
@@ -230,24 +272,6 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
     pair_i.resize(m);
     pair_entry.resize(m);
   };
-  // Individual time steps: a j without a density list (inactive) looks for its partners
-  // among the active ones only, in a tree of their positions, instead of finding all its
-  // neighbours in the whole set and dropping the inactive (which costs the same whatever the
-  // active count; with half the gas active, the smaller tree is still faster). The same pairs
-  // result, and the sort below puts them in the same order.
-  std::vector<std::uint32_t>& active_index = scratch.active_index;
-  std::optional<NeighbourTree> active_tree;
-  active_index.clear();
-  if (!active.empty()) {
-    std::vector<Vec3>& active_x = scratch.active_position;
-    active_x.clear();
-    for (std::uint32_t i = 0; i < n_local; ++i)
-      if (active[i]) {
-        active_index.push_back(i);
-        active_x.push_back(x[i]);
-      }
-    if (active_index.size() < n_local) active_tree.emplace(active_x, finder.box(), threads);
-  }
   std::vector<Candidates> cands(static_cast<std::size_t>(std::max(threads, 1)));
   parallel_chunks(threads, chunks, [&](int t, std::size_t chunk) {
     // Filled as locals and put back at the end: the chunks' vectors lie side by side, and a
@@ -259,9 +283,11 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
     pair_i.clear();
     pair_entry.clear();
     Candidates& cand = cands[static_cast<std::size_t>(t)];
-    for (std::size_t j = chunk * per_chunk; j < std::min(n_all, (chunk + 1) * per_chunk); ++j) {
+    for (std::size_t v = chunk * per_chunk; v < std::min(n_visited, (chunk + 1) * per_chunk); ++v) {
+      const std::size_t j = from_active ? active_index[v] : v;
       // The lists lie in the order the density pass solved them: fetch one a few ahead.
-      if (const std::size_t ahead = j + 4; ahead < lists.has_list.size() && lists.has_list[ahead])
+      if (const std::size_t ahead = from_active ? (v + 4 < n_visited ? active_index[v + 4] : n_all) : v + 4;
+          ahead < lists.has_list.size() && lists.has_list[ahead])
         lists.prefetch(ahead);
       const double hj = gas.smoothing_length[j];
       const std::uint32_t ju = static_cast<std::uint32_t>(j);
@@ -270,7 +296,7 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
         // rounding of r computed from j's side rather than i's), so only larger h_i matter.
         transpose_list(lists.entries.data() + lists.begin[j], lists.count[j], ju, hj * hj * (1 + 1e-12), pair_i,
                        pair_entry);
-      } else if (hj > 0 && !(active_tree && active_index.empty())) {
+      } else if (hj > 0 && !from_active && !(active_tree && active_index.empty())) {
         cand.clear();
         const double radius = std::min<double>(hj, finder.max_search_radius());
         if (active_tree)
@@ -293,19 +319,93 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
     chunk_i[chunk].swap(pair_i);
     chunk_entry[chunk].swap(pair_entry);
   });
-  // Counting sort by i (stable: each i's partners stay in ascending j).
+  // From the active side: per chunk of active i, each i's partners j without a list in the
+  // order j's own searches would have given them (ascending j; for one j, its images in the
+  // order j's search meets them: ascending code seen from j).
+  const std::size_t per_reach_chunk = 512;
+  const std::size_t reach_chunks = from_active ? (active_index.size() + per_reach_chunk - 1) / per_reach_chunk : 0;
+  auto& reach_i = scratch.reach_i;
+  auto& reach_entry = scratch.reach_entry;
+  if (reach_i.size() < reach_chunks) {
+    reach_i.resize(reach_chunks);
+    reach_entry.resize(reach_chunks);
+  }
+  if constexpr (kReaching) if (from_active) {  // (a CellGrid has no find_reaching)
+    std::vector<double>& radius = scratch.reach_radius;
+    radius.resize(n_all);
+    parallel_chunks(threads, (n_all + fill_chunk - 1) / fill_chunk, [&](int, std::size_t c) {
+      for (std::size_t j = c * fill_chunk; j < std::min(n_all, (c + 1) * fill_chunk); ++j) {
+        const double hj = gas.smoothing_length[j];
+        radius[j] = (j < lists.has_list.size() && lists.has_list[j]) || !(hj > 0)
+                        ? 0.0 : std::min<double>(hj, finder.max_search_radius());
+      }
+    });
+    finder.reach(radius, scratch.reach, threads);
+    parallel_chunks(threads, reach_chunks, [&](int t, std::size_t chunk) {
+      EntryVector pair_i, pair_entry;
+      pair_i.swap(reach_i[chunk]);
+      pair_entry.swap(reach_entry[chunk]);
+      pair_i.clear();
+      pair_entry.clear();
+      Candidates& cand = cands[static_cast<std::size_t>(t)];
+      std::vector<std::uint64_t> keyed;
+      for (std::size_t a = chunk * per_reach_chunk; a < std::min(active_index.size(), (chunk + 1) * per_reach_chunk); ++a) {
+        const std::uint32_t i = active_index[a];
+        cand.clear();
+        // those clearly within h_i are in i's list
+        finder.find_reaching(x[i], scratch.reach, cand, h2[i] * (1 - 1e-12));
+        keyed.clear();
+        for (std::size_t k = 0; k < cand.n; ++k) {
+          const std::uint32_t j = neighbour_index(cand.packed[k]);
+          const int code_from_i = neighbour_image(cand.packed[k]);
+          if (detail::pair_r2(x[i], x[j], shifts.shift[code_from_i]) >= h2[i])
+            keyed.push_back(std::uint64_t{j} << 5 | static_cast<std::uint64_t>(opposite_image(code_from_i)));
+        }
+        std::sort(keyed.begin(), keyed.end());
+        for (const std::uint64_t key : keyed) {
+          pair_i.push_back(i);
+          pair_entry.push_back(pack_neighbour(static_cast<std::uint32_t>(key >> 5),
+                                              opposite_image(static_cast<int>(key & 31))));
+        }
+      }
+      reach_i[chunk].swap(pair_i);
+      reach_entry[chunk].swap(pair_entry);
+    });
+  }
+  // Counting sort by i (stable: each i's partners stay in ascending j); the pairs found from
+  // the active side after each i's others, then merged with them by j.
   lists.partner_begin.assign(n_local + 1, 0);
   std::size_t total = 0;
-  for (std::size_t c = 0; c < chunks; ++c) {
-    total += chunk_i[c].size();
-    for (auto i : chunk_i[c]) ++lists.partner_begin[i + 1];
-  }
+  const auto count = [&](const std::vector<EntryVector>& by_i, std::size_t n_chunks) {
+    for (std::size_t c = 0; c < n_chunks; ++c) {
+      total += by_i[c].size();
+      for (auto i : by_i[c]) ++lists.partner_begin[i + 1];
+    }
+  };
+  count(chunk_i, chunks);
+  count(reach_i, reach_chunks);
   for (std::size_t i = 0; i < n_local; ++i) lists.partner_begin[i + 1] += lists.partner_begin[i];
   lists.partner_entries.resize(total);
   std::vector<std::size_t>& fill = scratch.fill;
   fill.assign(lists.partner_begin.begin(), lists.partner_begin.end() - 1);
   for (std::size_t c = 0; c < chunks; ++c)
     for (std::size_t k = 0; k < chunk_i[c].size(); ++k) lists.partner_entries[fill[chunk_i[c][k]]++] = chunk_entry[c][k];
+  if (from_active) {
+    std::vector<std::size_t>& middle = scratch.middle;  // per active i: where its reached pairs begin
+    middle.resize(active_index.size());
+    for (std::size_t a = 0; a < active_index.size(); ++a) middle[a] = fill[active_index[a]];
+    for (std::size_t c = 0; c < reach_chunks; ++c)
+      for (std::size_t k = 0; k < reach_i[c].size(); ++k) lists.partner_entries[fill[reach_i[c][k]]++] = reach_entry[c][k];
+    const auto by_j = [](std::uint32_t a, std::uint32_t b) { return neighbour_index(a) < neighbour_index(b); };
+    parallel_chunks(threads, reach_chunks, [&](int, std::size_t chunk) {
+      for (std::size_t a = chunk * per_reach_chunk; a < std::min(active_index.size(), (chunk + 1) * per_reach_chunk); ++a) {
+        const std::uint32_t i = active_index[a];
+        std::uint32_t* e = lists.partner_entries.data();
+        const std::size_t b = lists.partner_begin[i], m = middle[a], end = lists.partner_begin[i + 1];
+        if (b < m && m < end) std::inplace_merge(e + b, e + m, e + end, by_j);  // two disjoint sets of j
+      }
+    });
+  }
   return total;
 }
 

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "core/error.hpp"
+#include "core/radix_sort.hpp"
 #include "gravity/morton.hpp"
 #include "sph/simd.hpp"
 #include "sph/threads.hpp"
@@ -44,43 +45,33 @@ NeighbourTree::NeighbourTree(const std::vector<Vec3>& positions, const Box& box,
   const double scale = side > 0 ? static_cast<double>(1u << kBitsPerAxis) / side : 0.0;
   const double origin[3] = {frame ? frame->origin.x : limits_.origin[0], frame ? frame->origin.y : limits_.origin[1],
                             frame ? frame->origin.z : limits_.origin[2]};
-  // equal keys by ID (frame) or by index
-  using Slot = std::pair<std::uint64_t, std::uint32_t>;
-  const auto before = [&](const Slot& a, const Slot& b) {
-    if (a.first != b.first) return a.first < b.first;
-    if (frame && frame->id[a.second] != frame->id[b.second]) return frame->id[a.second] < frame->id[b.second];
-    return a.second < b.second;
-  };
+  // Slots in the order of (key, ID with a frame, index): a stable radix sort of the keys from
+  // index order, then runs of equal keys by ID.
   const double top = static_cast<double>((1u << kBitsPerAxis) - 1);
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> order(n);
-  // Keys and sort in `parts` pieces over the threads, then merged (one order: the keys are
-  // distinct with their index).
+  std::vector<std::uint64_t> key(n), key_tmp;
+  std::vector<std::uint32_t> tmp;
+  index_.resize(n);
   const std::size_t parts = std::clamp<std::size_t>(static_cast<std::size_t>(threads), 1, n / 4096 + 1);
-  std::vector<std::size_t> cut(parts + 1);
-  for (std::size_t p = 0; p <= parts; ++p) cut[p] = n * p / parts;
   parallel_chunks(threads, parts, [&](int, std::size_t p) {
-    for (std::size_t i = cut[p]; i < cut[p + 1]; ++i) {
-      std::uint64_t key = 0;
+    for (std::size_t i = n * p / parts; i < n * (p + 1) / parts; ++i) {
+      std::uint64_t k3 = 0;
       for (int k = 0; k < 3; ++k) {
         const double q = std::clamp((positions[i][k] - origin[k]) * scale, 0.0, top);
-        key |= gravity::morton_spread(static_cast<std::uint64_t>(q)) << k;
+        k3 |= gravity::morton_spread(static_cast<std::uint64_t>(q)) << k;
       }
-      order[i] = {key, static_cast<std::uint32_t>(i)};
+      key[i] = k3;
+      index_[i] = static_cast<std::uint32_t>(i);
     }
-    std::sort(order.begin() + static_cast<std::ptrdiff_t>(cut[p]),
-              order.begin() + static_cast<std::ptrdiff_t>(cut[p + 1]), before);
   });
-  for (std::size_t p = 1; p < parts; ++p)
-    std::inplace_merge(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(cut[p]),
-                       order.begin() + static_cast<std::ptrdiff_t>(cut[p + 1]), before);
-  std::vector<std::uint64_t> key(n);
-  x_.resize(n); y_.resize(n); z_.resize(n); index_.resize(n);
-  for (std::size_t s = 0; s < n; ++s) {
-    key[s] = order[s].first;
-    const std::uint32_t i = order[s].second;
-    index_[s] = i;
-    x_[s] = positions[i].x; y_[s] = positions[i].y; z_[s] = positions[i].z;
-  }
+  radix_sort_by_key(key, index_, key_tmp, tmp, threads, 3 * kBitsPerAxis);
+  if (frame) order_equal_keys_by_id(key, index_, frame->id);
+  x_.resize(n); y_.resize(n); z_.resize(n);
+  parallel_chunks(threads, parts, [&](int, std::size_t p) {
+    for (std::size_t s = n * p / parts; s < n * (p + 1) / parts; ++s) {
+      const std::uint32_t i = index_[s];
+      x_[s] = positions[i].x; y_[s] = positions[i].y; z_[s] = positions[i].z;
+    }
+  });
   nodes_.reserve(2 * n / leaf_size_ + 16);
   build(0, static_cast<std::uint32_t>(n), 3 * kBitsPerAxis - 1, key, false);
 }
@@ -224,6 +215,89 @@ void NeighbourTree::find(const Vec3& center, double radius, Candidates& out) con
     }
     out.n = m;
   });
+}
+
+void NeighbourTree::reach(std::span<const double> radius, Reach& out, int threads) const {
+  const std::size_t n = index_.size();
+  if (radius.size() != n) throw Error("NeighbourTree::reach: the radii do not match the particles");
+  out.slot2.resize(n);
+  const std::size_t parts = std::clamp<std::size_t>(static_cast<std::size_t>(threads), 1, n / 4096 + 1);
+  parallel_chunks(threads, parts, [&](int, std::size_t p) {
+    for (std::size_t s = n * p / parts; s < n * (p + 1) / parts; ++s) {
+      const double r = radius[index_[s]];
+      if (r > limits_.max_radius)
+        throw Error("SPH neighbour search: search radius " + std::to_string(r) +
+                    " reaches beyond the periodic box (the smoothing length must stay below the box length)");
+      out.slot2[s] = r * r;
+    }
+  });
+  // Children come after their parent: a backward sweep has every child's value first.
+  out.node2.resize(nodes_.size());
+  for (std::size_t k = nodes_.size(); k-- > 0;) {
+    const Node& node = nodes_[k];
+    double m = 0;
+    if (node.left < 0) {
+      for (std::uint32_t s = node.begin; s < node.end; ++s) m = std::max(m, out.slot2[s]);
+    } else {
+      m = std::max(out.node2[static_cast<std::size_t>(node.left)], out.node2[static_cast<std::size_t>(node.right)]);
+    }
+    out.node2[k] = m;
+  }
+}
+
+void NeighbourTree::find_reaching(const Vec3& x, const Reach& reach, Candidates& out, double inner2) const {
+  if (nodes_.empty()) return;
+  std::int32_t stack[192];
+  for (int code = 0; code < 27; ++code) {
+    if (!box_.periodic && code != kNoImage) continue;
+    const Vec3& s = shifts_.shift[code];
+    // x_j + s L near x: x_j near x - s L, against the primary box (as walk()); from j's side
+    // x is at the opposite image, x + s' L with s' = -s, and find(x_j) computes
+    // d = x_j - (x + s' L).
+    const double q[3] = {x.x - s.x, x.y - s.y, x.z - s.z};
+    const Vec3& s_from_j = shifts_.shift[opposite_image(code)];
+    const double cx = x.x + s_from_j.x, cy = x.y + s_from_j.y, cz = x.z + s_from_j.z;
+    const std::uint32_t image = static_cast<std::uint32_t>(code) << kImageShiftBits;
+    const double inner = code == kNoImage ? inner2 : 0.0;
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const std::int32_t k = stack[--top];
+      const Node& node = nodes_[static_cast<std::size_t>(k)];
+      // skipped only when clearly beyond (box distance and r are rounded differently)
+      if (box_distance2(q, q, node.lo, node.hi) > reach.node2[static_cast<std::size_t>(k)] * (1 + 1e-12)) continue;
+      if (node.left >= 0) {
+        stack[top++] = node.right;
+        stack[top++] = node.left;
+        continue;
+      }
+      const std::uint32_t first = node.begin, last = node.end;
+      out.reserve_more(last - first + simd::kBlock);
+      std::size_t m = out.n;
+      if constexpr (simd::kBlocks) {
+        using namespace simd;
+        const D8 qx = splat(cx), qy = splat(cy), qz = splat(cz);
+        const U8 image8 = splat(image);
+        for (std::uint32_t p = first; p < last; p += kBlock) {
+          const Lanes valid = first_lanes(last - p);
+          const D8 dx = load(&x_[p], valid) - qx, dy = load(&y_[p], valid) - qy, dz = load(&z_[p], valid) - qz;
+          const D8 r2 = norm2(dx, dy, dz);
+          const Lanes inside = less(r2, load(&reach.slot2[p], valid), greater_equal(r2, splat(inner), valid));
+          m += store_selected(inside, into(&out.packed[m], load(&index_[p], valid) | image8), into(&out.dx[m], dx),
+                              into(&out.dy[m], dy), into(&out.dz[m], dz), into(&out.r2[m], r2));
+        }
+      } else {
+        for (std::uint32_t p = first; p < last; ++p) {
+          const double dx = x_[p] - cx, dy = y_[p] - cy, dz = z_[p] - cz;
+          const double r2 = dx * dx + dy * dy + dz * dz;
+          out.packed[m] = index_[p] | image;
+          out.dx[m] = dx; out.dy[m] = dy; out.dz[m] = dz; out.r2[m] = r2;
+          m += (r2 < reach.slot2[p]) & (r2 >= inner);
+        }
+      }
+      out.n = m;
+    }
+  }
 }
 
 void NeighbourTree::find_box(const Vec3& lo, const Vec3& hi, double radius, GroupCandidates& out) const {

@@ -49,7 +49,20 @@ class NeighbourTree {
                 int group_size = 64, const KeyFrame* frame = nullptr);
 
   void find(const Vec3& center, double radius, Candidates& out) const;
+
+  // Searches by the found particles' radii rather than the center's (Gadget-2's walk with
+  // each node's largest h): the particles j whose own radius reaches x.
+  using Reach = NeighbourReach;
+  // radius[j] per particle of the tree (0: never found; at most max_search_radius()).
+  void reach(std::span<const double> radius, Reach& out, int threads = 1) const;
+  // Appends every image of every particle j with r < radius_j, where d and r are computed
+  // as find(x_j, radius_j) computes them for x: the entry is j with the image of j seen from
+  // x (x_j + s L near x), and d = x_j - (x - s L), r^2 = |d|^2, are the separation seen from j.
+  // Images at s = 0 with r^2 < inner2 are left out (the caller has them from its own radius;
+  // at s = 0 both sides compute r alike, while a shift rounds differently on each side).
+  void find_reaching(const Vec3& x, const Reach& reach, Candidates& out, double inner2 = 0) const;
   void find_box(const Vec3& lo, const Vec3& hi, double radius, GroupCandidates& out) const;
+  std::size_t size() const { return index_.size(); }  // particles in the tree
   std::size_t groups() const { return groups_.size(); }
   std::span<const std::uint32_t> group(std::size_t g) const {
     const Node& node = nodes_[groups_[g]];

@@ -191,6 +191,12 @@ struct alignas(64) ForceSource {
 }  // namespace detail
 
 // Per particle: where its entries start in `entries` and how many (0: no list this pass).
+// The radii of a search by the found particles' radii (NeighbourTree::find_reaching),
+// squared: per particle in the finder's order, and per node the largest below it.
+struct NeighbourReach {
+  std::vector<double> slot2, node2;
+};
+
 struct NeighbourLists {
   EntryVector entries;  // density neighbours, r_ij < h_i, self excluded
   std::vector<std::size_t> begin;
@@ -210,6 +216,10 @@ struct NeighbourLists {
     std::vector<std::uint32_t> active_index;        // the active gas and its positions
     std::vector<Vec3> active_position;
     std::vector<std::size_t> fill;                  // the counting sort's write positions
+    std::vector<EntryVector> reach_i, reach_entry;  // found from the active side, per chunk of i
+    std::vector<double> reach_radius;
+    std::vector<std::size_t> middle;
+    NeighbourReach reach;
   } partner_scratch;
 
   // Asks the cache for particle p's density list (the lists lie in the order the density

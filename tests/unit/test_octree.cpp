@@ -8,6 +8,8 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <omp.h>
+#include <string>
 #include <vector>
 
 #include "bench/gravity/distributions.hpp"
@@ -241,6 +243,54 @@ TEST(Octree, RebuildReusesTheTree) {
       }
     }
   }
+}
+
+TEST(Octree, ThreadsBuildTheSameTree) {
+  // The checks, keys, sort, copies and the root's subtrees run on OpenMP's threads: the
+  // same tree, node for node, on any number of them (the set is above the size from which
+  // the build shares its work).
+  const Set s = clumpy(40, 2500);
+  ASSERT_GE(s.x.size(), 65536u);
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const Octree one = Octree::build(s.x, s.m, s.h);
+  for (int threads : {2, 3}) {
+    omp_set_num_threads(threads);
+    const Octree many = Octree::build(s.x, s.m, s.h);
+    ASSERT_EQ(many.depth, one.depth);
+    ASSERT_EQ(many.particle_index, one.particle_index);
+    ASSERT_EQ(many.nodes.size(), one.nodes.size());
+    for (std::size_t n = 0; n < one.nodes.size(); ++n) {
+      const TreeNode &x = many.nodes[n], &y = one.nodes[n];
+      ASSERT_EQ(x.com, y.com) << "node " << n << ", " << threads << " threads";
+      ASSERT_EQ(x.first, y.first);
+      ASSERT_EQ(x.count, y.count);
+      ASSERT_EQ(x.child, y.child) << "node " << n;
+      ASSERT_EQ(x.child_count, y.child_count);
+      ASSERT_EQ(x.level, y.level);
+      ASSERT_EQ(x.mass, y.mass);
+      ASSERT_EQ(x.side, y.side);
+      ASSERT_EQ(x.max_softening, y.max_softening);
+      for (int k = 0; k < 6; ++k) ASSERT_EQ(x.quadrupole[k], y.quadrupole[k]);
+      for (int d = 0; d < 3; ++d) {
+        ASSERT_EQ(x.centre_offset[d], y.centre_offset[d]);
+        ASSERT_EQ(x.lower_offset[d], y.lower_offset[d]);
+        ASSERT_EQ(x.upper_offset[d], y.upper_offset[d]);
+      }
+    }
+    check_tree(many, s, {});
+  }
+  // a bad particle is named, the first of several, whichever thread met it
+  Set bad = s;
+  bad.m[90000] = -1;
+  bad.x[70000].z = std::numeric_limits<double>::infinity();
+  try {
+    Octree::build(bad.x, bad.m, bad.h);
+    ADD_FAILURE() << "no error";
+  } catch (const gcturb::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("particle 70000 has a non-finite position"), std::string::npos) << e.what();
+  }
+  omp_set_num_threads(before);
 }
 
 }  // namespace

@@ -469,3 +469,42 @@ TEST(SphForces, ActiveSubsetGetsTheForcesOfAFullPass) {
     ASSERT_NEAR(part.entropy_rate[i], full.entropy_rate[i], 1e-13 * std::abs(full.entropy_rate[i]) + 1e-300);
   }
 }
+
+TEST(SphForces, PartnersFoundFromEitherSideAreTheSame) {
+  // The partners of active gas among the gas without a density list (h_i <= r_ij < h_j) are
+  // found either by each such j's search of the active gas or by each active i's search of
+  // the j whose h_j reaches it: the same pairs in the same order, bit for bit, for any
+  // thread count. Gas compressed towards the centre gives h varying by a factor ~3, so that
+  // many pairs have h_i < r_ij < h_j.
+  for (const Box& box : {open_box(), periodic_box(1, 1, 1)}) {
+    GasSet g = random_gas(4000, 1.0, 1e-3, 0.5, 0.5, 2.0, 57);
+    for (std::size_t i = 0; i < g.size(); i += 2) g.position[i] = Vec3{0.5, 0.5, 0.5} + 0.3 * (g.position[i] - Vec3{0.5, 0.5, 0.5});
+    NeighbourLists lists;
+    solve<CubicSpline>(g, box, lists);
+    for (const std::size_t every : {4, 37}) {
+      std::vector<std::uint8_t> active(g.size(), 0);
+      for (std::size_t i = 0; i < g.size(); i += every) active[i] = 1;
+      DensityConfig dcfg;
+      dcfg.active = active;
+      solve<CubicSpline>(g, box, lists, dcfg);
+      const NeighbourTree tree(g.position, box);
+      NeighbourLists inactive_side = lists;
+      const std::size_t total = find_force_partners(g, inactive_side, tree, active, 1, PartnerSearch::from_inactive);
+      std::size_t from_inactive_j = 0;
+      for (std::uint32_t e : inactive_side.partner_entries) from_inactive_j += !active[neighbour_index(e)];
+      EXPECT_GT(from_inactive_j, total / 20) << every;  // the case under test is frequent
+      for (int threads : {1, 2}) {
+        NeighbourLists active_side = lists;
+        EXPECT_EQ(find_force_partners(g, active_side, tree, active, threads, PartnerSearch::from_active), total);
+        ASSERT_EQ(active_side.partner_begin, inactive_side.partner_begin) << every << " " << threads;
+        ASSERT_EQ(active_side.partner_entries, inactive_side.partner_entries) << every << " " << threads;
+      }
+      // gas imported after the finder was built (MPI halos) is not in the tree: the j side then
+      std::vector<Vec3> before_import(g.position.begin(), g.position.end() - 50);
+      const NeighbourTree partial(before_import, box);
+      NeighbourLists fallback = lists;
+      EXPECT_EQ(find_force_partners(g, fallback, partial, active, 2, PartnerSearch::from_active), total);
+      ASSERT_EQ(fallback.partner_entries, inactive_side.partner_entries) << every;
+    }
+  }
+}
