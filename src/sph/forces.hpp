@@ -139,6 +139,26 @@ inline PairSums pair_sums(const PairBuffers& b, std::size_t padded, const ForceS
   return {{simd::sum(ax), simd::sum(ay), simd::sum(az)}, simd::sum(heat), simd::sum(compress), simd::max_of(vmax)};
 }
 
+// A chunk's pairs of the partner search, filled as locals and put back when done: the
+// chunks' vectors lie side by side, and a thread appending to one while another appends to
+// its neighbour would share the cache line of their ends with it at every append.
+struct ChunkPairs {
+  EntryVector &kept_i, &kept_entry;
+  EntryVector i, entry;
+  ChunkPairs(EntryVector& chunk_i, EntryVector& chunk_entry) : kept_i(chunk_i), kept_entry(chunk_entry) {
+    i.swap(chunk_i);
+    entry.swap(chunk_entry);
+    i.clear();
+    entry.clear();
+  }
+  ChunkPairs(const ChunkPairs&) = delete;
+  ChunkPairs& operator=(const ChunkPairs&) = delete;
+  ~ChunkPairs() {
+    kept_i.swap(i);
+    kept_entry.swap(entry);
+  }
+};
+
 }  // namespace detail
 
 // Which side finds the pairs of a j without a density list (the results are the same);
@@ -274,14 +294,8 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
   };
   std::vector<Candidates> cands(static_cast<std::size_t>(std::max(threads, 1)));
   parallel_chunks(threads, chunks, [&](int t, std::size_t chunk) {
-    // Filled as locals and put back at the end: the chunks' vectors lie side by side, and a
-    // thread appending to one while another appends to its neighbour would share the cache
-    // line of their ends with it at every append.
-    EntryVector pair_i, pair_entry;
-    pair_i.swap(chunk_i[chunk]);
-    pair_entry.swap(chunk_entry[chunk]);
-    pair_i.clear();
-    pair_entry.clear();
+    detail::ChunkPairs pairs(chunk_i[chunk], chunk_entry[chunk]);
+    EntryVector &pair_i = pairs.i, &pair_entry = pairs.entry;
     Candidates& cand = cands[static_cast<std::size_t>(t)];
     for (std::size_t v = chunk * per_chunk; v < std::min(n_visited, (chunk + 1) * per_chunk); ++v) {
       const std::size_t j = from_active ? active_index[v] : v;
@@ -316,8 +330,6 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
         }
       }
     }
-    chunk_i[chunk].swap(pair_i);
-    chunk_entry[chunk].swap(pair_entry);
   });
   // From the active side: per chunk of active i, each i's partners j without a list in the
   // order j's own searches would have given them (ascending j; for one j, its images in the
@@ -342,11 +354,8 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
     });
     finder.reach(radius, scratch.reach, threads);
     parallel_chunks(threads, reach_chunks, [&](int t, std::size_t chunk) {
-      EntryVector pair_i, pair_entry;
-      pair_i.swap(reach_i[chunk]);
-      pair_entry.swap(reach_entry[chunk]);
-      pair_i.clear();
-      pair_entry.clear();
+      detail::ChunkPairs pairs(reach_i[chunk], reach_entry[chunk]);
+      EntryVector &pair_i = pairs.i, &pair_entry = pairs.entry;
       Candidates& cand = cands[static_cast<std::size_t>(t)];
       std::vector<std::uint64_t> keyed;
       for (std::size_t a = chunk * per_reach_chunk; a < std::min(active_index.size(), (chunk + 1) * per_reach_chunk); ++a) {
@@ -368,8 +377,6 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
                                               opposite_image(static_cast<int>(key & 31))));
         }
       }
-      reach_i[chunk].swap(pair_i);
-      reach_entry[chunk].swap(pair_entry);
     });
   }
   // Counting sort by i (stable: each i's partners stay in ascending j); the pairs found from

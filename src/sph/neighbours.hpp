@@ -190,13 +190,13 @@ struct alignas(64) ForceSource {
 };
 }  // namespace detail
 
-// Per particle: where its entries start in `entries` and how many (0: no list this pass).
 // The radii of a search by the found particles' radii (NeighbourTree::find_reaching),
 // squared: per particle in the finder's order, and per node the largest below it.
 struct NeighbourReach {
   std::vector<double> slot2, node2;
 };
 
+// Per particle: where its entries start in `entries` and how many (0: no list this pass).
 struct NeighbourLists {
   EntryVector entries;  // density neighbours, r_ij < h_i, self excluded
   std::vector<std::size_t> begin;
@@ -217,8 +217,8 @@ struct NeighbourLists {
     std::vector<Vec3> active_position;
     std::vector<std::size_t> fill;                  // the counting sort's write positions
     std::vector<EntryVector> reach_i, reach_entry;  // found from the active side, per chunk of i
-    std::vector<double> reach_radius;
-    std::vector<std::size_t> middle;
+    std::vector<double> reach_radius;               // the gas without a list: its h; others 0
+    std::vector<std::size_t> middle;                // per active i: where its reached pairs begin
     NeighbourReach reach;
   } partner_scratch;
 
