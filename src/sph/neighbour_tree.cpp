@@ -157,9 +157,14 @@ void NeighbourTree::walk(const Vec3& lo, const Vec3& hi, double radius, Visit&& 
   if (radius > limits_.max_radius)
     throw Error("SPH neighbour search: search radius " + std::to_string(radius) +
                 " reaches beyond the periodic box (the smoothing length must stay below the box length)");
-  // A node is skipped only when clearly beyond the radius: its box distance and a particle's
-  // r are rounded differently.
-  const double r2max = radius * radius * (1 + 1e-12);
+  const double r2max = radius * radius;
+  walk_nodes(lo, hi, [r2max](std::size_t) { return r2max; }, visit);
+}
+
+// The same with a squared radius per node, limit2(node index).
+template <class Limit2, class Visit>
+void NeighbourTree::walk_nodes(const Vec3& lo, const Vec3& hi, Limit2&& limit2, Visit&& visit) const {
+  if (nodes_.empty()) return;
   std::int32_t stack[192];
   for (int code = 0; code < 27; ++code) {
     if (!box_.periodic && code != kNoImage) continue;
@@ -169,8 +174,11 @@ void NeighbourTree::walk(const Vec3& lo, const Vec3& hi, double radius, Visit&& 
     int top = 0;
     stack[top++] = 0;
     while (top > 0) {
-      const Node& node = nodes_[static_cast<std::size_t>(stack[--top])];
-      if (box_distance2(qlo, qhi, node.lo, node.hi) > r2max) continue;
+      const std::int32_t k = stack[--top];
+      const Node& node = nodes_[static_cast<std::size_t>(k)];
+      // A node is skipped only when clearly beyond the radius: its box distance and a
+      // particle's r are rounded differently.
+      if (box_distance2(qlo, qhi, node.lo, node.hi) > limit2(static_cast<std::size_t>(k)) * (1 + 1e-12)) continue;
       if (node.left < 0) {
         visit(node, code, s);
       } else {
@@ -246,58 +254,39 @@ void NeighbourTree::reach(std::span<const double> radius, Reach& out, int thread
 }
 
 void NeighbourTree::find_reaching(const Vec3& x, const Reach& reach, Candidates& out, double inner2) const {
-  if (nodes_.empty()) return;
-  std::int32_t stack[192];
-  for (int code = 0; code < 27; ++code) {
-    if (!box_.periodic && code != kNoImage) continue;
-    const Vec3& s = shifts_.shift[code];
-    // x_j + s L near x: x_j near x - s L, against the primary box (as walk()); from j's side
-    // x is at the opposite image, x + s' L with s' = -s, and find(x_j) computes
-    // d = x_j - (x + s' L).
-    const double q[3] = {x.x - s.x, x.y - s.y, x.z - s.z};
+  // x_j + s L near x: x_j near x - s L, against the primary box (walk_nodes()); from j's side
+  // x is at the opposite image, x + s' L with s' = -s, and find(x_j) computes d = x_j - (x + s' L).
+  walk_nodes(x, x, [&](std::size_t k) { return reach.node2[k]; }, [&](const Node& leaf, int code, const Vec3&) {
     const Vec3& s_from_j = shifts_.shift[opposite_image(code)];
     const double cx = x.x + s_from_j.x, cy = x.y + s_from_j.y, cz = x.z + s_from_j.z;
     const std::uint32_t image = static_cast<std::uint32_t>(code) << kImageShiftBits;
     const double inner = code == kNoImage ? inner2 : 0.0;
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-      const std::int32_t k = stack[--top];
-      const Node& node = nodes_[static_cast<std::size_t>(k)];
-      // skipped only when clearly beyond (box distance and r are rounded differently)
-      if (box_distance2(q, q, node.lo, node.hi) > reach.node2[static_cast<std::size_t>(k)] * (1 + 1e-12)) continue;
-      if (node.left >= 0) {
-        stack[top++] = node.right;
-        stack[top++] = node.left;
-        continue;
+    const std::uint32_t first = leaf.begin, last = leaf.end;
+    out.reserve_more(last - first + simd::kBlock);
+    std::size_t m = out.n;
+    if constexpr (simd::kBlocks) {
+      using namespace simd;
+      const D8 qx = splat(cx), qy = splat(cy), qz = splat(cz);
+      const U8 image8 = splat(image);
+      for (std::uint32_t p = first; p < last; p += kBlock) {
+        const Lanes valid = first_lanes(last - p);
+        const D8 dx = load(&x_[p], valid) - qx, dy = load(&y_[p], valid) - qy, dz = load(&z_[p], valid) - qz;
+        const D8 r2 = norm2(dx, dy, dz);
+        const Lanes inside = less(r2, load(&reach.slot2[p], valid), greater_equal(r2, splat(inner), valid));
+        m += store_selected(inside, into(&out.packed[m], load(&index_[p], valid) | image8), into(&out.dx[m], dx),
+                            into(&out.dy[m], dy), into(&out.dz[m], dz), into(&out.r2[m], r2));
       }
-      const std::uint32_t first = node.begin, last = node.end;
-      out.reserve_more(last - first + simd::kBlock);
-      std::size_t m = out.n;
-      if constexpr (simd::kBlocks) {
-        using namespace simd;
-        const D8 qx = splat(cx), qy = splat(cy), qz = splat(cz);
-        const U8 image8 = splat(image);
-        for (std::uint32_t p = first; p < last; p += kBlock) {
-          const Lanes valid = first_lanes(last - p);
-          const D8 dx = load(&x_[p], valid) - qx, dy = load(&y_[p], valid) - qy, dz = load(&z_[p], valid) - qz;
-          const D8 r2 = norm2(dx, dy, dz);
-          const Lanes inside = less(r2, load(&reach.slot2[p], valid), greater_equal(r2, splat(inner), valid));
-          m += store_selected(inside, into(&out.packed[m], load(&index_[p], valid) | image8), into(&out.dx[m], dx),
-                              into(&out.dy[m], dy), into(&out.dz[m], dz), into(&out.r2[m], r2));
-        }
-      } else {
-        for (std::uint32_t p = first; p < last; ++p) {
-          const double dx = x_[p] - cx, dy = y_[p] - cy, dz = z_[p] - cz;
-          const double r2 = dx * dx + dy * dy + dz * dz;
-          out.packed[m] = index_[p] | image;
-          out.dx[m] = dx; out.dy[m] = dy; out.dz[m] = dz; out.r2[m] = r2;
-          m += (r2 < reach.slot2[p]) & (r2 >= inner);
-        }
+    } else {
+      for (std::uint32_t p = first; p < last; ++p) {
+        const double dx = x_[p] - cx, dy = y_[p] - cy, dz = z_[p] - cz;
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        out.packed[m] = index_[p] | image;
+        out.dx[m] = dx; out.dy[m] = dy; out.dz[m] = dz; out.r2[m] = r2;
+        m += (r2 < reach.slot2[p]) & (r2 >= inner);
       }
-      out.n = m;
     }
-  }
+    out.n = m;
+  });
 }
 
 void NeighbourTree::find_box(const Vec3& lo, const Vec3& hi, double radius, GroupCandidates& out) const {

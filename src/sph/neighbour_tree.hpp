@@ -86,6 +86,8 @@ class NeighbourTree {
                      bool in_group);
   template <class Visit>
   void walk(const Vec3& lo, const Vec3& hi, double radius, Visit&& visit) const;
+  template <class Limit2, class Visit>
+  void walk_nodes(const Vec3& lo, const Vec3& hi, Limit2&& limit2, Visit&& visit) const;
 
   Box box_;
   ImageShifts shifts_;
