@@ -149,7 +149,7 @@ void ForcePipeline::compute_hydro(ParticleStore& particles, const ActiveSet& act
     frame->side = side > 0 ? side : 1.0;
   }
   sph::DensityReport density;
-  hydro_.ghosts.import(gas, dcfg.initial_smoothing_length);
+  hydro_.ghosts.import(gas, dcfg.initial_smoothing_length, active);
   for (int attempt = 0;; ++attempt) {
     collectively(comm_, [&] {
       if (frame) frame->id = gas.id;  // the ghosts' too: after every import

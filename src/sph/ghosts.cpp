@@ -37,13 +37,18 @@ double GhostExchange::distance2(const double* a, const double* b) const {
 // A little beyond the reach: the finder computes r_ij with other roundings.
 static double with_slack(double reach) { return reach * (1 + 1e-9); }
 
-double GhostExchange::patch_h_max(const GasSet& gas, std::size_t p) const {
+double GhostExchange::h_max(const GasSet& gas, const std::vector<std::uint32_t>& order, std::size_t first,
+                            std::size_t last) const {
   double h_max = 0;
-  for (std::size_t q = p * kPatchSize; q < std::min(order_.size(), (p + 1) * kPatchSize); ++q) {
-    const double h = gas.smoothing_length[order_[q]];
+  for (std::size_t q = first; q < std::min(order.size(), last); ++q) {
+    const double h = gas.smoothing_length[order[q]];
     h_max = std::max(h_max, h > 0 ? h : fallback_h_);
   }
   return h_max;
+}
+
+double GhostExchange::asked_h_max(const GasSet& gas, std::size_t p) const {
+  return h_max(gas, solved_order_, asked_begin_[p], asked_begin_[p + 1]);
 }
 
 template <class Reach>
@@ -69,12 +74,14 @@ bool GhostExchange::near(const Vec3& x, double radius, const std::vector<std::ui
   return false;
 }
 
-void GhostExchange::import(GasSet& gas, double fallback_h) {
+void GhostExchange::import(GasSet& gas, double fallback_h, std::span<const std::uint8_t> solved) {
   gas.resize(gas.n_local);
   imported_ = 0;
   send_.assign(static_cast<std::size_t>(ranks_), {});
   if (ranks_ == 1) return;
   fallback_h_ = fallback_h;
+  if (!solved.empty() && solved.size() < gas.n_local)
+    throw Error("SPH ghost exchange: the solved flags cover fewer particles than the local gas");
   // Local particles in Morton order of their cell in the local box (10 bits per axis).
   const std::size_t n = gas.n_local;
   Vec3 lo{0, 0, 0}, hi{0, 0, 0};
@@ -98,20 +105,53 @@ void GhostExchange::import(GasSet& gas, double fallback_h) {
   std::sort(key.begin(), key.end());
   order_.resize(n);
   for (std::size_t i = 0; i < n; ++i) order_[i] = static_cast<std::uint32_t>(key[i] & 0xffffffffu);
-  mine_.assign((n + kPatchSize - 1) / kPatchSize, {});
-  for (std::size_t p = 0; p < mine_.size(); ++p) {
-    Patch& patch = mine_[p];
-    for (int k = 0; k < 3; ++k) {
-      patch[static_cast<std::size_t>(k)] = std::numeric_limits<double>::max();
-      patch[static_cast<std::size_t>(3 + k)] = std::numeric_limits<double>::lowest();
+  solved_order_.clear();
+  for (std::uint32_t i : order_)
+    if (solved.empty() || solved[i]) solved_order_.push_back(i);
+  // The sent patches: runs of kPatchSize of order_, each its particles' tight box.
+  const auto empty_box = [] {
+    Patch box{};
+    for (std::size_t k = 0; k < 3; ++k) {
+      box[k] = std::numeric_limits<double>::max();
+      box[3 + k] = std::numeric_limits<double>::lowest();
     }
-    for (std::size_t q = p * kPatchSize; q < std::min(n, (p + 1) * kPatchSize); ++q)
-      for (int k = 0; k < 3; ++k) {
-        patch[static_cast<std::size_t>(k)] = std::min(patch[static_cast<std::size_t>(k)], gas.position[order_[q]][k]);
-        patch[static_cast<std::size_t>(3 + k)] = std::max(patch[static_cast<std::size_t>(3 + k)], gas.position[order_[q]][k]);
-      }
-    patch[6] = 1.3 * patch_h_max(gas, p);
+    return box;
+  };
+  const auto grow = [&](Patch& box, std::uint32_t i) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      box[k] = std::min(box[k], gas.position[i][static_cast<int>(k)]);
+      box[3 + k] = std::max(box[3 + k], gas.position[i][static_cast<int>(k)]);
+    }
+  };
+  mine_.assign((n + kPatchSize - 1) / kPatchSize, empty_box());
+  for (std::size_t q = 0; q < n; ++q) grow(mine_[q / kPatchSize], order_[q]);
+  // The asked-for patches: runs of solved_order_ of up to kPatchSize, each ended before a
+  // particle that would stretch its box beyond kPatchStretch times the largest h in it (when
+  // few particles are solved, consecutive ones along the curve can lie far apart, and one
+  // box around them would ask for all the gas between them).
+  asked_.clear();
+  asked_begin_.assign(1, 0);
+  double patch_h = 0;
+  for (std::size_t q = 0; q < solved_order_.size(); ++q) {
+    const std::uint32_t i = solved_order_[q];
+    const double h = gas.smoothing_length[i] > 0 ? gas.smoothing_length[i] : fallback_h_;
+    bool fits = !asked_.empty() && q - asked_begin_.back() < kPatchSize;
+    if (fits) {
+      Patch box = asked_.back();
+      grow(box, i);
+      const double limit = kPatchStretch * std::max(patch_h, h);
+      for (std::size_t k = 0; k < 3; ++k) fits = fits && box[3 + k] - box[k] <= limit;
+    }
+    if (!fits) {
+      if (!asked_.empty()) asked_begin_.push_back(q);
+      asked_.push_back(empty_box());
+      patch_h = 0;
+    }
+    grow(asked_.back(), i);
+    patch_h = std::max(patch_h, h);
   }
+  if (!asked_.empty()) asked_begin_.push_back(solved_order_.size());
+  for (std::size_t p = 0; p < asked_.size(); ++p) asked_[p][6] = 1.3 * asked_h_max(gas, p);
   reimport(gas);
 }
 
@@ -120,9 +160,9 @@ void GhostExchange::reimport(GasSet& gas) {
   imported_ = 0;
   send_.assign(static_cast<std::size_t>(ranks_), {});
   if (ranks_ == 1) return;
-  // Every rank's patches (7 doubles each).
+  // Every rank's asked-for patches (7 doubles each).
   const std::size_t n_ranks = static_cast<std::size_t>(ranks_);
-  int my_count = static_cast<int>(mine_.size() * 7);
+  int my_count = static_cast<int>(asked_.size() * 7);
   std::vector<int> counts(n_ranks), offsets(n_ranks);
   MPI_Allgather(&my_count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
   patch_begin_.assign(n_ranks + 1, 0);
@@ -131,7 +171,7 @@ void GhostExchange::reimport(GasSet& gas) {
     patch_begin_[r + 1] = patch_begin_[r] + counts[r] / 7;
   }
   patches_.resize(static_cast<std::size_t>(patch_begin_[n_ranks]));
-  MPI_Allgatherv(mine_.data(), my_count, MPI_DOUBLE, patches_.data(), counts.data(), offsets.data(), MPI_DOUBLE,
+  MPI_Allgatherv(asked_.data(), my_count, MPI_DOUBLE, patches_.data(), counts.data(), offsets.data(), MPI_DOUBLE,
                  comm_);
   for (int r = 0; r < ranks_; ++r) {
     if (r == rank_) continue;
@@ -151,14 +191,15 @@ void GhostExchange::reimport(GasSet& gas) {
 bool GhostExchange::margin_sufficient(const GasSet& gas) const {
   int ok = 1;
   if (ranks_ > 1) {
-    for (std::size_t p = 0; p < mine_.size() && ok; ++p) ok = patch_h_max(gas, p) <= mine_[p][6] ? 1 : 0;
+    for (std::size_t p = 0; p < asked_.size() && ok; ++p) ok = asked_h_max(gas, p) <= asked_[p][6] ? 1 : 0;
     MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, comm_);
   }
   return ok != 0;
 }
 
 void GhostExchange::widen(const GasSet& gas) {
-  for (std::size_t p = 0; p < mine_.size(); ++p) mine_[p][6] = std::max(1.25 * patch_h_max(gas, p), mine_[p][6]);
+  for (std::size_t p = 0; p < asked_.size(); ++p)
+    asked_[p][6] = std::max(1.25 * asked_h_max(gas, p), asked_[p][6]);
 }
 
 void GhostExchange::refresh(GasSet& gas, NeighbourLists& lists) {
@@ -166,14 +207,14 @@ void GhostExchange::refresh(GasSet& gas, NeighbourLists& lists) {
   // The same particles first (their indices on the receiver do not change), then those whose
   // support reaches a patch of the receiver although the margins did not.
   std::vector<std::uint8_t> sent(gas.n_local);
-  std::vector<double> h_max(mine_.size());
-  for (std::size_t p = 0; p < mine_.size(); ++p) h_max[p] = patch_h_max(gas, p);
+  std::vector<double> patch_h(mine_.size());
+  for (std::size_t p = 0; p < mine_.size(); ++p) patch_h[p] = h_max(gas, order_, p * kPatchSize, (p + 1) * kPatchSize);
   for (int r = 0; r < ranks_; ++r) {
     if (r == rank_) continue;
     auto& list = send_[static_cast<std::size_t>(r)];
     std::fill(sent.begin(), sent.end(), 0);
     for (std::uint32_t i : list) sent[i] = 1;
-    const auto candidates = near_patches(r, [&](std::size_t p, const Patch&) { return h_max[p]; });
+    const auto candidates = near_patches(r, [&](std::size_t p, const Patch&) { return patch_h[p]; });
     const std::size_t before = list.size();
     for (std::size_t p = 0; p < mine_.size(); ++p) {
       if (candidates[p].empty()) continue;

@@ -18,9 +18,11 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <random>
 #include <vector>
 
 #include "core/error.hpp"
@@ -53,6 +55,7 @@ struct Result {
 struct Pass {
   std::vector<Result> results;  // every particle of the communicator, by ID
   std::size_t imported = 0;     // halo particles, summed over the ranks
+  std::vector<Vec3> halo;       // this rank's halo particles' positions
   std::size_t fewest_local = 0;  // gas on the rank holding the least
   int widenings = 0;
   DensityConfig density;
@@ -79,12 +82,13 @@ ParticleStore initial_share(const GasSet& gas, MPI_Comm comm) {
   return p;
 }
 
-// The SPH stage of run::ForcePipeline (compute_hydro), on `gas` spread over `comm`. active_every > 0:
-// then a second stage as with individual time steps, on the state the first left in the
-// store (its h, rho, f, div v, curl v): only the particles whose ID is a multiple of
-// active_every are solved; the results are those of the second stage for them and of the
-// first for the others.
-Pass solve_on(const GasSet& all, const Box& box, MPI_Comm comm, std::uint64_t active_every = 0) {
+// The SPH stage of run::ForcePipeline (compute_hydro), on `gas` spread over `comm`. With a
+// `solved` predicate (of ID and position), then a second stage as with individual time
+// steps, on the state the first left in the store (its h, rho, f, div v, curl v): only the
+// particles it picks are solved (and ask for a halo); the results are those of the second
+// stage for them and of the first for the others, `imported` that of the second stage.
+Pass solve_on(const GasSet& all, const Box& box, MPI_Comm comm,
+              const std::function<bool(std::uint64_t, const Vec3&)>& solved = {}) {
   Pass out;
   ParticleStore store = initial_share(all, comm);
   domain::decompose(store, {}, comm);
@@ -127,7 +131,7 @@ Pass solve_on(const GasSet& all, const Box& box, MPI_Comm comm, std::uint64_t ac
   auto stage = [&] {
     load_local_gas(store, gas);
     cfg.active = active;
-    ghosts.import(gas, cfg.initial_smoothing_length);
+    ghosts.import(gas, cfg.initial_smoothing_length, active);
     for (;; ++out.widenings) {
       tree.emplace(gas.position, box);
       compute_density<Kernel>(gas, *tree, cfg, lists);
@@ -144,13 +148,13 @@ Pass solve_on(const GasSet& all, const Box& box, MPI_Comm comm, std::uint64_t ac
     compute_forces<Kernel, Eos>(gas, lists, *tree, fcfg, NoExternalPressure{});
   };
   stage();
-  if (active_every > 0) {
+  if (solved) {
     // The store as the time loop leaves it: the density block of the last solve.
     store_density(gas, store);
     std::vector<Vec3> first_acceleration(gas.acceleration.begin(), gas.acceleration.begin() + gas.n_local);
     std::vector<double> first_rate(gas.entropy_rate.begin(), gas.entropy_rate.begin() + gas.n_local);
     active.assign(n_gas, 0);
-    for (std::size_t i = 0; i < n_gas; ++i) active[i] = store.id[i] % active_every == 0 ? 1 : 0;
+    for (std::size_t i = 0; i < n_gas; ++i) active[i] = solved(store.id[i], store.position[i]) ? 1 : 0;
     gas = GasSet{};
     stage();
     for (std::size_t i = 0; i < gas.n_local; ++i)
@@ -175,6 +179,7 @@ Pass solve_on(const GasSet& all, const Box& box, MPI_Comm comm, std::uint64_t ac
   out.results.resize(static_cast<std::size_t>(offsets.back() + counts.back()) / sizeof(Result));
   MPI_Allgatherv(mine.data(), bytes, MPI_BYTE, out.results.data(), counts.data(), offsets.data(), MPI_BYTE, comm);
   std::sort(out.results.begin(), out.results.end(), [](const Result& a, const Result& b) { return a.id < b.id; });
+  out.halo.assign(gas.position.begin() + static_cast<std::ptrdiff_t>(gas.n_local), gas.position.end());
   unsigned long long counts_ll[2] = {ghosts.imported(), gas.n_local};
   MPI_Allreduce(MPI_IN_PLACE, &counts_ll[0], 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm);
   MPI_Allreduce(MPI_IN_PLACE, &counts_ll[1], 1, MPI_UNSIGNED_LONG_LONG, MPI_MIN, comm);
@@ -331,33 +336,100 @@ TEST(SphMpi, ClumpyOpenGasMatchesBruteForceAndOneRank) {
 // active particles get the h, rho and forces of the full pass to round-off, on every rank
 // count: 1e-12 of the largest |a| and |dA/dt| (measured below 1e-15; sums of the same
 // terms, the partners of the inactive found by the reverse search).
-TEST(SphMpi, ActiveThirdGetsTheResultsOfTheFullPass) {
-  const GasSet all = clumpy_gas();
-  const Pass full = solve_on(all, open_box(), MPI_COMM_WORLD);
-  const Pass part = solve_on(all, open_box(), MPI_COMM_WORLD, 3);
-  const std::size_t n = all.size();
-  ASSERT_EQ(part.results.size(), n);
+// The largest difference between two passes over the particles `picked` (by index of the
+// set): h and rho relative, a and dA/dt in units of the full pass's largest |a| and |dA/dt|.
+double largest_difference(const Pass& full, const Pass& part, const std::function<bool(std::size_t)>& picked,
+                          std::size_t& count) {
   double acc_scale = 0, heat_scale = 0;
   for (const Result& r : full.results) {
     acc_scale = std::max(acc_scale, std::hypot(r.acceleration[0], r.acceleration[1], r.acceleration[2]));
     heat_scale = std::max(heat_scale, std::abs(r.entropy_rate));
   }
   double worst = 0;
-  std::size_t active = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  count = 0;
+  for (std::size_t i = 0; i < full.results.size(); ++i) {
     const Result &f = full.results[i], &p = part.results[i];
-    if (f.id % 3 != 0) continue;
-    ++active;
+    if (!picked(i)) continue;
+    ++count;
     double e = std::max({std::abs(p.h - f.h) / f.h, std::abs(p.density - f.density) / f.density,
                          std::abs(p.entropy_rate - f.entropy_rate) / heat_scale});
     for (int d = 0; d < 3; ++d) e = std::max(e, std::abs(p.acceleration[d] - f.acceleration[d]) / acc_scale);
     worst = std::max(worst, e);
   }
+  return worst;
+}
+
+// Individual time steps (src/run/hierarchy.cpp): with a third of the gas active, on the
+// state the full pass left (each inactive particle with its h, rho, f, div v, curl v), the
+// active particles get the h, rho and forces of the full pass to round-off, on every rank
+// count: 1e-12 of the largest |a| and |dA/dt| (measured below 1e-15; sums of the same
+// terms, the partners of the inactive found by the reverse search).
+TEST(SphMpi, ActiveThirdGetsTheResultsOfTheFullPass) {
+  const GasSet all = clumpy_gas();
+  const Pass full = solve_on(all, open_box(), MPI_COMM_WORLD);
+  const Pass part = solve_on(all, open_box(), MPI_COMM_WORLD, [](std::uint64_t id, const Vec3&) { return id % 3 == 0; });
+  const std::size_t n = all.size();
+  ASSERT_EQ(part.results.size(), n);
+  std::size_t active = 0;
+  const double worst = largest_difference(full, part, [&](std::size_t i) { return all.id[i] % 3 == 0; }, active);
   EXPECT_GT(active, n / 4);
   EXPECT_LE(worst, 1e-12);
   if (comm_rank() == 0)
     std::printf("  a third of %zu particles active on %d ranks: largest difference from the full pass %.1e\n", n,
                 comm_size(), worst);
+}
+
+// Only the solved gas asks for a halo: with one clump active (the one of width 0.06, within
+// 0.15 of its centre), its particles get the full pass's results as above, and the halo is
+// that clump's surroundings. Asked for around every local particle, as for a full pass, it
+// would be the full pass's halo; the clump's is less than half of it (measured: 394 of 1200
+// particles on 2 ranks, where the cut runs through the clump; 270 of 2398 on 3).
+TEST(SphMpi, ActiveClumpAsksForItsOwnHaloOnly) {
+  const GasSet all = clumpy_gas();
+  const Vec3 centre{2.5, 0.6, 0.4};
+  const auto in_clump = [&](const Vec3& x) { return norm(x - centre) < 0.15; };
+  const Pass full = solve_on(all, open_box(), MPI_COMM_WORLD);
+  const Pass part = solve_on(all, open_box(), MPI_COMM_WORLD, [&](std::uint64_t, const Vec3& x) { return in_clump(x); });
+  ASSERT_EQ(part.results.size(), all.size());
+  std::size_t active = 0;
+  const double worst = largest_difference(full, part, [&](std::size_t i) { return in_clump(all.position[i]); }, active);
+  EXPECT_GT(active, 250u);
+  EXPECT_LE(worst, 1e-12);
+  if (comm_size() > 1) {
+    EXPECT_GT(part.imported, 0u);
+    EXPECT_LE(part.imported, full.imported / 2) << "the halo of one active clump is not less than the full pass's";
+  }
+  if (comm_rank() == 0)
+    std::printf("  one clump of %zu particles active on %d ranks: largest difference from the full pass %.1e, halo %zu "
+                "(full pass %zu)\n", active, comm_size(), worst, part.imported, full.imported);
+}
+
+// Patches of the solved gas end where the next particle lies far beyond its h: with the cores
+// of the two outer clumps of a row of three solved, the middle clump (no pair of theirs) is
+// not in any halo. As one patch (fewer than 128 solved particles), their box would hold it.
+TEST(SphMpi, SolvedGasFarApartAsksForNothingBetween) {
+  GasSet all;
+  std::mt19937_64 rng(204);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const Vec3 centres[3] = {{0.5, 0.5, 0.5}, {2.5, 0.5, 0.5}, {4.5, 0.5, 0.5}};
+  for (const Vec3& c : centres)
+    for (int p = 0; p < 300; ++p)
+      add_particle(all, c + 0.05 * Vec3{gauss(rng), gauss(rng), gauss(rng)}, 1e-3, 0.3 * Vec3{gauss(rng), gauss(rng), gauss(rng)});
+  const auto solved = [&](const Vec3& x) { return norm(x - centres[0]) < 0.03 || norm(x - centres[2]) < 0.03; };
+  const Pass full = solve_on(all, open_box(), MPI_COMM_WORLD);
+  const Pass part = solve_on(all, open_box(), MPI_COMM_WORLD, [&](std::uint64_t, const Vec3& x) { return solved(x); });
+  std::size_t active = 0;
+  const double worst = largest_difference(full, part, [&](std::size_t i) { return solved(all.position[i]); }, active);
+  EXPECT_GT(active, 20u);
+  EXPECT_LE(worst, 1e-12);
+  unsigned long long between = 0;
+  for (const Vec3& x : part.halo) between += norm(x - centres[1]) < 0.5;
+  MPI_Allreduce(MPI_IN_PLACE, &between, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
+  EXPECT_EQ(between, 0u) << "particles of the middle clump were imported";
+  if (comm_rank() == 0)
+    std::printf("  two far cores, %zu particles active on %d ranks: largest difference from the full pass %.1e, halo %zu "
+                "(full pass %zu), of the middle clump %llu\n", active, comm_size(), worst, part.imported, full.imported,
+                between);
 }
 
 // The halo's byte exchange of the time-step limiter (src/run/timestep_limiter.cpp):
