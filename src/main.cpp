@@ -13,6 +13,7 @@
 #include "config.hpp"
 #include "core/build_info.hpp"
 #include "core/error.hpp"
+#include "core/heap.hpp"
 #include "core/params.hpp"
 #include "core/threads.hpp"
 #include "run/simulation.hpp"
@@ -57,6 +58,7 @@ std::string read_text_on_root(const std::string& path, MPI_Comm comm, int rank) 
 }  // namespace
 
 int main(int argc, char** argv) {
+  gcturb::keep_freed_memory_in_the_heap();
   MPI_Init(&argc, &argv);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
