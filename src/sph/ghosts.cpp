@@ -40,11 +40,13 @@ static double with_slack(double reach) { return reach * (1 + 1e-9); }
 double GhostExchange::h_max(const GasSet& gas, const std::vector<std::uint32_t>& order, std::size_t first,
                             std::size_t last) const {
   double h_max = 0;
-  for (std::size_t q = first; q < std::min(order.size(), last); ++q) {
-    const double h = gas.smoothing_length[order[q]];
-    h_max = std::max(h_max, h > 0 ? h : fallback_h_);
-  }
+  for (std::size_t q = first; q < std::min(order.size(), last); ++q) h_max = std::max(h_max, h_of(gas, order[q]));
   return h_max;
+}
+
+double GhostExchange::h_of(const GasSet& gas, std::uint32_t i) const {
+  const double h = gas.smoothing_length[i];
+  return h > 0 ? h : fallback_h_;
 }
 
 double GhostExchange::asked_h_max(const GasSet& gas, std::size_t p) const {
@@ -134,7 +136,7 @@ void GhostExchange::import(GasSet& gas, double fallback_h, std::span<const std::
   double patch_h = 0;
   for (std::size_t q = 0; q < solved_order_.size(); ++q) {
     const std::uint32_t i = solved_order_[q];
-    const double h = gas.smoothing_length[i] > 0 ? gas.smoothing_length[i] : fallback_h_;
+    const double h = h_of(gas, i);
     bool fits = !asked_.empty() && q - asked_begin_.back() < kPatchSize;
     if (fits) {
       Patch box = asked_.back();
@@ -149,9 +151,9 @@ void GhostExchange::import(GasSet& gas, double fallback_h, std::span<const std::
     }
     grow(asked_.back(), i);
     patch_h = std::max(patch_h, h);
+    asked_.back()[6] = 1.3 * patch_h;  // the margin
   }
   if (!asked_.empty()) asked_begin_.push_back(solved_order_.size());
-  for (std::size_t p = 0; p < asked_.size(); ++p) asked_[p][6] = 1.3 * asked_h_max(gas, p);
   reimport(gas);
 }
 

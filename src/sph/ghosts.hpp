@@ -85,6 +85,7 @@ class GhostExchange {
   // The largest h of order[first, last), and of the asked-for patch p.
   double h_max(const GasSet& gas, const std::vector<std::uint32_t>& order, std::size_t first, std::size_t last) const;
   double asked_h_max(const GasSet& gas, std::size_t p) const;
+  double h_of(const GasSet& gas, std::uint32_t i) const;  // its h, fallback_h_ for h <= 0
 
   Box box_;
   MPI_Comm comm_ = MPI_COMM_NULL;
