@@ -1,7 +1,13 @@
 // Threads per rank (docs/architecture.md, "Threads within a rank").
 #pragma once
 
+#include <cstddef>
+
 namespace gcturb {
+
+// Loops over particles shorter than this run on one thread: the threads' start (a few
+// microseconds) costs more there than their share of the work saves.
+inline constexpr std::size_t kThreadedLoopFrom = 16384;
 
 // The run's threads per rank: OMP_NUM_THREADS, or 1 when it is not set (one rank per core, as
 // Gadget-2 is run), made OpenMP's count for every parallel region of the process (the cube

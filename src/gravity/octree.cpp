@@ -11,6 +11,7 @@
 
 #include "core/error.hpp"
 #include "core/radix_sort.hpp"
+#include "core/threads.hpp"
 #include "gravity/morton.hpp"
 
 namespace gcturb::gravity {
@@ -270,7 +271,7 @@ void Octree::rebuild(std::span<const Vec3> position_in, std::span<const double> 
            !std::isfinite(mass_in[i]) || !std::isfinite(softening_in[i]);
   };
   std::size_t first_bad = n;
-#pragma omp parallel for num_threads(threads) reduction(min : first_bad) if (n >= 16384)
+#pragma omp parallel for num_threads(threads) reduction(min : first_bad) if (n >= kThreadedLoopFrom)
   for (std::size_t i = 0; i < n; ++i)
     if (bad_input(i)) first_bad = std::min(first_bad, i);
   if (first_bad < n)
@@ -294,7 +295,7 @@ void Octree::rebuild(std::span<const Vec3> position_in, std::span<const double> 
   const double cells_per_length = kMortonCellsPerDim / root.side;
 
   std::size_t first_outside = n;
-#pragma omp parallel for num_threads(threads) reduction(min : first_outside) if (n >= 16384)
+#pragma omp parallel for num_threads(threads) reduction(min : first_outside) if (n >= kThreadedLoopFrom)
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t cell[3];
     for (int d = 0; d < 3; ++d) {
@@ -309,7 +310,7 @@ void Octree::rebuild(std::span<const Vec3> position_in, std::span<const double> 
     throw Error("Octree::build: particle " + std::to_string(first_outside) + " lies outside the given root cube");
   radix_sort_by_key(key, particle_index, scratch_.sort_keys, scratch_.sort_index, threads, 3 * kMortonBitsPerDim);
   if (!tie_id.empty()) order_equal_keys_by_id(key, particle_index, tie_id);
-#pragma omp parallel for num_threads(threads) if (n >= 16384)
+#pragma omp parallel for num_threads(threads) if (n >= kThreadedLoopFrom)
   for (std::size_t k = 0; k < n; ++k) {
     const std::uint32_t i = particle_index[k];
     position[k] = position_in[i];

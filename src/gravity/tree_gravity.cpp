@@ -13,6 +13,7 @@
 #include <time.h>
 
 #include "core/error.hpp"
+#include "core/threads.hpp"
 #include "gravity/interaction_kernels.hpp"
 
 namespace gcturb::gravity {
@@ -547,13 +548,17 @@ void walk(const Octree& tree, const Sources& sources, std::span<const double> ol
   std::vector<double> old_acc_tree;  // tree order
   if (!old_acceleration.empty()) {
     old_acc_tree.resize(n);
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
     for (std::size_t k = 0; k < n; ++k) old_acc_tree[k] = old_acceleration[tree.particle_index[k]];
   }
   const TargetTable table = make_target_table(tree, old_acc_tree, G, options.criterion);
   std::vector<std::uint32_t> active_before;  // tree order; empty: every particle a target
   if (!active.empty()) {
-    active_before.assign(n + 1, 0);
-    for (std::size_t k = 0; k < n; ++k) active_before[k + 1] = active_before[k] + (active[tree.particle_index[k]] ? 1 : 0);
+    active_before.resize(n + 1);
+    active_before[0] = 0;
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
+    for (std::size_t k = 0; k < n; ++k) active_before[k + 1] = active[tree.particle_index[k]] ? 1 : 0;
+    for (std::size_t k = 0; k < n; ++k) active_before[k + 1] += active_before[k];
   }
   const ShortRangeTable split_table(options.split);
   kernels::SplitTables split;

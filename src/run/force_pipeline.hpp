@@ -134,14 +134,10 @@ class ForcePipeline {
   double domain_update_frequency_ = 0;
   long long forces_since_decomposition_ = 0, forces_total_ = 0;
   Hydro hydro_;
-  // What the inactive particles keep through the gravity solvers, which give them zero
-  // (compute), kept from step to step so that its memory is not requested anew each time.
-  struct Kept {
-    std::size_t i;
-    Vec3 gravity;
-    double potential, old_self_gravity, gravity_cost;
-  };
-  std::vector<Kept> kept_;
+  // The stored accelerations and potentials while the gravity solvers write new ones
+  // (compute), kept from step to step so that their memory is not requested anew each time.
+  std::vector<Vec3> kept_acceleration_;
+  std::vector<double> kept_potential_;
 };
 
 }  // namespace gcturb::run

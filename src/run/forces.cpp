@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/threads.hpp"
 #include "domain/decomposition.hpp"
 #include "gravity/direct_summation.hpp"
 #include "gravity/net_force.hpp"
@@ -74,13 +75,15 @@ void ForcePipeline::update_domain(ParticleStore& particles, std::uint64_t total_
     ScopedTimer timer(timers_.domain);
     domain::exchange(particles, decomposition_, comm_);
   }
-  spline_support_.resize(particles.size());
-  for (std::size_t i = 0; i < particles.size(); ++i)
+  const std::size_t n = particles.size();
+  spline_support_.resize(n);
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
+  for (std::size_t i = 0; i < n; ++i) {
     spline_support_[i] = gravity::kSplineSupportPerPlummer * softening_[particles.type[i]];
-  if constexpr (config::adaptive_gravsoft)  // ADAPTIVE_GRAVSOFT hook
-    for (std::size_t i = 0; i < particles.size(); ++i)
+    if constexpr (config::adaptive_gravsoft)  // ADAPTIVE_GRAVSOFT hook
       if (particles.type[i] == kGasType)
         spline_support_[i] = gravity::adaptive_gas_support(particles.smoothing_length[i], softening_[kGasType]);
+  }
 }
 
 void ForcePipeline::compute(ParticleStore& particles, const ActiveSet& active, double time) {
@@ -88,16 +91,18 @@ void ForcePipeline::compute(ParticleStore& particles, const ActiveSet& active, d
   // of their step's beginning. SPH solves the active gas alone, the gravity solvers take the
   // active targets against every source (Springel 2005 §5), and the potential is added for
   // them only.
-  std::vector<Kept>& kept = kept_;
-  kept.clear();
-  if (!active.all)
-    for (std::size_t i = 0; i < particles.size(); ++i)
-      if (!active.flags[i])
-        kept.push_back({i, particles.gravity_acceleration[i], particles.potential[i], particles.old_self_gravity[i],
-                        particles.gravity_cost[i]});
   {
     ScopedTimer timer(timers_.hydro);
     compute_hydro(particles, active, time);
+  }
+  // The solvers write every particle's acceleration and potential (zero for the inactive):
+  // the stored ones wait in kept_* meanwhile and take the active particles' new values.
+  const std::size_t n = particles.size();
+  if (!active.all) {
+    kept_acceleration_.resize(n);
+    kept_potential_.resize(n);
+    particles.gravity_acceleration.swap(kept_acceleration_);
+    particles.potential.swap(kept_potential_);
   }
   {
     ScopedTimer timer(timers_.gravity);
@@ -107,11 +112,15 @@ void ForcePipeline::compute(ParticleStore& particles, const ActiveSet& active, d
     ScopedTimer timer(timers_.potential);
     add_external_potential(particles, active);
   }
-  for (const Kept& k : kept) {
-    particles.gravity_acceleration[k.i] = k.gravity;
-    particles.potential[k.i] = k.potential;
-    particles.gravity_cost[k.i] = k.gravity_cost;
-    particles.old_self_gravity[k.i] = k.old_self_gravity;
+  if (!active.all) {
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
+    for (std::size_t i = 0; i < n; ++i)
+      if (active.flags[i]) {
+        kept_acceleration_[i] = particles.gravity_acceleration[i];
+        kept_potential_[i] = particles.potential[i];
+      }
+    particles.gravity_acceleration.swap(kept_acceleration_);
+    particles.potential.swap(kept_potential_);
   }
   // Force evaluations (Gadget-2's Nf): the active particles.
   forces_since_decomposition_ += active.total;
@@ -119,8 +128,11 @@ void ForcePipeline::compute(ParticleStore& particles, const ActiveSet& active, d
 }
 
 void ForcePipeline::compute_gravity(ParticleStore& particles, const ActiveSet& active) {
-  // The gravity targets: all (empty) unless some particle is inactive.
-  const std::span<const std::uint8_t> targets = active.first(particles.size());
+  // The gravity targets: all (empty) unless some particle is inactive. The inactive keep
+  // their cost and |a_old| (compute() keeps their acceleration and potential).
+  const std::size_t n = particles.size();
+  const std::span<const std::uint8_t> targets = active.first(n);
+  const auto target = [&](std::size_t i) { return targets.empty() || targets[i] != 0; };
   if constexpr (config::self_gravity) {
     if (tree_gravity_) {
       // Gadget-2's relative criterion needs |a_old|; the first computation uses Barnes-Hut.
@@ -130,7 +142,9 @@ void ForcePipeline::compute_gravity(ParticleStore& particles, const ActiveSet& a
                                                           comm_, nullptr, nullptr, targets, &gravity_tree_)  // TreePM hook
                             : gravity::tree_gravity_mpi(particles, spline_support_, old, G_, tree_options_, comm_,
                                                         nullptr, nullptr, targets, &gravity_tree_);
-      for (std::size_t i = 0; i < particles.size(); ++i) particles.gravity_cost[i] = cost[i];
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
+      for (std::size_t i = 0; i < n; ++i)
+        if (target(i)) particles.gravity_cost[i] = cost[i];
       // TreeRemoveNetForce hook: the tree's net self-force is pure error (net_force.hpp).
       // Only where every particle has a new force: the forces of a subset have no reason
       // to sum to zero.
@@ -139,18 +153,21 @@ void ForcePipeline::compute_gravity(ParticleStore& particles, const ActiveSet& a
     } else {
       gravity::direct_summation(particles, spline_support_, G_, comm_, targets);
     }
-    for (std::size_t i = 0; i < particles.size(); ++i)
-      particles.old_self_gravity[i] = norm(particles.gravity_acceleration[i]);
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
+    for (std::size_t i = 0; i < n; ++i)
+      if (target(i)) particles.old_self_gravity[i] = norm(particles.gravity_acceleration[i]);
     have_old_acceleration_ = true;
   } else {
-    (void)targets;
+    (void)target;
     std::fill(particles.gravity_acceleration.begin(), particles.gravity_acceleration.end(), Vec3{});
     std::fill(particles.potential.begin(), particles.potential.end(), 0.0);
   }
 }
 
 void ForcePipeline::add_external_potential(ParticleStore& particles, const ActiveSet& active) const {
-  for (std::size_t i = 0; i < particles.size(); ++i) {
+  const std::size_t n = particles.size();
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
+  for (std::size_t i = 0; i < n; ++i) {
     if (!active.active(i)) continue;
     particles.gravity_acceleration[i] += potential_.acceleration(particles.position[i]);
     particles.potential[i] += potential_.potential(particles.position[i]);

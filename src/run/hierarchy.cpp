@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/threads.hpp"
 #include "run/integrator.hpp"
 #include "run/run_helpers.hpp"
 
@@ -53,13 +54,15 @@ Vec3 Integrator::predicted_velocity(std::size_t i) const {
 // timebins.txt (none before the first bins are set).
 ActiveSet Integrator::mark_active() {
   const std::size_t n = particles_.size(), n_gas = particles_.count_gas();
-  active_.assign(n, 0);
+  active_.resize(n);
   std::array<long long, integrate::Timeline::kMaxBin + 1> active_per_bin{};
-  for (std::size_t i = 0; i < n; ++i)
-    if (step_ended(i)) {
-      active_[i] = 1;
-      ++active_per_bin[particles_.time_bin[i]];
-    }
+  long long* per_bin = active_per_bin.data();
+#pragma omp parallel for schedule(static) reduction(+ : per_bin[:integrate::Timeline::kMaxBin + 1]) \
+    if (n >= kThreadedLoopFrom)
+  for (std::size_t i = 0; i < n; ++i) {
+    active_[i] = step_ended(i);
+    if (active_[i]) ++per_bin[particles_.time_bin[i]];
+  }
   MPI_Allreduce(MPI_IN_PLACE, active_per_bin.data(), static_cast<int>(active_per_bin.size()), MPI_LONG_LONG,
                 MPI_SUM, comm_);
   active_total_ = 0;
@@ -73,6 +76,7 @@ ActiveSet Integrator::mark_active() {
   hydro.step_of.clear();  // the viscosity limiter's steps: each particle's own once it has one
   if (steps_begun_) {
     hydro.step_of.resize(n_gas);
+#pragma omp parallel for schedule(static) if (n_gas >= kThreadedLoopFrom)
     for (std::size_t i = 0; i < n_gas; ++i) {
       hydro.predict_dt_of[i] = timeline_.time(ti_current_) - mid_step_time(i);
       hydro.step_of[i] = static_cast<double>(integrate::Timeline::bin_ticks(particles_.time_bin[i])) * timeline_.tick();
@@ -83,7 +87,9 @@ ActiveSet Integrator::mark_active() {
 
 Integrator::Ticks Integrator::next_step_end_tick() {
   Ticks local = timeline_.end();
-  for (std::size_t i = 0; i < particles_.size(); ++i)
+  const std::size_t n = particles_.size();
+#pragma omp parallel for schedule(static) reduction(min : local) if (n >= kThreadedLoopFrom)
+  for (std::size_t i = 0; i < n; ++i)
     local = std::min(local, particles_.step_begin[i] + integrate::Timeline::bin_ticks(particles_.time_bin[i]));
   Ticks ti_next = local;
   MPI_Allreduce(&local, &ti_next, 1, MPI_INT64_T, MPI_MIN, comm_);
@@ -128,11 +134,13 @@ double Integrator::step_end_time(Ticks ti_next) const {
 // Closing half kicks: from each active particle's mid-step to now (Springel 2005 eq. 23).
 void Integrator::close_steps() {
   ScopedTimer timer(timers_.kick);
+  const std::size_t n = particles_.size();
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
+  for (std::size_t i = 0; i < n; ++i)
+    if (active_[i]) half_kick(i, time_ - mid_step_time(i));
   double heating = 0, work = 0;
-  for (std::size_t i = 0; i < particles_.size(); ++i) {
-    if (!active_[i]) continue;
-    half_kick(i, time_ - mid_step_time(i), heating, work);
-  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (active_[i]) add_half_kick_energy(i, time_ - mid_step_time(i), heating, work);
   std::array<double, 2> sums{heating, work};
   MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
   energy_.sph_heating += sums[0];
@@ -161,7 +169,11 @@ ParticleStore Integrator::predicted_particles() const {
 
 std::vector<long long> Integrator::bin_counts() const {
   std::vector<long long> counts(integrate::Timeline::kMaxBin + 1, 0);
-  for (std::size_t i = 0; i < particles_.size(); ++i) ++counts[particles_.time_bin[i]];
+  long long* per_bin = counts.data();
+  const std::size_t n = particles_.size();
+#pragma omp parallel for schedule(static) reduction(+ : per_bin[:integrate::Timeline::kMaxBin + 1]) \
+    if (n >= kThreadedLoopFrom)
+  for (std::size_t i = 0; i < n; ++i) ++per_bin[particles_.time_bin[i]];
   MPI_Allreduce(MPI_IN_PLACE, counts.data(), static_cast<int>(counts.size()), MPI_LONG_LONG, MPI_SUM, comm_);
   return counts;
 }
@@ -170,18 +182,27 @@ int Integrator::wake_up(std::size_t i, int wanted, Ticks next_sync, double& heat
   // The opening half kick gave a dt_old / 2 of the step; this one adds a (t - t_mid), so that
   // the step's kicks total a (t - t_begin), the time that passed (Durier & Dalla Vecchia 2012
   // section 3). Old bin kMaxBin: the smallest bin from `wanted` of which ti is a boundary.
-  half_kick(i, time_ - mid_step_time(i), heating, work);
+  const double half = time_ - mid_step_time(i);
+  half_kick(i, half);
+  add_half_kick_energy(i, half, heating, work);
   return integrate::Timeline::allowed_bin(ti_current_, integrate::Timeline::kMaxBin, wanted, next_sync);
 }
 
-// One particle's half kick of length `half`: v, the entropy, and its share of the SPH heating
-// and the work against P_ext (docs/physics.md, "Energy budget"), at the rates of its last
-// force computation, as its acceleration.
-void Integrator::half_kick(std::size_t i, double half, double& heating, double& work) {
+// One particle's half kick of length `half`: v and the entropy at the rates of its last force
+// computation, as its acceleration. The kicks of a step run on the threads; their energy
+// (add_half_kick_energy) is summed after them on one, in the particles' order, so that the
+// energy log does not depend on the thread count.
+void Integrator::half_kick(std::size_t i, double half) {
   frame_.kick(particles_.velocity[i], particles_.position[i],
               particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], half);
+  if constexpr (config::Eos::entropy_evolves)
+    if (particles_.type[i] == kGasType) particles_.entropy[i] += particles_.entropy_rate[i] * half;
+}
+
+// The gas particle's share of the SPH heating and of the work against P_ext in that kick
+// (docs/physics.md, "Energy budget").
+void Integrator::add_half_kick_energy(std::size_t i, double half, double& heating, double& work) const {
   if (particles_.type[i] != kGasType) return;
-  if constexpr (config::Eos::entropy_evolves) particles_.entropy[i] += particles_.entropy_rate[i] * half;
   heating += particles_.mass[i] * particles_.heating_rate[i] * half;
   work += particles_.mass[i] * particles_.external_work_rate[i] * half;
 }
@@ -196,23 +217,38 @@ void Integrator::begin_steps() {
   const Ticks next_sync = timeline_.end();  // TimeMax (outputs are written between step ends)
   if (next_sync <= ti_current_) return;  // at TimeMax: no step begins
   const std::size_t n = particles_.size();
+  const auto woken_by_source = [&](std::size_t i) { return source_woken_.size() == n && source_woken_[i] != 0; };
+  // The criteria on the threads, with the smallest of the lowest index (as one thread finds
+  // it) for the floor's check; each particle's wanted bin (kMaxBin + 1 at most) in `bin`.
   double smallest = timestep_.max_step();
   std::size_t limiting = n;
   std::vector<double> wanted(n, 0.0);
-  const auto woken_by_source = [&](std::size_t i) { return source_woken_.size() == n && source_woken_[i] != 0; };
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!step_ended(i) && !woken_by_source(i)) continue;
-    const double criterion = criterion_timestep(i);
-    wanted[i] = floored(criterion);
-    if (criterion < smallest) { smallest = criterion; limiting = i; }
+  std::vector<std::uint8_t> bin(particles_.time_bin.begin(), particles_.time_bin.end());
+  std::vector<std::uint8_t> begins(n, 0);
+#pragma omp parallel if (n >= kThreadedLoopFrom)
+  {
+    double own_smallest = timestep_.max_step();
+    std::size_t own_limiting = n;
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!step_ended(i) && !woken_by_source(i)) continue;
+      begins[i] = 1;
+      const double criterion = criterion_timestep(i);
+      wanted[i] = floored(criterion);
+      bin[i] = static_cast<std::uint8_t>(timeline_.bin_for(wanted[i]));
+      if (criterion < own_smallest) { own_smallest = criterion; own_limiting = i; }
+    }
+#pragma omp critical
+    if (own_smallest < smallest || (own_smallest == smallest && own_limiting < limiting)) {
+      smallest = own_smallest;
+      limiting = own_limiting;
+    }
   }
   check_min_step(smallest, limiting);
   double heating = 0, work = 0;
-  std::vector<std::uint8_t> bin(particles_.time_bin.begin(), particles_.time_bin.end());
-  std::vector<std::uint8_t> begins(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    if (!step_ended(i) && !woken_by_source(i)) continue;
-    const int wanted_bin = timeline_.bin_for(wanted[i]);
+    if (!begins[i]) continue;
+    const int wanted_bin = bin[i];
     if (wanted_bin > integrate::Timeline::kMaxBin) {
       const Vec3 x = particles_.position[i];
       throw Error("time step " + fmt(wanted[i]) + " of particle ID " + std::to_string(particles_.id[i]) + " at (" +
@@ -226,19 +262,23 @@ void Integrator::begin_steps() {
       const int old_bin = steps_begun_ ? particles_.time_bin[i] : integrate::Timeline::kMaxBin;
       bin[i] = static_cast<std::uint8_t>(integrate::Timeline::allowed_bin(ti_current_, old_bin, wanted_bin, next_sync));
     }
-    begins[i] = 1;
   }
   source_woken_.clear();
   // Saitoh & Makino's limiter: smaller bins for the gas beginning a step, wake-ups of the
   // inactive (src/run/timestep_limiter.cpp), from the pairs of this tick's force computation.
   if (timestep_.limited() && !ended_without_forces_) limit_bins(bin, begins, next_sync, heating, work);
+  const auto opening_half = [&](std::size_t i) {
+    return timeline_.time(ti_current_ + integrate::Timeline::bin_ticks(bin[i]) / 2) - time_;
+  };
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
   for (std::size_t i = 0; i < n; ++i) {
     if (!begins[i]) continue;
     particles_.time_bin[i] = bin[i];
     particles_.step_begin[i] = ti_current_;
-    const double half = timeline_.time(ti_current_ + integrate::Timeline::bin_ticks(bin[i]) / 2) - time_;
-    half_kick(i, half, heating, work);
+    half_kick(i, opening_half(i));
   }
+  for (std::size_t i = 0; i < n; ++i)
+    if (begins[i]) add_half_kick_energy(i, opening_half(i), heating, work);
   std::array<double, 2> sums{heating, work};
   MPI_Allreduce(MPI_IN_PLACE, sums.data(), 2, MPI_DOUBLE, MPI_SUM, comm_);
   energy_.sph_heating += sums[0];

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "core/threads.hpp"
 #include "domain/collective_error.hpp"
 #include "domain/exact_sum.hpp"
 #include "run/run_helpers.hpp"
@@ -79,6 +80,7 @@ void ForcePipeline::compute_hydro(ParticleStore& particles, const ActiveSet& act
     sph::load_local_gas(particles, gas);
     // Individual steps: each particle from its own mid-step (src/run/hierarchy.cpp).
     const bool own = !hydro_.predict_dt_of.empty();
+#pragma omp parallel for schedule(static) if (n_gas >= kThreadedLoopFrom)
     for (std::size_t i = 0; i < n_gas; ++i) {
       const double dt_i = own ? hydro_.predict_dt_of[i] : dt_pred;
       gas.velocity[i] += dt_i * (particles.gravity_acceleration[i] + particles.hydro_acceleration[i]);
@@ -88,16 +90,18 @@ void ForcePipeline::compute_hydro(ParticleStore& particles, const ActiveSet& act
 
   // Global quantities, so that no result depends on the rank count: the mean gas mass of
   // eq. 2.4, the gas's bounding box (the cap on h, and a first h when the ICs give none).
+  // (The sum on one thread, in the particles' order: the same bits on any thread count.)
   std::array<double, 2> mass_count{};  // summed
   std::array<double, 6> bounds;         // -lo x y z, hi x y z: maximised
   bounds.fill(std::numeric_limits<double>::lowest());
-  for (std::size_t i = 0; i < n_gas; ++i) {
-    mass_count[0] += particles.mass[i];
+  for (std::size_t i = 0; i < n_gas; ++i) mass_count[0] += particles.mass[i];
+  double* bound = bounds.data();
+#pragma omp parallel for schedule(static) reduction(max : bound[:6]) if (n_gas >= kThreadedLoopFrom)
+  for (std::size_t i = 0; i < n_gas; ++i)
     for (std::size_t k = 0; k < 3; ++k) {
-      bounds[k] = std::max(bounds[k], -particles.position[i][static_cast<int>(k)]);
-      bounds[3 + k] = std::max(bounds[3 + k], particles.position[i][static_cast<int>(k)]);
+      bound[k] = std::max(bound[k], -particles.position[i][static_cast<int>(k)]);
+      bound[3 + k] = std::max(bound[3 + k], particles.position[i][static_cast<int>(k)]);
     }
-  }
   mass_count[1] = static_cast<double>(n_gas);
   if (rank_invariant_) {  // the mean mass enters every h: the same bits on any rank count
     domain::ExactSum total;
@@ -182,8 +186,10 @@ void ForcePipeline::compute_hydro(ParticleStore& particles, const ActiveSet& act
   hydro_.step_lengths.assign(gas.size(), hydro_.step);
   // Individual steps: the local particles' own steps; imported neighbours 0, so that a pair
   // with one takes the local particle's (their steps are not exchanged).
-  if (!hydro_.step_of.empty())
-    for (std::size_t i = 0; i < gas.size(); ++i) hydro_.step_lengths[i] = i < n_gas ? hydro_.step_of[i] : 0.0;
+  if (!hydro_.step_of.empty()) {
+    std::copy(hydro_.step_of.begin(), hydro_.step_of.end(), hydro_.step_lengths.begin());
+    std::fill(hydro_.step_lengths.begin() + static_cast<std::ptrdiff_t>(n_gas), hydro_.step_lengths.end(), 0.0);
+  }
   fcfg.timestep = hydro_.step_lengths;
   fcfg.active = active;
   collectively(comm_, [&] {
@@ -191,14 +197,9 @@ void ForcePipeline::compute_hydro(ParticleStore& particles, const ActiveSet& act
   });
 
   sph::store_density(gas, particles);
-  sph::store_forces(gas, particles, active);
   // The du/dt rates of the particles solved now; the inactive keep those of their last solve,
   // which their half kicks integrate (src/run/hierarchy.cpp).
-  for (std::size_t i = 0; i < n_gas; ++i)
-    if (active.empty() || active[i]) {
-      particles.heating_rate[i] = gas.heating_rate[i];
-      particles.external_work_rate[i] = gas.external_work_rate[i];
-    }
+  sph::store_forces(gas, particles, active);
   std::array<double, 2> rates{};  // sum_i m_i du_i/dt: heating, work against P_ext
   for (std::size_t i = 0; i < n_gas; ++i) {
     rates[0] += gas.mass[i] * gas.heating_rate[i];
@@ -245,7 +246,9 @@ void ForcePipeline::find_pairs(ParticleStore& particles) {
 // isothermal gas keeps u = c_s^2 = A.
 void ForcePipeline::sync_internal_energy(ParticleStore& particles) const {
   if (!hydro_.have_entropy) return;
-  for (std::size_t i = 0, n = particles.count_gas(); i < n; ++i)
+  const std::size_t n = particles.count_gas();
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
+  for (std::size_t i = 0; i < n; ++i)
     particles.internal_energy[i] = config::Eos::u_from_entropy(particles.entropy[i], particles.density[i]);
 }
 

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "core/threads.hpp"
 #include "gravity/softening.hpp"
 #include "run/run_helpers.hpp"
 #include "sph/forces.hpp"
@@ -52,7 +53,9 @@ Integrator::Integrator(const params::ParameterSet& params, ParticleStore& partic
 
 void Integrator::kick(double dt) {
   ScopedTimer timer(timers_.kick);
-  for (std::size_t i = 0; i < particles_.size(); ++i)
+  const std::size_t n = particles_.size(), n_gas = particles_.count_gas();
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
+  for (std::size_t i = 0; i < n; ++i)
     frame_.kick(particles_.velocity[i], particles_.position[i],
                 particles_.gravity_acceleration[i] + particles_.hydro_acceleration[i], dt);
   // The energy the SPH forces of this kick take from the orbits (docs/physics.md, "Energy
@@ -60,14 +63,17 @@ void Integrator::kick(double dt) {
   energy_.sph_heating += forces_.hydro().heating_rate * dt;
   energy_.external_work += forces_.hydro().external_work_rate * dt;
   // Entropy formulation: A advances with the viscous dA/dt in the same half kicks.
-  if constexpr (config::Eos::entropy_evolves)
-    for (std::size_t i = 0, n = particles_.count_gas(); i < n; ++i)
-      particles_.entropy[i] += particles_.entropy_rate[i] * dt;
+  if constexpr (config::Eos::entropy_evolves) {
+#pragma omp parallel for schedule(static) if (n_gas >= kThreadedLoopFrom)
+    for (std::size_t i = 0; i < n_gas; ++i) particles_.entropy[i] += particles_.entropy_rate[i] * dt;
+  }
 }
 
 void Integrator::drift(double dt) {
   ScopedTimer timer(timers_.drift);
-  for (std::size_t i = 0; i < particles_.size(); ++i) particles_.position[i] += particles_.velocity[i] * dt;
+  const std::size_t n = particles_.size();
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
+  for (std::size_t i = 0; i < n; ++i) particles_.position[i] += particles_.velocity[i] * dt;
   sph::wrap_into_box(particles_.position, forces_.hydro().box);  // periodic boxes only
 }
 

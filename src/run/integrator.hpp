@@ -139,7 +139,8 @@ class Integrator {
   // throws on the rank that holds the particle (the others wait for its abort), or with
   // NoStopBelowMinTimestep 1 notes the first crossing in info.txt.
   void check_min_step(double smallest, std::size_t limiting) const;
-  void half_kick(std::size_t i, double half, double& heating, double& work);
+  void half_kick(std::size_t i, double half);
+  void add_half_kick_energy(std::size_t i, double half, double& heating, double& work) const;
   bool step_ended(std::size_t i) const;
   double mid_step_time(std::size_t i) const;  // the time between particle i's half kicks
   Vec3 predicted_velocity(std::size_t i) const;  // from its mid-step to now (its v if its step ended)

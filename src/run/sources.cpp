@@ -21,6 +21,7 @@
 #include <limits>
 #include <vector>
 
+#include "core/threads.hpp"
 #include "run/run_helpers.hpp"
 #include "run/integrator.hpp"
 #include "run/simulation.hpp"
@@ -55,8 +56,11 @@ Integrator::GasVelocities Integrator::velocities_of_now() {
                                     particles_.velocity.begin() + static_cast<std::ptrdiff_t>(n_gas)),
                   std::vector<Vec3>(n_gas)};
   std::vector<Vec3>& now = v.now;
-  for (std::size_t i = 0; i < n_gas; ++i) now[i] = predicted_velocity(i);
-  std::copy(now.begin(), now.end(), particles_.velocity.begin());
+#pragma omp parallel for schedule(static) if (n_gas >= kThreadedLoopFrom)
+  for (std::size_t i = 0; i < n_gas; ++i) {
+    now[i] = predicted_velocity(i);
+    particles_.velocity[i] = now[i];
+  }
   return v;
 }
 
@@ -70,6 +74,7 @@ bool Integrator::take_impulses(const GasVelocities& v) {
   const std::vector<Vec3>& now = v.now;
   source_woken_.assign(n, 0);
   long long woken = 0;
+#pragma omp parallel for schedule(static) reduction(+ : woken) if (n_gas >= kThreadedLoopFrom)
   for (std::size_t i = 0; i < n_gas; ++i) {
     const Vec3 dv = particles_.velocity[i] - now[i];
     particles_.velocity[i] = stored[i] + dv;

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/threads.hpp"
+
 namespace gcturb::sph {
 
 double Box::min_length() const { return std::min({length[0], length[1], length[2]}); }
@@ -33,6 +35,7 @@ void load_local_gas(const ParticleStore& store, GasSet& gas) {
   const std::size_t n = store.count_gas();
   gas.n_local = n;
   gas.resize(n);
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
   for (std::size_t i = 0; i < n; ++i) {
     gas.id[i] = store.id[i];
     gas.position[i] = store.position[i];
@@ -49,7 +52,9 @@ void load_local_gas(const ParticleStore& store, GasSet& gas) {
 }
 
 void store_density(const GasSet& gas, ParticleStore& store) {
-  for (std::size_t i = 0; i < gas.n_local; ++i) {
+  const std::size_t n = gas.n_local;
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
+  for (std::size_t i = 0; i < n; ++i) {
     store.smoothing_length[i] = gas.smoothing_length[i];
     store.density[i] = gas.density[i];
     store.grad_h_factor[i] = gas.grad_h_factor[i];
@@ -60,12 +65,16 @@ void store_density(const GasSet& gas, ParticleStore& store) {
 }
 
 void store_forces(const GasSet& gas, ParticleStore& store, std::span<const std::uint8_t> active) {
-  for (std::size_t i = 0; i < gas.n_local; ++i) {
+  const std::size_t n = gas.n_local;
+#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
+  for (std::size_t i = 0; i < n; ++i) {
     if (!active.empty() && !active[i]) continue;
     store.pressure[i] = gas.pressure[i];
     store.hydro_acceleration[i] = gas.acceleration[i];
     store.entropy_rate[i] = gas.entropy_rate[i];
     store.max_signal_velocity[i] = gas.max_signal_velocity[i];
+    store.heating_rate[i] = gas.heating_rate[i];
+    store.external_work_rate[i] = gas.external_work_rate[i];
   }
 }
 

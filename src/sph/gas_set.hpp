@@ -73,9 +73,9 @@ struct GasSet {
 void load_local_gas(const ParticleStore& store, GasSet& gas);
 // Writes the density block of the local particles back to the store.
 void store_density(const GasSet& gas, ParticleStore& store);
-// Writes the force block (and the pressure) of the local particles back to the store; with
-// active flags (individual time steps), of the active ones only: the others keep those of
-// their last force computation.
+// Writes the force block (the pressure and the du/dt rates too) of the local particles back
+// to the store; with active flags (individual time steps), of the active ones only: the
+// others keep those of their last force computation.
 void store_forces(const GasSet& gas, ParticleStore& store, std::span<const std::uint8_t> active = {});
 
 // "gas particle ID 17 (index 3) at (x, y, z)", for error messages.

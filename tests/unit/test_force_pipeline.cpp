@@ -1,0 +1,100 @@
+// run::ForcePipeline::compute with individual time steps (docs/architecture.md, "One step
+// with individual time steps", step 3): the active particles get what a computation for all
+// gives them, bit for bit, and the inactive keep what they had: the acceleration, the
+// potential, the |a_old| of Gadget-2's relative criterion and the tree's cost. A Plummer
+// sphere of collisionless particles with the tree (the generic build: self-gravity, no
+// external potential), 1 and 2 threads.
+#include <gtest/gtest.h>
+#include <mpi.h>
+#include <omp.h>
+
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "config.hpp"
+#include "core/build_info.hpp"
+#include "core/params.hpp"
+#include "core/particles.hpp"
+#include "core/run_log.hpp"
+#include "core/units.hpp"
+#include "run/force_pipeline.hpp"
+
+namespace gcturb {
+namespace {
+
+ParticleStore plummer_sphere(std::size_t n) {
+  ParticleStore p;
+  p.resize(n);
+  std::mt19937_64 random(17);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = 1.0 / std::sqrt(std::pow(0.02 + 0.96 * uniform(random), -2.0 / 3.0) - 1.0);
+    const double z = 2 * uniform(random) - 1, phi = 2 * M_PI * uniform(random), s = std::sqrt(1 - z * z);
+    p.id[i] = i + 1;
+    p.type[i] = 1;
+    p.position[i] = Vec3{r * s * std::cos(phi), r * s * std::sin(phi), r * z};
+    p.mass[i] = 1.0 / static_cast<double>(n);
+  }
+  return p;
+}
+
+const std::string kParameters =
+    "InitCondFile ics\nOutputDir out\nTimeBegin 0\nTimeMax 1\nTimeBetSnapshot 1\nTimeOfFirstSnapshot 0\n"
+    "UnitLength_in_cm 1\nUnitMass_in_g 1\nUnitVelocity_in_cm_per_s 1\nGravityConstantInternal 1\n"
+    "MaxSizeTimestep 0.01\nMinSizeTimestep 0.01\nGravitySolver tree\nTypeOfOpeningCriterion 1\n"
+    "ErrTolForceAcc 0.005\nTreeRemoveNetForce 0\nSofteningHalo 0.01\n";
+
+void expect_same(const ParticleStore& got, const ParticleStore& want, std::size_t i, const char* which) {
+  EXPECT_EQ(got.gravity_acceleration[i].x, want.gravity_acceleration[i].x) << which << " particle " << i;
+  EXPECT_EQ(got.gravity_acceleration[i].y, want.gravity_acceleration[i].y) << which << " particle " << i;
+  EXPECT_EQ(got.gravity_acceleration[i].z, want.gravity_acceleration[i].z) << which << " particle " << i;
+  EXPECT_EQ(got.potential[i], want.potential[i]) << which << " particle " << i;
+  EXPECT_EQ(got.old_self_gravity[i], want.old_self_gravity[i]) << which << " particle " << i;
+  EXPECT_EQ(got.gravity_cost[i], want.gravity_cost[i]) << which << " particle " << i;
+}
+
+TEST(ForcePipeline, ActiveGetTheFullComputationsForcesAndInactiveKeepTheirs) {
+  const params::ParameterSet params = params::parse_parameter_text(kParameters, "pipeline.param", current_build());
+  const Units units = Units::from_params(params);
+  const config::Potential potential = config::Potential::from_params(params, units);
+  for (const int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    StepTimers timers;
+    run::ForcePipeline pipeline(params, units, potential, MPI_COMM_WORLD, timers);
+    const std::size_t n = 20000;  // above kThreadedLoopFrom: the pipeline's loops on the threads
+    ParticleStore p = plummer_sphere(n);
+    pipeline.count_gas(p);
+    pipeline.decompose_at_next_update();
+    pipeline.update_domain(p, n);
+    const auto everyone = run::ActiveSet::everyone(static_cast<long long>(n));
+    pipeline.compute(p, everyone, 0);  // Barnes-Hut: no |a_old| yet
+    const ParticleStore before = p;
+    ParticleStore all = before;
+    pipeline.compute(all, everyone, 0);  // the relative criterion with every |a_old|
+    std::vector<std::uint8_t> flags(n);
+    long long active = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      flags[i] = i % 7 == 3;
+      active += flags[i];
+    }
+    ParticleStore some = before;
+    pipeline.compute(some, run::ActiveSet{flags, false, active}, 0);
+    std::size_t changed = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      changed += all.gravity_acceleration[i].x != before.gravity_acceleration[i].x;
+      if (flags[i])
+        expect_same(some, all, i, "active");
+      else
+        expect_same(some, before, i, "inactive");
+      if (HasFailure()) return;
+    }
+    // The two criteria's forces differ, so the comparisons above tell the two apart.
+    EXPECT_GT(changed, n / 2) << threads << " threads";
+  }
+}
+
+}  // namespace
+}  // namespace gcturb
