@@ -3,8 +3,10 @@ the CMZ scene (SETUP=cmz: the Zhao bar in its rotating frame, P_ext, the gas sof
 the driving) at 20,000 particles, above the length from which the integrator's and the force
 pipeline's loops over particles run on the threads (kThreadedLoopFrom, src/core/threads.hpp),
 with individual steps, the limiter and an injection every 2 kyr, 64 kyr from the ICs:
-1, 2 and 3 threads give the same snapshots bit for bit, the same timebins.txt, and the same
-energy.txt and turb.txt (their sums run in the particles' order on one thread).
+1, 2 and 3 threads give the same snapshots bit for bit (every dataset, in double precision),
+the same timebins.txt, energy.txt and turb.txt. A thread that drops the last particle of its
+range of the injection's interpolation is caught here (tests/mutation, kick-threads-drop-
+range-end).
 
 The run has steps with a few particles active, steps with a tenth, and full ones (asserted),
 so the loops over the active set and the forces kept by the inactive are both exercised."""
