@@ -183,12 +183,13 @@ void ForcePipeline::compute_hydro(ParticleStore& particles, const ActiveSet& act
   fcfg.threads = hydro_.threads;
   fcfg.canonical_order = rank_invariant_;
   // Gadget-2's viscosity limiter with the step that just ended (none before the first step).
-  hydro_.step_lengths.assign(gas.size(), hydro_.step);
   // Individual steps: the local particles' own steps; imported neighbours 0, so that a pair
   // with one takes the local particle's (their steps are not exchanged).
-  if (!hydro_.step_of.empty()) {
-    std::copy(hydro_.step_of.begin(), hydro_.step_of.end(), hydro_.step_lengths.begin());
-    std::fill(hydro_.step_lengths.begin() + static_cast<std::ptrdiff_t>(n_gas), hydro_.step_lengths.end(), 0.0);
+  if (hydro_.step_of.empty()) {
+    hydro_.step_lengths.assign(gas.size(), hydro_.step);
+  } else {
+    hydro_.step_lengths.assign(hydro_.step_of.begin(), hydro_.step_of.end());
+    hydro_.step_lengths.resize(gas.size(), 0.0);
   }
   fcfg.timestep = hydro_.step_lengths;
   fcfg.active = active;

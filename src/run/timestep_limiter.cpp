@@ -74,9 +74,8 @@ void Integrator::limit_bins(std::vector<std::uint8_t>& bin, std::vector<std::uin
 #pragma omp for schedule(static)
       for (std::size_t i = 0; i < n_gas; ++i) {
         // The lists lie in the order the density pass solved them: fetch one a few ahead.
-        if (const std::size_t ahead = i + 4; ahead < n_gas && lists.has_list[ahead] && begins[ahead])
-          lists.prefetch(ahead);
-        if (!lists.has_list[i] || !begins[i]) continue;
+        if (with_list(i + 4)) lists.prefetch(i + 4);
+        if (!with_list(i)) continue;
         const int bin_i = all[i];
         int bound_i = own[i].bound;
         for_each_neighbour(i, [&](std::uint32_t j) {
