@@ -54,6 +54,7 @@ RUNS = (("exact s1", ("cmz_long_exact_seed1", "cmz_long_exact_seed1_from029")),
 SPREAD = ("exact s1", "exact s2")
 SECTION = "CMZ rows (scripts/thesis_comparison.py)"
 CAVITY_RADIUS_PC = 30.0        # thesis §2.5: the clouds' annulus starts at 30 pc
+FAR_PC, CENTRE_PC = 1000.0, 10.0   # the far gas, and the centre it may have come from
 THESIS_PARTICLES = 1e6         # thesis §2.5: 100 clouds of 1e4 particles
 TURB_ENERGY_ERG = 1e47         # Delta E_in of the fiducial run
 # energy.txt columns (docs/formats.md, 0-based): time, kinetic energy, injected by the kicks
@@ -135,6 +136,28 @@ def kick_angular_momentum(segs, t_myr, units):
     return total * units.msun * units.pc * units.km_s
 
 
+def far_gas(segs, t_myr):
+    """(gas particles farther than FAR_PC from the centre at the last snapshot at or before
+    t_myr, how many of them were within CENTRE_PC of it at an earlier snapshot): the particles
+    that carry the volume-weighted mean n0, and whether they were thrown out from the centre."""
+    before, r = None, None     # before: each particle's least r over the snapshots before the last
+    for d, begin, end in segs:
+        for path in snapshot_paths(d):
+            snap = common.load(str(path), pdf.build_parser().parse_args([str(path)]), (0,))
+            t = snap.time * snap.units.myr
+            if not (begin * (1 + 1e-9) < t <= min(end, t_myr) * (1 + 1e-9)):
+                continue
+            if r is not None:
+                before = r if before is None else np.minimum(before, r)
+            ids = snap.fields.get("ParticleIDs", np.arange(len(snap.mass)))
+            r = np.linalg.norm(snap.pos * snap.units.pc, axis=1)[np.argsort(ids, kind="stable")]
+    if r is None:
+        return None, None
+    far = r > FAR_PC
+    from_centre = 0 if before is None else int(np.sum(far & (before < CENTRE_PC)))
+    return int(far.sum()), from_centre
+
+
 def run_series(segs):
     """Every snapshot's measurement (of each segment, in its share of the time), with the
     changes of l since the first snapshot."""
@@ -209,6 +232,7 @@ def collect(runs_root, runs=RUNS):
         e_in, t_reached = injected_energy(v["segments"], t_common, myr, erg)
         lz0 = v["rows"][0]["Lz_inertial_msun_km_s_pc"]
         dlz = kick_angular_momentum(v["segments"], t_common, u)
+        v["far_gas"] = far_gas(v["segments"], t_common)
         v["kicks_dLz_over_Lz0"] = None if dlz is None else dlz / lz0
         # the late rates: from the last snapshot at or before t_c/2 to t_c (the thesis's -3% is
         # from 50 to 250 Myr, after the settling; the early change is mostly the settling's)
@@ -287,6 +311,11 @@ def table(runs, t_common):
                      lambda x: fmt(x, 3), lambda _: "no thesis number"))
     v = {label: at[label]["n0_cm3"] for label in labels}
     rows.append(line("n0 = volume-weighted mean n (cm^-3) at t_c", "-", v, fmt, lambda _: "-"))
+    v = {label: runs[label]["far_gas"][0] for label in labels}
+    rows.append(line("gas particles beyond %g pc at t_c" % FAR_PC, "-", v, fmt, lambda _: "-"))
+    v = {label: runs[label]["far_gas"][1] for label in labels}
+    rows.append(line("of which within %g pc of the centre at an earlier snapshot" % CENTRE_PC, "-", v, fmt,
+                     lambda _: "-"))
     v = {label: runs[label]["rows"][0]["m30_msun"] for label in labels}
     rows.append(line("M(<30 pc) (Msun) at t = 0", "0: cavity of radius 30 pc in the ICs (§2.5)", v, fmt,
                      lambda _: "-"))
@@ -378,7 +407,8 @@ def main(argv=None):
                                                    "kicks_dLz_over_Lz0": v["kicks_dLz_over_Lz0"],
                                                    "late_window_myr": v["late_window_myr"],
                                                    "late_dl_per_myr": v["late_dl_per_myr"],
-                                                   "late_kicks_dLz_per_myr": v["late_kicks_dLz_per_myr"]}
+                                                   "late_kicks_dLz_per_myr": v["late_kicks_dLz_per_myr"],
+                                                   "far_gas": v["far_gas"]}
                                                for k, v in runs.items()}})
     return 0
 

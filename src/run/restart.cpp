@@ -49,7 +49,9 @@ namespace gcturb {
 namespace {
 
 // Gadget-2 begrun.c (RestartFlag 1) takes these from the new parameter file; the output and
-// log names and the ICs (not read on a restart) may change too.
+// log names and the ICs (not read on a restart) may change too, and so may the watchdog's
+// checks (docs/physics.md, "The watchdog"): they stop a run, they do not change its state, and a
+// run stopped by one is continued with that check changed.
 constexpr std::string_view kMayChange[] = {
     "InitCondFile", "ICFormat", "OutputDir", "SnapshotFileBase", "EnergyFile", "InfoFile", "TimingsFile",
     "CpuFile", "RestartFile", "OutputListFilename", "OutputListOn", "SnapFormat", "NumFilesPerSnapshot",
@@ -57,7 +59,8 @@ constexpr std::string_view kMayChange[] = {
     "TimeMax", "TimeBetSnapshot", "TimeOfFirstSnapshot", "TimeBetStatistics", "TimeLimitCPU",
     "CpuTimeBetRestartFile", "ResubmitOn", "ResubmitCommand", "ErrTolIntAccuracy", "MaxRMSDisplacementFac",
     "ErrTolForceAcc", "TreeRemoveNetForce", "RankCountInvariant", "TypeOfTimestepCriterion", "TypeOfOpeningCriterion", "TreeDomainUpdateFrequency",
-    "MaxNumNgbDeviation", "ArtBulkViscConst", "CourantFac", "PartAllocFactor", "TreeAllocFactor", "BufferSize"};
+    "MaxNumNgbDeviation", "ArtBulkViscConst", "CourantFac", "PartAllocFactor", "TreeAllocFactor", "BufferSize",
+    "WatchdogOn", "WatchdogEnergyTolerance", "WatchdogSpeedFactor"};
 
 using run_detail::fmt;
 std::string exact(double x) { return number_text(x, 17); }  // reads back to the same double

@@ -242,3 +242,21 @@ def test_a_branch_continues_its_run(tmp_path):
     scale = units.msun * units.pc * units.km_s
     for t, want in ((0.5, 3.0), (1.0, 11.0), (1.5, 27.0)):
         assert thesis_comparison.kick_angular_momentum(segs, t, units) == pytest.approx(want * scale)
+
+
+def test_far_gas_came_from_the_centre(tmp_path):
+    """far_gas at t = 2 Myr: particles 1 and 3 are beyond 1 kpc and were inside 10 pc at an
+    earlier snapshot, particle 2 is beyond 1 kpc and never was, particle 4 stays at 20 pc; the
+    snapshot at 1 Myr stores the particles in another order (matched by ParticleIDs). At 1 Myr
+    only particle 2 is beyond 1 kpc; particle 3's 3 pc at that last snapshot is not "before"."""
+    out = tmp_path / "run" / "output"
+    out.mkdir(parents=True)
+    radii = {0.0: [5.0, 1500.0, 50.0, 20.0], 1.0: [400.0, 1600.0, 3.0, 20.0], 2.0: [2000.0, 1700.0, 1200.0, 20.0]}
+    for k, (t, r) in enumerate(radii.items()):
+        order = [2, 0, 3, 1] if t == 1.0 else [0, 1, 2, 3]
+        pos = np.column_stack([np.asarray(r)[order], np.zeros(4), np.zeros(4)])
+        write_gas(out / ("snapshot_%03d" % k), pos, M_PART, rho=np.ones(4), time=t / MYR,
+                  ids=np.asarray(order) + 1)
+    segs = thesis_comparison.segments(tmp_path, "run")
+    assert thesis_comparison.far_gas(segs, 2.0) == (3, 2)
+    assert thesis_comparison.far_gas(segs, 1.0) == (1, 0)

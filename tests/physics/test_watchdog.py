@@ -19,7 +19,9 @@ makes them), 1000-yr steps.
 
 - The restart: the energy-jump run stopped at step 4 (TimeMax) and continued with start flag 1
   must stop at step 5 with the uninterrupted run's message: the restart files carry the
-  watchdog's baseline (docs/formats.md, "Restart files").
+  watchdog's baseline (docs/formats.md, "Restart files"); continued with
+  WatchdogEnergyTolerance 0 instead, it reaches TimeMax (the watchdog's keys may change on a
+  restart).
 
 Run time: about 15 s (the restart test 4 s)."""
 import pytest
@@ -110,6 +112,21 @@ def test_restart_before_the_energy_jump_stops_at_the_same_step(tmp_path):
     assert proc.returncode == 1, proc.stdout[-2000:] + proc.stderr[-2000:]
     assert "continuing from the restart files at step 4" in proc.stdout
     assert watchdog_message(proc.stderr) == expected
+
+
+def test_stopped_run_continues_with_the_check_changed(tmp_path):
+    """The watchdog's keys may change on a restart (docs/formats.md, "Restart files"): the run
+    that stops at step 5 (the test above), continued from its restart set of step 4 with
+    WatchdogEnergyTolerance 0, reaches TimeMax without a warning that the key kept its old value.
+    With the key not taken from the new file it stops at step 5 again."""
+    first = energy_jump_run(tmp_path, steps=4)
+    assert first.returncode == 0, first.stdout[-2000:] + first.stderr[-2000:]
+    proc = energy_jump_run(tmp_path, args=(1,), WatchdogEnergyTolerance=0)
+    text = proc.stdout + proc.stderr
+    assert proc.returncode == 0, text[-2000:]
+    assert "continuing from the restart files at step 4" in proc.stdout
+    assert "reached TimeMax" in proc.stdout
+    assert "WatchdogEnergyTolerance" not in text
 
 
 def test_individual_steps_are_energy_checked_at_the_full_synchronisations(tmp_path):
