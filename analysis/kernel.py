@@ -51,7 +51,9 @@ def project(X, Y, h, weight, extent, npix, chunk=4_000_000):
     extent = (xmin, xmax, ymin, ymax); npix = (nx, ny). Smoothing lengths below one pixel are
     raised to one pixel (a particle then still spreads over its neighbouring pixels), and each
     particle whose support lies wholly inside the image is renormalised so that it deposits
-    exactly its weight: the image conserves mass whatever the resolution.
+    exactly its weight: the image conserves mass whatever the resolution. A particle whose
+    support is wider than the image (gas thrown far out has h of hundreds of pc) is summed over
+    the image's pixels alone, not over its whole footprint.
     """
     xmin, xmax, ymin, ymax = extent
     nx, ny = npix
@@ -66,8 +68,15 @@ def project(X, Y, h, weight, extent, npix, chunk=4_000_000):
     ci = np.floor((X - xmin) / dx).astype(np.int64)
     cj = np.floor((Y - ymin) / dy).astype(np.int64)
     reach = np.ceil(h / min(dx, dy)).astype(np.int64) + 1
-    for k in np.unique(reach):
-        sel = np.nonzero(reach == k)[0]
+    wide = reach > max(nx, ny)          # a footprint over twice the image: never wholly inside
+    for p in np.nonzero(wide)[0]:       # so not renormalised
+        i0, i1 = max(ci[p] - reach[p], 0), min(ci[p] + reach[p] + 1, nx)
+        j0, j1 = max(cj[p] - reach[p], 0), min(cj[p] + reach[p] + 1, ny)
+        ii, jj = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1))
+        q = np.hypot(xmin + (ii + 0.5) * dx - X[p], ymin + (jj + 0.5) * dy - Y[p]) / h[p]
+        image.reshape(ny, nx)[j0:j1, i0:i1] += weight[p] * projected_kernel(q) / h[p] ** 2
+    for k in np.unique(reach[~wide]):
+        sel = np.nonzero((reach == k) & ~wide)[0]
         off = np.arange(-k, k + 1)
         oi, oj = np.meshgrid(off, off)
         oi, oj = oi.ravel(), oj.ravel()

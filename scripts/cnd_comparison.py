@@ -16,8 +16,10 @@ read as far as it got) and measures, per snapshot, with the analysis package:
     Figs. 4.2-4.3) and the particles farther than 20 pc from the centre (thrown out);
 and at the snapshot of 1.83 Myr (Fig. 4.5) the apparent clumps of the inclined (i = 70, PA = 20),
 beam-convolved (FWHM 0.15 pc) 11-pc map (analysis.maps, analysis.clumps): their number and
-sizes, leaving out those within 0.5 pc of the centre on the sky (the inner edge's, which the
-thesis leaves out). From energy.txt it adds the kicks' energy over (injections x Delta E_in).
+sizes: of the ten brightest (as a reader circling them would; analysis.clumps's contrast of 2
+over the median pixel also takes faint spreads of several pc in the gas off the plane), among
+those at R >= 2 pc in the disk's plane (the streams' cut; the thesis leaves out the inner edge's
+clump, where the outflow piles gas up) and among all. From energy.txt it adds the kicks' energy over (injections x Delta E_in).
 
 The table is at the thesis's epochs (the streams at 2.39 Myr, the clumps at 1.83 Myr, the disk at
 3 Myr, each the last snapshot at or before it) for the runs that reached them; the seed spread is
@@ -50,18 +52,18 @@ RUNS = (("LTS-t5-50 exact s1", "cnd3_LTS-t5-50_exact_seed1"),
         ("STS-t500-47 exact s1", "cnd3_STS-t500-47_exact_seed1"))
 SPREAD = ("LTS-t5-50 exact s1", "LTS-t5-50 exact s2")
 SECTION = "CND rows (scripts/cnd_comparison.py)"
-THESIS_GAS_MSUN = 45000.0 / 1e6   # thesis §4.2: the disk's 1e6 particles (the quick ICs: the same disk in 3e4)
+THESIS_PARTICLE_MSUN = 4.5e4 / 1e6   # thesis §4.2: a disk of 4.5e4 Msun in 1e6 SPH particles (the quick ICs: in 3e4)
 STREAMS_MYR, CLUMPS_MYR, END_MYR = 2.39, 1.83, 3.0     # Fig. 4.6, Fig. 4.5, the runs' length
 NMIN_CM3, RMIN_PC, EPS_PC, MIN_SAMPLES = 1e5, 2.0, 0.05, 10   # §4.4.4
 INCLINATION, PA, BEAM_PC, WIDTH_PC = 70.0, 20.0, 0.15, 11.0   # §4.4.3, Fig. 4.5
-CLUMP_RMIN_PC, OFF_PLANE_PC, FAR_PC = 0.5, 0.5, 20.0
-# energy.txt columns (docs/formats.md, 0-based): time, injected by the kicks
-E_TIME, E_TURB = 0, 29
+OFF_PLANE_PC, FAR_PC, BRIGHTEST = 0.5, 20.0, 10
+# energy.txt column (docs/formats.md, 0-based; 0 is the time): the energy injected by the kicks
+E_TURB = 29
 
 
 def matched_eps(particle_mass_msun):
     """eps with the thesis's projected surface density of a core point (see the docstring)."""
-    return EPS_PC * np.sqrt(particle_mass_msun / THESIS_GAS_MSUN)
+    return EPS_PC * np.sqrt(particle_mass_msun / THESIS_PARTICLE_MSUN)
 
 
 def count_streams(rel_pc, n_cm3, space, eps_pc):
@@ -100,10 +102,17 @@ def measure_snapshot(path):
 
 
 def measure_clumps(path):
-    """The apparent clumps of Fig. 4.5's view of the snapshot: [size in pc]."""
+    """The apparent clumps of Fig. 4.5's view of the snapshot, brightest first: [(peak in
+    cm^-3 pc, size in pc, R in pc)], R the radius in the disk's plane of the point seen at the
+    peak (taken back to z = 0)."""
     snap = load(path)
     n_col, extent = maps.column_density_map(snap, (0.0, 0.0, 0.0), INCLINATION, PA, WIDTH_PC, 400, beam_pc=BEAM_PC)
-    return [c["size_pc"] for c in clumps.find_clumps(n_col, extent, 2.0, BEAM_PC, CLUMP_RMIN_PC)]
+    rot = common.observer_rotation(INCLINATION, PA)
+    found = []
+    for c in clumps.find_clumps(n_col, extent, 2.0, BEAM_PC):
+        x, y = np.linalg.solve(rot[:2, :2], [c["x_pc"], c["y_pc"]])
+        found.append((c["peak_cm3_pc"], c["size_pc"], float(np.hypot(x, y))))
+    return sorted(found, reverse=True)
 
 
 def at_time(rows, t):
@@ -116,14 +125,16 @@ def at_time(rows, t):
 
 
 def kick_energy_ratio(run_dir, units):
-    """Energy the kicks injected over (injections x TurbEnergyIn), from energy.txt and the
-    turbulence log's injection count; None without them."""
+    """Energy the kicks injected by energy.txt's last line over (the injections of the
+    turbulence log up to that time x TurbEnergyIn; the log has a line per injection, energy.txt
+    one per TimeBetStatistics); None without them."""
     e_path, t_path = Path(run_dir) / "output" / "energy.txt", Path(run_dir) / "output" / "turb.txt"
     energy_erg = float(used_values(run_dir).get("TurbEnergyIn", "nan"))
     if not e_path.exists() or not t_path.exists():
         return None
     e = np.loadtxt(e_path, ndmin=2)
-    injections = sum(1 for line in t_path.read_text().splitlines() if line.strip() and not line.startswith("#"))
+    times = np.loadtxt(t_path, ndmin=2)[:, 0] if t_path.stat().st_size else np.zeros(0)
+    injections = int(np.sum(times <= e[-1, 0] * (1 + 1e-9)))
     if e.shape[1] <= E_TURB or injections == 0:
         return None
     return float(e[-1, E_TURB]) * units.mass_g * units.velocity_cm_per_s ** 2 / (injections * energy_erg)
@@ -137,9 +148,9 @@ def collect(runs_root, runs=RUNS):
             continue
         rows = [measure_snapshot(p) for p in paths]
         v = {"dir": str(Path(runs_root) / name), "rows": rows, "clumps": None}
-        k = next((i for i, r in enumerate(rows) if r is at_time(rows, CLUMPS_MYR)), None)
-        if k is not None:
-            v["clumps"] = measure_clumps(paths[k])
+        at_clumps = at_time(rows, CLUMPS_MYR)
+        if at_clumps is not None:
+            v["clumps"] = measure_clumps(paths[rows.index(at_clumps)])
         v["kick_energy_ratio"] = kick_energy_ratio(v["dir"], load(paths[0]).units)
         out[label] = v
     if not out:
@@ -188,14 +199,16 @@ def table(runs):
                    "; ".join("%s %s" % (label, "yes" if v[label][0] > 0 else "no") for label in labels
                              if v[label] is not None and lts50(label)) or "-"))
     c = {label: runs[label]["clumps"] for label in labels}
-    rows.append(line("clumps at 1.83 Myr (i 70, PA 20, beam 0.15 pc): number", "circled in Fig. 4.5 (LTS-t5-50)",
-                     {label: None if c[label] is None else len(c[label]) for label in labels}, count))
-    rows.append(line("clump sizes at 1.83 Myr: median (pc)", "~0.3-0.5 pc (§4.4.3)",
-                     {label: float(np.median(c[label])) if c[label] else None for label in labels}, fmt,
-                     lambda label, x: ("yes" if 0.3 <= x <= 0.5 else "no") if lts50(label) else "-"))
-    rows.append("| clump sizes at 1.83 Myr: 10th-90th percentile (pc) | - | %s | - | - |"
-                % " | ".join("%s-%s" % (fmt(np.percentile(c[label], 10), 2), fmt(np.percentile(c[label], 90), 2))
-                             if c[label] else "-" for label in labels))
+    outside = {label: None if c[label] is None else [k for k in c[label] if k[2] >= RMIN_PC] for label in labels}
+    rows.append(line("clumps at 1.83 Myr (i 70, PA 20, beam 0.15 pc) at R >= 2 pc: number", "circled in Fig. 4.5 "
+                     "(LTS-t5-50)", {label: None if x is None else len(x) for label, x in outside.items()}, count))
+    for name, found in (("at R >= 2 pc", outside), ("at any R (the inner edge's too)", c)):
+        sizes = {label: [k[1] for k in x[:BRIGHTEST]] if x else None for label, x in found.items()}
+        rows.append(line("clump sizes at 1.83 Myr, the %d brightest %s: median (pc)" % (BRIGHTEST, name),
+                         "~0.3-0.5 pc (§4.4.3)", {label: float(np.median(x)) if x else None for label, x in sizes.items()},
+                         fmt, lambda label, x: ("yes" if 0.3 <= x <= 0.5 else "no") if lts50(label) else "-"))
+        rows.append("| the same: smallest-largest (pc) | - | %s | - | - |"
+                    % " | ".join("%s-%s" % (fmt(min(x), 2), fmt(max(x), 2)) if x else "-" for x in sizes.values()))
     for key, name, thesis in (("r_inner_pc", "inner edge R_5% (pc)", "STS: decreases slightly (§4.4.1)"),
                               ("r_outer_pc", "outer edge R_95% (pc)", "STS: increases (§4.4.1)")):
         v0 = {label: runs[label]["rows"][0][key] for label in labels}
@@ -255,7 +268,7 @@ def main(argv=None):
     else:
         print(text)
     if args.json:
-        common.write_json(args.json, {k: {"dir": v["dir"], "rows": v["rows"], "clumps_pc": v["clumps"],
+        common.write_json(args.json, {k: {"dir": v["dir"], "rows": v["rows"], "clumps_peak_size_R": v["clumps"],
                                           "kick_energy_ratio": v["kick_energy_ratio"]} for k, v in runs.items()})
     return 0
 

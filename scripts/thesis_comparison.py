@@ -312,9 +312,10 @@ def table(runs, t_common):
     v = {label: at[label]["n0_cm3"] for label in labels}
     rows.append(line("n0 = volume-weighted mean n (cm^-3) at t_c", "-", v, fmt, lambda _: "-"))
     v = {label: runs[label]["far_gas"][0] for label in labels}
-    rows.append(line("gas particles beyond %g pc at t_c" % FAR_PC, "-", v, fmt, lambda _: "-"))
+    count = lambda x: "-" if x is None else "%d" % x   # noqa: E731
+    rows.append(line("gas particles beyond %g pc at t_c" % FAR_PC, "-", v, count, lambda _: "-"))
     v = {label: runs[label]["far_gas"][1] for label in labels}
-    rows.append(line("of which within %g pc of the centre at an earlier snapshot" % CENTRE_PC, "-", v, fmt,
+    rows.append(line("of which within %g pc of the centre at an earlier snapshot" % CENTRE_PC, "-", v, count,
                      lambda _: "-"))
     v = {label: runs[label]["rows"][0]["m30_msun"] for label in labels}
     rows.append(line("M(<30 pc) (Msun) at t = 0", "0: cavity of radius 30 pc in the ICs (§2.5)", v, fmt,

@@ -10,13 +10,15 @@ Particles of 1.5 Msun (a quick run's), so the matched eps is 0.05 sqrt(1.5/0.045
   no stream with the thesis's eps, 2 with the matched one.
 - Clumps at 1.83 Myr (s1): three point masses (30 particles each at one position, h far below
   a pixel) at (+-3, 0, 0) and (0.2, 0, 0) pc: after the 0.15-pc beam each is a Gaussian of FWHM
-  0.15 pc; the one within 0.5 pc of the centre is left out: 2 clumps of size 0.15 pc (to a
-  pixel of 11/400 pc).
+  0.15 pc (to a pixel of 11/400 pc), the brightest first (the one at +3 pc has 40 particles, the
+  others 30), each at its radius in the disk's plane; the one at R = 0.2 pc is inside the 2-pc
+  cut, so 2 clumps count at R >= 2 pc.
 - The disk at 3 Myr (s1): a uniform annulus 1-5 pc (exact quantiles, so R_q = sqrt(1 + 24 q)),
   a quarter of it at z = +-1 pc, and 70 particles at 30 pc: R_5% = sqrt(2.2), R_95% = sqrt(23.8)
   (the far ones left out), the off-plane fraction N/4 / (N + 70), 70 far particles. At t = 0 an
   annulus 1.5-4.5 pc. s2 stops at 2.39 Myr: its 3-Myr cells are "-".
-- The kicks: energy.txt's column 29 over (turb.txt's injections x TurbEnergyIn): 1 (s1), 0.5 (s2).
+- The kicks: energy.txt's column 29 over (turb.txt's injections up to energy.txt's last time x
+  TurbEnergyIn): 1 (s1), 0.5 (s2); an injection logged after that time does not count.
 """
 import json
 import sys
@@ -72,8 +74,9 @@ def write_run(out, snaps, ratio, injections=3):
     rows[:, 0] = [0.0, snaps[-1][0] / MYR]
     rows[-1, 29] = ratio * injections * 1e50 / ERG
     np.savetxt(out / "energy.txt", rows)
-    (out / "turb.txt").write_text("# time injection ...\n" + "".join("%g %d\n" % (0.1 * (k + 1), k)
-                                                                     for k in range(injections)))
+    # the injections, and one after energy.txt's last line, which must not count
+    times = [0.1 * (k + 1) for k in range(injections)] + [rows[-1, 0] + 0.01]
+    (out / "turb.txt").write_text("# time injection ...\n" + "".join("%r %d\n" % (t, k) for k, t in enumerate(times)))
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +87,7 @@ def result(tmp_path_factory):
     excluded = np.vstack([blob((1.0, 0.0, 0.0), 50), blob((0.0, -6.0, 0.0), 50)])
     streams_s1 = (2.39, np.vstack([dense_rings, excluded]),
                   np.concatenate([np.full(len(dense_rings) + 50, 1e6), np.full(50, 1e4)]), 0.05)
-    points = (1.83, np.vstack([blob((3.0, 0.0, 0.0)), blob((-3.0, 0.0, 0.0)), blob((0.2, 0.0, 0.0))]), 1e3, 1e-4)
+    points = (1.83, np.vstack([blob((3.0, 0.0, 0.0), 40), blob((-3.0, 0.0, 0.0)), blob((0.2, 0.0, 0.0))]), 1e3, 1e-4)
     disk = annulus(1.0, 5.0, N_DISK)
     disk[::4, 2] = np.where(np.arange(len(disk[::4])) % 2 == 0, 1.0, -1.0)
     end = (3.0, np.vstack([disk, blob((30.0, 0.0, 0.0), 70)]), 1e3, 0.05)
@@ -117,11 +120,16 @@ def test_streams_face_on_and_on_the_sky(result):
 
 
 def test_clumps_of_the_beam_at_1_83_myr(result):
-    data, _ = result
-    sizes = data["LTS-t5-50 exact s1"]["clumps_pc"]
-    assert len(sizes) == 2
-    assert sizes == pytest.approx([0.15, 0.15], abs=11.0 / 400)
-    assert data["LTS-t5-50 exact s2"]["clumps_pc"] is None    # it has no snapshot at 1.83 Myr
+    data, md = result
+    found = data["LTS-t5-50 exact s1"]["clumps_peak_size_R"]
+    assert len(found) == 3
+    assert [k[1] for k in found] == pytest.approx([0.15, 0.15, 0.15], abs=11.0 / 400)
+    assert [k[2] for k in found[:2]] == pytest.approx([3.0, 3.0], abs=11.0 / 400 / np.cos(np.radians(70)))
+    assert found[2][2] < 0.5
+    assert found[0][0] == pytest.approx(found[1][0] * 40 / 30, rel=1e-6)   # brightest first
+    assert data["LTS-t5-50 exact s2"]["clumps_peak_size_R"] is None    # it has no snapshot at 1.83 Myr
+    lines = {line.split(" | ")[0].lstrip("| "): line.split(" | ") for line in md.splitlines() if line.startswith("| ")}
+    assert lines["clumps at 1.83 Myr (i 70, PA 20, beam 0.15 pc) at R >= 2 pc: number"][2:4] == ["2", "-"]
 
 
 def test_disk_edges_off_plane_and_far_gas(result):
