@@ -219,7 +219,7 @@ def table(runs):
                          lambda label, x: ("yes" if sign * (x - v0[label]) > 0 else "no")
                          if label.startswith("STS") else "-"))
     v = {label: value(label, END_MYR, "off_plane_fraction") for label in labels}
-    rows.append(line("mass fraction at |z| > 0.5 pc at 3 Myr", "LTS-t5-50 more than LTS-t5-49 (Figs. 4.2-4.3)",
+    rows.append(line("mass fraction more than 0.5 pc off the plane at 3 Myr", "LTS-t5-50 more than LTS-t5-49 (Figs. 4.2-4.3)",
                      v, lambda x: fmt(x, 3)))
     v = {label: value(label, END_MYR, "far_particles") for label in labels}
     rows.append(line("particles beyond 20 pc at 3 Myr", "- (docs/thesis_comparison.md, the CND's reading)", v, count))
