@@ -38,7 +38,7 @@ COMMON = [
     ("ArtBulkViscConst", 0.75, "thesis §2.2.1: alpha_MB = 0.75"),
     ("SofteningGas", 0.001, "pc; thesis §2.2/§2.5: softening = minimum smoothing length = 0.001 pc"),
     ("MinGasHsmlFractional", 0.3571429, "h_min = this x 2.8 SofteningGas = 0.001 pc (thesis §2.2)"),
-    ("ErrTolForceAcc", 0.005, "Gadget-2's default"),
+    ("ErrTolForceAcc", 0.02, "from the time-against-error curve (docs/architecture.md): p99 force error 2e-3, a quarter of the thesis code's at its 0.005"),
     ("TypeOfOpeningCriterion", 1, "Gadget-2's relative criterion"),
 ]
 

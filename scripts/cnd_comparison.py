@@ -24,11 +24,15 @@ clump, where the outflow piles gas up) and among all. From energy.txt it adds th
 The table is at the thesis's epochs (the streams at 2.39 Myr, the clumps at 1.83 Myr, the disk at
 3 Myr, each the last snapshot at or before it) for the runs that reached them; the seed spread is
 |LTS-t5-50 exact s1 - exact s2|. A time series of the stream counts follows. The markdown
-replaces the section "## CND rows (scripts/cnd_comparison.py)" of --markdown.
+replaces the section "## CND rows (scripts/cnd_comparison.py)" of --markdown. --store keeps the
+table's numbers of every run in a JSON file, so that a run whose snapshots are gone keeps its
+column (the project's is docs/figures/thesis_comparison/cnd_rows.json):
 
-    /usr/bin/python3 scripts/cnd_comparison.py --runs /work/runs --markdown docs/thesis_comparison.md
+    /usr/bin/python3 scripts/cnd_comparison.py --runs /work/runs \
+        --store docs/figures/thesis_comparison/cnd_rows.json --markdown docs/thesis_comparison.md
 """
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -140,7 +144,7 @@ def kick_energy_ratio(run_dir, units):
     return float(e[-1, E_TURB]) * units.mass_g * units.velocity_cm_per_s ** 2 / (injections * energy_erg)
 
 
-def collect(runs_root, runs=RUNS):
+def collect(runs_root, runs=RUNS, required=True):
     out = {}
     for label, name in runs:
         paths = snapshot_paths(Path(runs_root) / name)
@@ -153,19 +157,47 @@ def collect(runs_root, runs=RUNS):
             v["clumps"] = measure_clumps(paths[rows.index(at_clumps)])
         v["kick_energy_ratio"] = kick_energy_ratio(v["dir"], load(paths[0]).units)
         out[label] = v
-    if not out:
+    if not out and required:
         raise SystemExit("no snapshots under %s for any of %s" % (runs_root, ", ".join(n for _, n in runs)))
     return out
 
 
-def table(runs):
-    labels = [label for label, _ in RUNS if label in runs]
+def summarize(v):
+    """The numbers the table shows of one run (what --store keeps), from its snapshots' rows."""
+    rows = v["rows"]
 
-    def value(label, t, key):
-        r = at_time(runs[label]["rows"], t)
+    def at(t, key):
+        r = at_time(rows, t)
         return None if r is None else r[key]
 
-    def line(name, thesis, values, show, verdict=lambda label, x: "-"):
+    s = {"dir": v["dir"], "last_myr": rows[-1]["time_myr"], "eps_matched_pc": rows[0]["eps_matched_pc"],
+         "kick_energy_ratio": v["kick_energy_ratio"],
+         "series": [[r["time_myr"], r["streams_face-on"], r["streams_face-on_matched"]] for r in rows]}
+    for space in ("face-on", "sky"):
+        for key in ("streams_" + space, "streams_%s_matched" % space):
+            s[key] = at(STREAMS_MYR, key)
+    late = [r["streams_face-on_matched"] for r in rows if r["time_myr"] >= 1.0 - 1e-9]
+    s["late_streams"] = [min(late), max(late)] if late else None
+    c = v["clumps"]
+    outside = None if c is None else [k for k in c if k[2] >= RMIN_PC]
+    s["clumps_outside"] = None if outside is None else len(outside)
+    for name, found in (("outside", outside), ("all", c)):
+        sizes = [k[1] for k in found[:BRIGHTEST]] if found else None
+        s["clump_median_" + name] = float(np.median(sizes)) if sizes else None
+        s["clump_range_" + name] = [min(sizes), max(sizes)] if sizes else None
+    for key in ("r_inner_pc", "r_outer_pc"):
+        s[key + "_0"], s[key + "_end"] = rows[0][key], at(END_MYR, key)
+    s["off_plane_fraction_end"] = at(END_MYR, "off_plane_fraction")
+    s["far_particles_end"] = at(END_MYR, "far_particles")
+    return s
+
+
+def table(runs):
+    """The rows of the comparison; runs: label -> summarize()'s dict."""
+    labels = [label for label, _ in RUNS if label in runs]
+
+    def line(name, thesis, key, show, verdict=lambda label, x: "-"):
+        values = {label: runs[label][key] for label in labels}
         a, b = (values.get(s) for s in SPREAD)
         spread = abs(a - b) if a is not None and b is not None else None
         judged = "; ".join("%s %s" % (label, verdict(label, values[label])) for label in labels
@@ -174,57 +206,46 @@ def table(runs):
                                               show(spread) if spread is not None else "-", judged or "-")
 
     count = lambda x: "-" if x is None else "%d" % x   # noqa: E731
-    rows = ["| last snapshot (Myr of 3) | - | %s | - | - |"
-            % " | ".join(fmt(runs[label]["rows"][-1]["time_myr"], 3) for label in labels)]
+    span = lambda x: "-" if x is None else "%s-%s" % (fmt(x[0], 2), fmt(x[1], 2))   # noqa: E731
+    rows = ["| last snapshot (Myr of 3) | - | %s | - | - |" % " | ".join(fmt(runs[label]["last_myr"], 3) for label in labels)]
     lts50 = lambda label: label.startswith("LTS-t5-50")   # noqa: E731
     for space, where in (("face-on", "face-on"), ("sky", "sky, i 70 PA 20")):
-        v = {label: value(label, STREAMS_MYR, "streams_" + space) for label in labels}
         thesis = ("7 in LTS-t5-50 (Fig. 4.6)" if space == "face-on"
                   else "fewer: 'less effective' in the tilted view (§4.4.4)")
-        rows.append(line("streams at 2.39 Myr, %s, eps 0.05 pc, min_samples 10" % where, thesis, v, count))
-        v = {label: value(label, STREAMS_MYR, "streams_%s_matched" % space) for label in labels}
+        rows.append(line("streams at 2.39 Myr, %s, eps 0.05 pc, min_samples 10" % where, thesis, "streams_" + space, count))
         judge = ((lambda label, x: ("within 2x" if 3.5 <= x <= 14 else "no") if lts50(label) else "-")
                  if space == "face-on" else
-                 (lambda label, x: "-" if value(label, STREAMS_MYR, "streams_face-on_matched") is None else
-                  ("fewer" if x < value(label, STREAMS_MYR, "streams_face-on_matched") else "not fewer")))
+                 (lambda label, x: "-" if runs[label]["streams_face-on_matched"] is None else
+                  ("fewer" if x < runs[label]["streams_face-on_matched"] else "not fewer")))
         rows.append(line("streams at 2.39 Myr, %s, eps matched to the particle mass (%s pc)"
-                         % (where, fmt(runs[labels[0]]["rows"][0]["eps_matched_pc"], 2)), thesis, v, count, judge))
-    for label in labels:
-        late = [r["streams_face-on_matched"] for r in runs[label]["rows"] if r["time_myr"] >= 1.0 - 1e-9]
-        runs[label]["late_streams"] = (min(late), max(late)) if late else None
-    v = {label: runs[label]["late_streams"] for label in labels}
+                         % (where, fmt(runs[labels[0]]["eps_matched_pc"], 2)), thesis, "streams_%s_matched" % space,
+                         count, judge))
+    late = {label: runs[label]["late_streams"] for label in labels}
     rows.append("| streams, face-on, matched eps, every snapshot from 1 Myr: fewest-most | streams always present "
                 "(LTS-t5-50, §4.4.4) | %s | - | %s |"
-                % (" | ".join("-" if v[label] is None else "%d-%d" % v[label] for label in labels),
-                   "; ".join("%s %s" % (label, "yes" if v[label][0] > 0 else "no") for label in labels
-                             if v[label] is not None and lts50(label)) or "-"))
-    c = {label: runs[label]["clumps"] for label in labels}
-    outside = {label: None if c[label] is None else [k for k in c[label] if k[2] >= RMIN_PC] for label in labels}
+                % (" | ".join("-" if late[label] is None else "%d-%d" % tuple(late[label]) for label in labels),
+                   "; ".join("%s %s" % (label, "yes" if late[label][0] > 0 else "no") for label in labels
+                             if late[label] is not None and lts50(label)) or "-"))
     rows.append(line("clumps at 1.83 Myr (i 70, PA 20, beam 0.15 pc) at R >= 2 pc: number", "circled in Fig. 4.5 "
-                     "(LTS-t5-50)", {label: None if x is None else len(x) for label, x in outside.items()}, count))
-    for name, found in (("at R >= 2 pc", outside), ("at any R (the inner edge's too)", c)):
-        sizes = {label: [k[1] for k in x[:BRIGHTEST]] if x else None for label, x in found.items()}
+                     "(LTS-t5-50)", "clumps_outside", count))
+    for key, name in (("outside", "at R >= 2 pc"), ("all", "at any R (the inner edge's too)")):
         rows.append(line("clump sizes at 1.83 Myr, the %d brightest %s: median (pc)" % (BRIGHTEST, name),
-                         "~0.3-0.5 pc (§4.4.3)", {label: float(np.median(x)) if x else None for label, x in sizes.items()},
-                         fmt, lambda label, x: ("yes" if 0.3 <= x <= 0.5 else "no") if lts50(label) else "-"))
+                         "~0.3-0.5 pc (§4.4.3)", "clump_median_" + key, fmt,
+                         lambda label, x: ("yes" if 0.3 <= x <= 0.5 else "no") if lts50(label) else "-"))
         rows.append("| the same: smallest-largest (pc) | - | %s | - | - |"
-                    % " | ".join("%s-%s" % (fmt(min(x), 2), fmt(max(x), 2)) if x else "-" for x in sizes.values()))
+                    % " | ".join(span(runs[label]["clump_range_" + key]) for label in labels))
     for key, name, thesis in (("r_inner_pc", "inner edge R_5% (pc)", "STS: decreases slightly (§4.4.1)"),
                               ("r_outer_pc", "outer edge R_95% (pc)", "STS: increases (§4.4.1)")):
-        v0 = {label: runs[label]["rows"][0][key] for label in labels}
-        rows.append(line("%s at t = 0" % name, "-", v0, lambda x: fmt(x, 3)))
-        v = {label: value(label, END_MYR, key) for label in labels}
+        rows.append(line("%s at t = 0" % name, "-", key + "_0", lambda x: fmt(x, 3)))
         sign = -1 if key == "r_inner_pc" else 1
-        rows.append(line("%s at 3 Myr" % name, thesis, v, lambda x: fmt(x, 3),
-                         lambda label, x: ("yes" if sign * (x - v0[label]) > 0 else "no")
+        rows.append(line("%s at 3 Myr" % name, thesis, key + "_end", lambda x: fmt(x, 3),
+                         lambda label, x, key=key, sign=sign: ("yes" if sign * (x - runs[label][key + "_0"]) > 0 else "no")
                          if label.startswith("STS") else "-"))
-    v = {label: value(label, END_MYR, "off_plane_fraction") for label in labels}
     rows.append(line("mass fraction more than 0.5 pc off the plane at 3 Myr", "LTS-t5-50 more than LTS-t5-49 (Figs. 4.2-4.3)",
-                     v, lambda x: fmt(x, 3)))
-    v = {label: value(label, END_MYR, "far_particles") for label in labels}
-    rows.append(line("particles beyond 20 pc at 3 Myr", "- (docs/thesis_comparison.md, the CND's reading)", v, count))
-    v = {label: runs[label]["kick_energy_ratio"] for label in labels}
-    rows.append(line("kick energy injected / (injections x Delta E_in)", "1 by eq. 2.16 (§2.8)", v, fmt,
+                     "off_plane_fraction_end", lambda x: fmt(x, 3)))
+    rows.append(line("particles beyond 20 pc at 3 Myr", "- (docs/thesis_comparison.md, the CND's reading)",
+                     "far_particles_end", count))
+    rows.append(line("kick energy injected / (injections x Delta E_in)", "1 by eq. 2.16 (§2.8)", "kick_energy_ratio", fmt,
                      lambda label, x: "yes" if abs(x - 1) < 1e-3 else "no"))
     head = ("| quantity | thesis (source) | %s | seed spread | reproduces? |\n|---|---|%s---:|---|"
             % (" | ".join(labels), "---:|" * len(labels)))
@@ -234,24 +255,45 @@ def table(runs):
 def series_table(runs):
     """Every snapshot time of any run: the face-on stream counts (thesis eps / matched eps)."""
     labels = [label for label, _ in RUNS if label in runs]
-    times = sorted({round(r["time_myr"], 4) for label in labels for r in runs[label]["rows"]})
+    times = sorted({round(t, 4) for label in labels for t, _, _ in runs[label]["series"]})
     out = ["| t (Myr) | %s |\n|%s" % (" | ".join(labels), "---:|" * (1 + len(labels)))]
     for t in times:
         cells = []
         for label in labels:
-            r = next((q for q in runs[label]["rows"] if abs(q["time_myr"] - t) < 1e-4), None)
-            cells.append("%d / %d" % (r["streams_face-on"], r["streams_face-on_matched"]) if r else "")
+            r = next((q for q in runs[label]["series"] if abs(q[0] - t) < 1e-4), None)
+            cells.append("%d / %d" % (r[1], r[2]) if r else "")
         out.append("| %s | %s |" % (fmt(t, 3), " | ".join(cells)))
     return "\n".join(out)
 
 
 def body(runs, stamp):
+    kept = {}
+    for label, _ in RUNS:
+        if label in runs and "kept" in runs[label]:
+            kept.setdefault(runs[label]["kept"], []).append(label)
+    note = "".join(" Not measured in this write (their snapshots are not under --runs), as --store kept them: %s: %s."
+                   % (", ".join(labels), source) for source, labels in kept.items())
     return ("Written by `scripts/cnd_comparison.py` (%s). Each value is at the thesis's epoch (the snapshot at "
             "or before it; \"-\" where the run has not reached it). Seed spread = |LTS-t5-50 exact s1 - exact s2|; "
             "s1, s2: TurbSeed 1, 2; exact, thesis: TurbAmplitudeMode. \"reproduces?\" applies the thesis's number, "
-            "range or sign where it gives one; \"within 2x\" for the seven streams: 3.5-14.\n\n%s\n\n"
+            "range or sign where it gives one; \"within 2x\" for the seven streams: 3.5-14.%s\n\n%s\n\n"
             "Streams found face-on at every snapshot (eps 0.05 pc / matched eps):\n\n%s\n"
-            % (stamp, table(runs), series_table(runs)))
+            % (stamp, note, table(runs), series_table(runs)))
+
+
+def merge_store(path, measured, stamp):
+    """The runs measured now, and those of the store at `path` (written by an earlier --store) that
+    were not: a run's snapshots may be gone (another machine, a cleaned disk) while its numbers
+    stand. The store is rewritten with the result."""
+    path = Path(path)
+    stored = json.loads(path.read_text()) if path.exists() else {}
+    out = {label: dict(s, measured=stamp) for label, s in measured.items()}
+    for label, s in stored.items():
+        if label not in out:
+            out[label] = dict(s, kept=s.get("measured", "an earlier write"))
+    path.write_text(json.dumps({label: {k: v for k, v in s.items() if k != "kept"} for label, s in out.items()},
+                               indent=1, sort_keys=True) + "\n")
+    return out
 
 
 def main(argv=None):
@@ -259,10 +301,18 @@ def main(argv=None):
     ap.add_argument("--runs", default="/work/runs", help="directory holding the run directories (default /work/runs)")
     ap.add_argument("--markdown", help="markdown file whose section '## %s' is replaced" % SECTION)
     ap.add_argument("--json", help="write the measurements of every snapshot here")
+    ap.add_argument("--store", help="JSON file of the table's numbers per run: runs measured now replace their "
+                    "entries, runs whose snapshots are not under --runs keep theirs (created if absent)")
     ap.add_argument("--stamp", default="", help="note for the header line (commit, date)")
     args = ap.parse_args(argv)
-    runs = collect(args.runs)
-    text = body(runs, args.stamp or "runs in %s" % args.runs)
+    runs = collect(args.runs, required=not args.store)
+    stamp = args.stamp or "runs in %s" % args.runs
+    summaries = {label: summarize(v) for label, v in runs.items()}
+    if args.store:
+        summaries = merge_store(args.store, summaries, stamp)
+    if not summaries:
+        raise SystemExit("no snapshots under %s for any of %s" % (args.runs, ", ".join(n for _, n in RUNS)))
+    text = body(summaries, stamp)
     if args.markdown:
         write_section(args.markdown, SECTION, text)
     else:

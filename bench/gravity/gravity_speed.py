@@ -4,7 +4,7 @@ column of cpu.txt: tree build, essential-tree exchange, walk, net-force removal;
 potential is in the potential column) on the clumpy CMZ-like set of 1e5 gas particles
 (bench/hydro/cmz_set: 100 clouds of 1000, radius 4 pc, annulus 30-200 pc, scale height 30 pc)
 run by the cmz build (Zhao bar, rotating frame, self-gravity with adaptive gas softening,
-ErrTolForceAcc 0.005, the relative criterion), on 2 ranks x 1 thread and 1 rank x 2 threads,
+ErrTolForceAcc of the scene file, the relative criterion), on 2 ranks x 1 thread and 1 rank x 2 threads,
 STEPS fixed steps; the first two are not timed (the first force uses Barnes-Hut, the second
 is balanced by counts rather than cost). Driving is on in the cmz build but injects only
 after the timed steps. cpu.txt holds wall seconds: on a loaded machine they overstate the

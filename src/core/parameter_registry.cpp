@@ -177,6 +177,10 @@ std::vector<KeySpec> engine_keys() {
           "criterion G M/r^2 (l/r)^2 <= ErrTolForceAcc |a_old|"),
       key("ErrTolForceAcc", Real, "0.005", "-", G::Accuracy, "> 0",
           "alpha of the relative opening criterion"),
+      key("TreeQuadrupoles", Integer, "1", "-", G::Accuracy, "0,1",
+          "1: accepted tree nodes act with their quadrupole moments (Springel et al. 2001 eq. 3); "
+          "0: monopoles only, as Gadget-2. At the same ErrTolForceAcc the monopole tree's force "
+          "error is 2-7x larger (docs/architecture.md, \"Gravity: time against error\")"),
       key("ASMTH", Real, "1.25", "mesh cells", G::Accuracy, "> 0",
           "TreePM (builds with PMGRID > 0): the force-split scale r_s in mesh cells; the mesh "
           "carries the long-range force filtered by exp(-k^2 r_s^2) (Springel 2005 eq. 20)"),

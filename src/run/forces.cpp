@@ -48,6 +48,7 @@ ForcePipeline::ForcePipeline(const params::ParameterSet& params, const Units& un
                                      : gravity::OpeningCriterion::Type::Relative;
   tree_options_.criterion.error_tol_theta = params.real("ErrTolTheta");
   tree_options_.criterion.error_tol_force_acc = params.real("ErrTolForceAcc");
+  tree_options_.quadrupole = params.integer("TreeQuadrupoles") != 0;
 }
 
 const char* ForcePipeline::softening_key(int type) { return kSofteningKeys[type]; }

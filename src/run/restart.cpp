@@ -58,7 +58,7 @@ constexpr std::string_view kMayChange[] = {
     "NumFilesWrittenInParallel", "OutputAcceleration", "OutputPotential", "OutputInDoublePrecision",
     "TimeMax", "TimeBetSnapshot", "TimeOfFirstSnapshot", "TimeBetStatistics", "TimeLimitCPU",
     "CpuTimeBetRestartFile", "ResubmitOn", "ResubmitCommand", "ErrTolIntAccuracy", "MaxRMSDisplacementFac",
-    "ErrTolForceAcc", "TreeRemoveNetForce", "RankCountInvariant", "TypeOfTimestepCriterion", "TypeOfOpeningCriterion", "TreeDomainUpdateFrequency",
+    "ErrTolForceAcc", "TreeQuadrupoles", "TreeRemoveNetForce", "RankCountInvariant", "TypeOfTimestepCriterion", "TypeOfOpeningCriterion", "TreeDomainUpdateFrequency",
     "MaxNumNgbDeviation", "ArtBulkViscConst", "CourantFac", "PartAllocFactor", "TreeAllocFactor", "BufferSize",
     "WatchdogOn", "WatchdogEnergyTolerance", "WatchdogSpeedFactor"};
 

@@ -159,3 +159,21 @@ def test_markdown_rows(result):
     end = lines["particles beyond 20 pc at 3 Myr"].split(" | ")
     assert end[2:5] == ["70", "-", "-"]       # s2 did not reach 3 Myr: no value, no spread
     assert "LTS-t5-50 exact s1 yes; LTS-t5-50 exact s2 no" in lines["kick energy injected / (injections x Delta E_in)"]
+
+
+def test_store_keeps_the_columns_of_runs_whose_snapshots_are_gone(result, tmp_path):
+    """A write with --store, then one where only s1's snapshots remain: s2's column and the
+    seed spread are the same in both tables, and the store still holds both runs."""
+    import shutil
+    first_root = Path(result[0]["LTS-t5-50 exact s1"]["dir"]).parent
+    store, md1, md2 = tmp_path / "store.json", tmp_path / "one.md", tmp_path / "two.md"
+    for md in (md1, md2):
+        md.write_text("## %s\n\nold\n" % cnd_comparison.SECTION)
+    assert cnd_comparison.main(["--runs", str(first_root), "--store", str(store), "--markdown", str(md1)]) == 0
+    only_s1 = tmp_path / "runs"
+    shutil.copytree(first_root / "cnd3_LTS-t5-50_exact_seed1", only_s1 / "cnd3_LTS-t5-50_exact_seed1")
+    assert cnd_comparison.main(["--runs", str(only_s1), "--store", str(store), "--markdown", str(md2)]) == 0
+    rows = lambda md: [line for line in md.read_text().splitlines() if line.startswith("| ")]   # noqa: E731
+    assert rows(md2) == rows(md1)
+    assert "as --store kept them: LTS-t5-50 exact s2: runs in %s." % first_root in md2.read_text()
+    assert sorted(json.loads(store.read_text())) == ["LTS-t5-50 exact s1", "LTS-t5-50 exact s2"]

@@ -46,11 +46,12 @@ CASES = {
                         ics=["cnd", "--scale", "0.003", "--r-min", "1.0"],
                         overrides={"TurbTimeBetweenInjections": "steps:7"}),
     # the cmz case with the octree (GravitySolver tree, Gadget-2's relative criterion,
-    # ErrTolForceAcc 0.005): its force depends on the decomposition, which is the same on
-    # every run on RANKS ranks, so compare.py's tolerances hold (README.md: the measured rerun)
+    # ErrTolForceAcc 0.005, the value of the scene files when its reference was made): its force
+    # depends on the decomposition, which is the same on every run on RANKS ranks, so
+    # compare.py's tolerances hold (README.md: the measured rerun)
     "cmz_tree": dict(setup="cmz", param="paramfiles/cmz/cmz_fiducial_quick.param",
                      ics=["cmz", "--clouds", "10", "--scale", "0.03", "--cube-points", "8"],
-                     overrides={"GravitySolver": "tree"}),
+                     overrides={"GravitySolver": "tree", "ErrTolForceAcc": "0.005"}),
 }
 
 
