@@ -215,7 +215,7 @@ TEST(Params, ThesisEraGadgetFileParses) {
   EXPECT_EQ(p.where("InitCondFile"), "cmz.param:3");
   // Every Gadget-2 and thesis key is in the file; only gcturb's own keys take defaults: the
   // output switches, the mean molecular weight, the Balsara switch, the choice of individual
-  // time steps, their limiter and the step floor, RankCountInvariant, the Zhao bar's parameters, the watchdog's and the P_ext
+  // time steps, their limiter and the step floor, TreeQuadrupoles, RankCountInvariant, the Zhao bar's parameters, the watchdog's and the P_ext
   // density floor's keys, and the driving's Turb* keys (hard-coded in the thesis code; their
   // defaults are the thesis's values).
   std::set<std::string> defaulted;
@@ -227,7 +227,7 @@ TEST(Params, ThesisEraGadgetFileParses) {
                                               "OutputInDoublePrecision", "GravitySolver", "BarAlpha", "BarB20", "BarB22",
                                               "BarRho0", "BarR0", "BarCoreRadius", "BarBlackHoleMass",
                                               "BarBlackHoleSoftening", "BarTimestepFactor", "ASMTH", "RCUT", "BalsaraSwitch",
-                                              "TreeRemoveNetForce", "RankCountInvariant", "ExternalPressureDensityFloor", "WatchdogOn",
+                                              "TreeQuadrupoles", "TreeRemoveNetForce", "RankCountInvariant", "ExternalPressureDensityFloor", "WatchdogOn",
                                               "WatchdogEnergyTolerance", "WatchdogSpeedFactor"}));
 }
 
@@ -636,7 +636,7 @@ TEST(Registry, EveryKeyIsDocumentedAndItsDefaultPasses) {
   EXPECT_EQ(find_key("ExternalPressure")->module, "EXTERNALPRESSURE=1");
   EXPECT_EQ(find_key("OmegaBar")->module, "FRAME=rotating");
   EXPECT_EQ(find_key("NoSuchKey"), nullptr);
-  EXPECT_EQ(registry().size(), 124u) << "a key was added or removed: update this count";
+  EXPECT_EQ(registry().size(), 125u) << "a key was added or removed: update this count";
 }
 
 // docs/parameters.md is the generated page, byte for byte (the tests run from the repo root).
