@@ -43,7 +43,7 @@ sys.path.insert(0, str(ROOT / "scripts"))
 sys.path.insert(0, str(ROOT))
 from analysis import clumps, common, maps, streams  # noqa: E402
 from scene_runs import write_section  # noqa: E402
-from thesis_comparison import fmt, snapshot_paths, used_values  # noqa: E402
+from thesis_comparison import count, fmt, snapshot_paths, used_values  # noqa: E402
 
 # label -> the run's directory under --runs (README.txt in each says how it was started)
 RUNS = (("LTS-t5-50 exact s1", "cnd3_LTS-t5-50_exact_seed1"),
@@ -144,7 +144,7 @@ def kick_energy_ratio(run_dir, units):
     return float(e[-1, E_TURB]) * units.mass_g * units.velocity_cm_per_s ** 2 / (injections * energy_erg)
 
 
-def collect(runs_root, runs=RUNS, required=True):
+def collect(runs_root, runs=RUNS):
     out = {}
     for label, name in runs:
         paths = snapshot_paths(Path(runs_root) / name)
@@ -157,8 +157,6 @@ def collect(runs_root, runs=RUNS, required=True):
             v["clumps"] = measure_clumps(paths[rows.index(at_clumps)])
         v["kick_energy_ratio"] = kick_energy_ratio(v["dir"], load(paths[0]).units)
         out[label] = v
-    if not out and required:
-        raise SystemExit("no snapshots under %s for any of %s" % (runs_root, ", ".join(n for _, n in runs)))
     return out
 
 
@@ -205,7 +203,6 @@ def table(runs):
         return "| %s | %s | %s | %s | %s |" % (name, thesis, " | ".join(show(values[label]) for label in labels),
                                               show(spread) if spread is not None else "-", judged or "-")
 
-    count = lambda x: "-" if x is None else "%d" % x   # noqa: E731
     span = lambda x: "-" if x is None else "%s-%s" % (fmt(x[0], 2), fmt(x[1], 2))   # noqa: E731
     rows = ["| last snapshot (Myr of 3) | - | %s | - | - |" % " | ".join(fmt(runs[label]["last_myr"], 3) for label in labels)]
     lts50 = lambda label: label.startswith("LTS-t5-50")   # noqa: E731
@@ -305,7 +302,7 @@ def main(argv=None):
                     "entries, runs whose snapshots are not under --runs keep theirs (created if absent)")
     ap.add_argument("--stamp", default="", help="note for the header line (commit, date)")
     args = ap.parse_args(argv)
-    runs = collect(args.runs, required=not args.store)
+    runs = collect(args.runs)
     stamp = args.stamp or "runs in %s" % args.runs
     summaries = {label: summarize(v) for label, v in runs.items()}
     if args.store:

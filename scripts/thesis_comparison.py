@@ -260,6 +260,10 @@ def pct(x):
     return "-" if x is None else "%+.2f%%" % (100.0 * x)
 
 
+def count(x):
+    return "-" if x is None else "%d" % x
+
+
 def table(runs, t_common):
     """The CMZ rows: (quantity, thesis value and source, value per run, seed spread, verdict)."""
     labels = [label for label, _ in RUNS if label in runs]
@@ -312,7 +316,6 @@ def table(runs, t_common):
     v = {label: at[label]["n0_cm3"] for label in labels}
     rows.append(line("n0 = volume-weighted mean n (cm^-3) at t_c", "-", v, fmt, lambda _: "-"))
     v = {label: runs[label]["far_gas"][0] for label in labels}
-    count = lambda x: "-" if x is None else "%d" % x   # noqa: E731
     rows.append(line("gas particles beyond %g pc at t_c" % FAR_PC, "-", v, count, lambda _: "-"))
     v = {label: runs[label]["far_gas"][1] for label in labels}
     rows.append(line("of which within %g pc of the centre at an earlier snapshot" % CENTRE_PC, "-", v, count,

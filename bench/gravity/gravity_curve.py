@@ -42,7 +42,11 @@ import h5py
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT / "bench" / "gravity"))
+from analysis.snapshot import write_snapshot  # noqa: E402
+from gravity_speed import seconds_per_step  # noqa: E402  (cpu.txt's columns per step)
 from support import read_parameters, write_parameters  # noqa: E402
 
 DT = 0.001022712          # 1000 yr in pc / (km/s)
@@ -62,34 +66,30 @@ def make_set(work, scale, ics_exe):
     with h5py.File(base.with_suffix(".hdf5"), "r") as f:
         pos = f["PartType0/Coordinates"][...].astype(np.float32).astype(np.float64)
         vel, mass, ids = (f["PartType0/" + k][...] for k in ("Velocities", "Masses", "ParticleIDs"))
-        header, units = dict(f["Header"].attrs), dict(f["Units"].attrs)
+        units = dict(f["Units"].attrs)
     if np.any(np.abs(pos) > 0.45 * SWIFT_BOX):
         raise SystemExit("particles beyond SWIFT's box: widen SWIFT_BOX")
     for tag, v in (("time", vel), ("ft", np.zeros_like(vel))):
-        write_hdf5(work / ("gcturb_%s.hdf5" % tag), {"Coordinates": pos, "Velocities": v, "Masses": mass,
-                                                     "ParticleIDs": ids}, units, header)
-        write_hdf5(work / ("swift_%s.hdf5" % tag), {"Coordinates": pos + SWIFT_BOX / 2,
-                                                    "Velocities": v.astype(np.float32),
-                                                    "Masses": mass.astype(np.float32),
-                                                    "ParticleIDs": ids.astype(np.uint64)},
-                   {k: v for k, v in units.items() if k.startswith("Unit ")}, None)
+        write_snapshot(str(work / ("gcturb_%s" % tag)), {1: {"Coordinates": pos, "Velocities": v, "Masses": mass,
+                                                            "ParticleIDs": ids}},
+                       fmt=3, double_precision=True, units=units)
+        write_swift_ics(work / ("swift_%s.hdf5" % tag), {"Coordinates": pos + SWIFT_BOX / 2,
+                                                         "Velocities": v.astype(np.float32),
+                                                         "Masses": mass.astype(np.float32),
+                                                         "ParticleIDs": ids.astype(np.uint64)},
+                        {k: v for k, v in units.items() if k.startswith("Unit ")})
     return len(ids)
 
 
-def write_hdf5(path, fields, units, header):
-    """Type-1 particles in the Gadget/SWIFT HDF5 layout (header: gcturb's own, or SWIFT's)."""
-    n = len(fields["ParticleIDs"])
+def write_swift_ics(path, fields, units):
+    """Type-1 particles in SWIFT's HDF5 IC layout (its box, its header attributes)."""
     npart = np.zeros(6, dtype=np.uint32)
-    npart[1] = n
+    npart[1] = len(fields["ParticleIDs"])
     with h5py.File(path, "w") as f:
         h = f.create_group("Header")
-        if header is not None:
-            for k, v in header.items():
-                h.attrs[k] = v
-        else:
-            h.attrs.update({"BoxSize": np.full(3, SWIFT_BOX), "Flag_Entropy_ICs": np.zeros(6, dtype=np.uint32),
-                            "NumFilesPerSnapshot": 1, "Time": 0.0, "Dimension": 3, "MassTable": np.zeros(6)})
-        h.attrs.update({"NumPart_ThisFile": npart, "NumPart_Total": npart,
+        h.attrs.update({"BoxSize": np.full(3, SWIFT_BOX), "Flag_Entropy_ICs": np.zeros(6, dtype=np.uint32),
+                        "NumFilesPerSnapshot": 1, "Time": 0.0, "Dimension": 3, "MassTable": np.zeros(6),
+                        "NumPart_ThisFile": npart, "NumPart_Total": npart,
                         "NumPart_Total_HighWord": np.zeros(6, dtype=np.uint32)})
         g = f.create_group("Units")
         for k, v in units.items():
@@ -134,10 +134,7 @@ def gcturb_accelerations(d):
 
 
 def gcturb_seconds_per_step(d, k0):
-    lines = (d / "out" / "cpu.txt").read_text().splitlines()
-    total = {int(re.match(r"Step (\d+)", h).group(1)): float(n.split()[0]) for h, n in zip(lines[::2], lines[1::2])}
-    last = max(total)
-    return (total[last] - total[k0]) / (last - k0)
+    return seconds_per_step(d / "out" / "cpu.txt", skip=k0)[1]["total"]
 
 
 # --- SWIFT ----------------------------------------------------------------------------------
@@ -240,8 +237,8 @@ def error_rows(work, settings, exe, swift_check):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scale", type=float, default=0.02)
-    ap.add_argument("--swift", type=Path, required=True)
-    ap.add_argument("--swift-check", type=Path, required=True)
+    ap.add_argument("--swift", type=Path)
+    ap.add_argument("--swift-check", type=Path)
     ap.add_argument("--build", type=Path, default=ROOT / "build/generic")
     ap.add_argument("--work", type=Path, default=Path("/tmp/gcturb-gravity-curve"))
     ap.add_argument("--steps", type=int, default=64)
@@ -253,9 +250,10 @@ def main():
                          "times: the timed runs, with the errors from there; report: the table and plot of "
                          "WORK/curve.json again")
     a = ap.parse_args()
+    if a.phase != "report" and not (a.swift and a.swift_check):
+        ap.error("--swift and --swift-check are needed to run (all but --phase report)")
     work = a.work / ("scale%g" % a.scale)
     work.mkdir(parents=True, exist_ok=True)
-    n = make_set(work, a.scale, a.build / "gcturb-ics")
     exe = a.build / "gcturb"
     settings = [("gcturb", "quadrupoles" if q else "monopoles", tol, {"ErrTolForceAcc": tol, "TreeQuadrupoles": q})
                 for q in (1, 0) for tol in TOLERANCES]
@@ -264,6 +262,7 @@ def main():
     if a.phase == "report":
         curve = json.loads(curve_json.read_text())
     else:
+        n = make_set(work, a.scale, a.build / "gcturb-ics")
         if a.phase == "times":
             rows = json.loads(errors_json.read_text())
         else:

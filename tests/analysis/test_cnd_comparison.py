@@ -21,6 +21,7 @@ Particles of 1.5 Msun (a quick run's), so the matched eps is 0.05 sqrt(1.5/0.045
   TurbEnergyIn): 1 (s1), 0.5 (s2); an injection logged after that time does not count.
 """
 import json
+import shutil
 import sys
 from pathlib import Path
 
@@ -164,7 +165,6 @@ def test_markdown_rows(result):
 def test_store_keeps_the_columns_of_runs_whose_snapshots_are_gone(result, tmp_path):
     """A write with --store, then one where only s1's snapshots remain: s2's column and the
     seed spread are the same in both tables, and the store still holds both runs."""
-    import shutil
     first_root = Path(result[0]["LTS-t5-50 exact s1"]["dir"]).parent
     store, md1, md2 = tmp_path / "store.json", tmp_path / "one.md", tmp_path / "two.md"
     for md in (md1, md2):
