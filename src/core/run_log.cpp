@@ -115,10 +115,11 @@ void RunLog::energy(const EnergyBudget& e) {
 }
 
 void RunLog::timings(long step, double time, double dt, long long forces_this_step, long long forces_total,
-                     double work_imbalance, const std::string& bins) {
+                     const std::array<double, 2>& work_balance, const std::string& bins) {
   if (rank_ != 0) return;
-  std::fprintf(timings_, "Step= %ld  t= %.10g  dt= %.10g\nNf= %lld  total-Nf= %lld\nwork-load balance: %g\n", step,
-               time, dt, forces_this_step, forces_total, work_imbalance);
+  std::fprintf(timings_,
+               "Step= %ld  t= %.10g  dt= %.10g\nNf= %lld  total-Nf= %lld\nwork-load balance: %.4g  SPH pairs %.4g\n",
+               step, time, dt, forces_this_step, forces_total, work_balance[0], work_balance[1]);
   if (!bins.empty()) std::fprintf(timings_, "%s\n", bins.c_str());
   std::fprintf(timings_, "\n");
 }

@@ -61,9 +61,11 @@ class RunLog {
   static constexpr long kWarningsInFull = 3;
   void begin_step(long step, double time, double dt);
   void energy(const EnergyBudget& e);
-  // `bins`, with individual steps: the line of the bins' occupation after the step (below).
+  // `work_balance`: max over ranks / mean of the step's gravity interactions and SPH pairs
+  // (Gadget-2's "work-load balance" line, from counts instead of times). `bins`, with
+  // individual steps: the line of the bins' occupation after the step (below).
   void timings(long step, double time, double dt, long long forces_this_step, long long forces_total,
-               double work_imbalance, const std::string& bins = "");
+               const std::array<double, 2>& work_balance, const std::string& bins = "");
   // Individual steps: "bins: active A of N (A/N); k:n_k ..." for timings.txt, from the
   // particles per bin (index k) after the new bins and the active count of the step.
   static std::string bin_line(const std::vector<long long>& counts, long long active, long long total);

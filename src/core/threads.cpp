@@ -2,6 +2,7 @@
 #include "core/threads.hpp"
 
 #include <omp.h>
+#include <sched.h>
 
 #include <cstdlib>
 #include <string>
@@ -20,6 +21,12 @@ void set_threads_per_rank() {
     threads = static_cast<int>(n);
   }
   omp_set_num_threads(threads);
+}
+
+int cores_available() {
+  cpu_set_t mask;
+  CPU_ZERO(&mask);
+  return sched_getaffinity(0, sizeof mask, &mask) == 0 ? CPU_COUNT(&mask) : 0;
 }
 
 }  // namespace gcturb

@@ -16,4 +16,9 @@ inline constexpr std::size_t kThreadedLoopFrom = 16384;
 // then gives it). Throws gcturb::Error naming the value when it is not a count from 1 to 1024.
 void set_threads_per_rank();
 
+// The cores this process may run on (its CPU affinity mask; 0 when the system does not say).
+// mpirun binds a rank to one core by default when it starts two or fewer: threads beyond the
+// mask's cores share them (docs/architecture.md, "Threads within a rank").
+int cores_available();
+
 }  // namespace gcturb

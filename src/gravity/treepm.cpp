@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "core/comm_phase.hpp"
 #include "core/error.hpp"
 
 namespace gcturb::gravity {
@@ -21,12 +22,18 @@ std::vector<std::uint32_t> treepm_gravity_mpi(ParticleStore& local, const std::v
         if (x[k] >= pmo.period[k]) x[k] = 0;  // -1e-17 wraps to side in floating point
       }
   }
-  options.split = pm.prepare(local.position, comm);
+  {
+    CommPhaseScope phase(CommPhase::pm);
+    options.split = pm.prepare(local.position, comm);
+  }
   options.period = pmo.period;
   const std::vector<std::uint32_t> cost =
       tree_gravity_mpi(local, spline_support, old_acceleration_magnitude, G, options, comm, stats, exchange, active,
                        tree);
-  pm.add_long_range(local.position, local.mass, G, local.gravity_acceleration, local.potential, comm, local.id);
+  {
+    CommPhaseScope phase(CommPhase::pm);
+    pm.add_long_range(local.position, local.mass, G, local.gravity_acceleration, local.potential, comm, local.id);
+  }
   return cost;
 }
 

@@ -28,9 +28,10 @@ namespace gcturb::io {
 // Bumped whenever the records a restart file holds change meaning or order. Version 3 adds
 // the watchdog's records (watchdog.*) after the outflow's; version 4 the state of individual
 // steps at TimeMax (state.log_step_end, state.last_step) and two particle fields, the du/dt
-// rates; version 5 the force evaluations per bin (state.forces_per_bin); the reader takes
+// rates; version 5 the force evaluations per bin (state.forces_per_bin); version 6 the work
+// since the last timings.txt line (state.work); the reader takes
 // files from kOldestRestartFormatVersion on, and RestartReader::version() says which it read.
-inline constexpr std::uint32_t kRestartFormatVersion = 5;
+inline constexpr std::uint32_t kRestartFormatVersion = 6;
 inline constexpr std::uint32_t kOldestRestartFormatVersion = 2;
 
 // FNV-1a, 64 bit, continued from `hash` (start with kFnvOffset).

@@ -104,6 +104,9 @@ class ForcePipeline {
   static const char* softening_key(int type);  // SofteningGas, SofteningHalo, ...
   bool tree_gravity() const { return tree_gravity_; }
   long long forces_total() const { return forces_total_; }
+  // The work of the force computations since the last call, max over ranks / mean
+  // (timings.txt's work-load balance): {gravity interactions, SPH pair evaluations}. Collective.
+  std::array<double, 2> take_work_balance();
   // The restart files' part of the RunState.
   void save(RunState& s) const;
   void restore(const RunState& s);
@@ -133,6 +136,7 @@ class ForcePipeline {
   bool have_old_acceleration_ = false;          // false until the first force computation
   double domain_update_frequency_ = 0;
   long long forces_since_decomposition_ = 0, forces_total_ = 0;
+  std::array<double, 2> work_{};  // this rank's, since take_work_balance: gravity interactions, SPH pairs
   Hydro hydro_;
   // The stored accelerations and potentials while the gravity solvers write new ones
   // (compute), kept from step to step so that their memory is not requested anew each time.

@@ -55,6 +55,7 @@ const char* ForcePipeline::softening_key(int type) { return kSofteningKeys[type]
 
 void ForcePipeline::decompose(ParticleStore& particles) {
   ScopedTimer timer(timers_.domain);
+  CommPhaseScope phase(CommPhase::domain);
   // Balance the tree's cost (interactions per particle) once it is known, counts before.
   const bool costed = tree_gravity_ && have_old_acceleration_;
   decomposition_ = domain::decompose(particles, costed ? particles.gravity_cost : std::vector<double>{}, comm_);
@@ -74,6 +75,7 @@ void ForcePipeline::update_domain(ParticleStore& particles, std::uint64_t total_
     decompose(particles);
   } else {
     ScopedTimer timer(timers_.domain);
+    CommPhaseScope phase(CommPhase::domain);
     domain::exchange(particles, decomposition_, comm_);
   }
   const std::size_t n = particles.size();
@@ -94,6 +96,7 @@ void ForcePipeline::compute(ParticleStore& particles, const ActiveSet& active, d
   // them only.
   {
     ScopedTimer timer(timers_.hydro);
+    CommPhaseScope phase(CommPhase::halo);
     compute_hydro(particles, active, time);
   }
   // The solvers write every particle's acceleration and potential (zero for the inactive):
@@ -107,6 +110,7 @@ void ForcePipeline::compute(ParticleStore& particles, const ActiveSet& active, d
   }
   {
     ScopedTimer timer(timers_.gravity);
+    CommPhaseScope phase(CommPhase::tree);
     compute_gravity(particles, active);
   }
   if constexpr (config::Potential::present) {
@@ -143,9 +147,14 @@ void ForcePipeline::compute_gravity(ParticleStore& particles, const ActiveSet& a
                                                           comm_, nullptr, nullptr, targets, &gravity_tree_)  // TreePM hook
                             : gravity::tree_gravity_mpi(particles, spline_support_, old, G_, tree_options_, comm_,
                                                         nullptr, nullptr, targets, &gravity_tree_);
-#pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
+      double interactions = 0;
+#pragma omp parallel for schedule(static) reduction(+ : interactions) if (n >= kThreadedLoopFrom)
       for (std::size_t i = 0; i < n; ++i)
-        if (target(i)) particles.gravity_cost[i] = cost[i];
+        if (target(i)) {
+          particles.gravity_cost[i] = cost[i];
+          interactions += cost[i];
+        }
+      work_[0] += interactions;
       // TreeRemoveNetForce hook: the tree's net self-force is pure error (net_force.hpp).
       // Only where every particle has a new force: the forces of a subset have no reason
       // to sum to zero.
@@ -163,6 +172,15 @@ void ForcePipeline::compute_gravity(ParticleStore& particles, const ActiveSet& a
     std::fill(particles.gravity_acceleration.begin(), particles.gravity_acceleration.end(), Vec3{});
     std::fill(particles.potential.begin(), particles.potential.end(), 0.0);
   }
+}
+
+std::array<double, 2> ForcePipeline::take_work_balance() {
+  std::array<double, 4> w{work_[0], work_[1], work_[0], work_[1]};  // max, max, sum, sum
+  MPI_Allreduce(MPI_IN_PLACE, w.data(), 2, MPI_DOUBLE, MPI_MAX, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, w.data() + 2, 2, MPI_DOUBLE, MPI_SUM, comm_);
+  work_ = {};
+  const auto balance = [&](double max, double sum) { return sum > 0 ? max * ranks_ / sum : 1.0; };
+  return {balance(w[0], w[2]), balance(w[1], w[3])};
 }
 
 void ForcePipeline::add_external_potential(ParticleStore& particles, const ActiveSet& active) const {
@@ -184,6 +202,7 @@ void ForcePipeline::save(RunState& s) const {
   s.hydro_external_work_rate = hydro_.external_work_rate;
   s.forces_since_decomposition = forces_since_decomposition_;
   s.forces_total = forces_total_;
+  s.work = work_;
 }
 
 void ForcePipeline::restore(const RunState& s) {
@@ -195,6 +214,7 @@ void ForcePipeline::restore(const RunState& s) {
   hydro_.external_work_rate = s.hydro_external_work_rate;
   forces_since_decomposition_ = s.forces_since_decomposition;
   forces_total_ = s.forces_total;
+  work_ = s.work;
 }
 
 }  // namespace gcturb::run

@@ -194,7 +194,8 @@ void ForcePipeline::compute_hydro(ParticleStore& particles, const ActiveSet& act
   fcfg.timestep = hydro_.step_lengths;
   fcfg.active = active;
   collectively(comm_, [&] {
-    sph::compute_forces<Kernel, Eos>(gas, hydro_.lists, *grid, fcfg, hydro_.external_pressure);
+    work_[1] += static_cast<double>(
+        sph::compute_forces<Kernel, Eos>(gas, hydro_.lists, *grid, fcfg, hydro_.external_pressure).pairs);
   });
 
   sph::store_density(gas, particles);
@@ -240,6 +241,7 @@ void ForcePipeline::compute_hydro(ParticleStore& particles, const ActiveSet& act
 // (src/run/timestep_limiter.cpp). The particles are left as they are.
 void ForcePipeline::find_pairs(ParticleStore& particles) {
   run_detail::ScopedTimer timer(timers_.hydro);
+  CommPhaseScope phase(CommPhase::halo);
   compute_hydro(particles, ActiveSet::everyone(0), 0, true);
 }
 

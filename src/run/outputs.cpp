@@ -52,6 +52,7 @@ EnergyBudget RunControl::energy_budget(const ParticleStore& particles, double ti
 
 void RunControl::write_snapshot(const ParticleStore& shown, double time) {
   ScopedTimer timer(timers_.snapshot);
+  CommPhaseScope phase(CommPhase::output);
   char number[16];
   std::snprintf(number, sizeof number, "_%03d", snapshot_number_);
   const std::string base = params_.string("OutputDir") + "/" + params_.string("SnapshotFileBase") + number;

@@ -46,6 +46,9 @@ struct RunState {
   // Individual steps (format version 5): the force evaluations of each bin since the last
   // timebins.txt line.
   std::array<long long, 31> forces_per_bin{};
+  // (format version 6) This rank's work since the last timings.txt line (gravity
+  // interactions, SPH pairs): a set written at TimeMax before that step's lines holds its work.
+  std::array<double, 2> work{};
 
   // Every member with its record name, in file order: a new member is added here too.
   template <class F>
@@ -59,9 +62,11 @@ struct RunState {
     f("timers", timers); f("sph_heating", sph_heating); f("external_work", external_work);
     f("hydro_heating_rate", hydro_heating_rate); f("hydro_external_work_rate", hydro_external_work_rate);
     f("log_step_end", log_step_end); f("last_step", last_step); f("forces_per_bin", forces_per_bin);
+    f("work", work);
   }
   // The format version that added a member (older files do not hold it: it keeps its default).
   static std::uint32_t version_added(std::string_view name) {
+    if (name == "work") return 6;
     if (name == "forces_per_bin") return 5;
     return name == "log_step_end" || name == "last_step" ? 4 : 0;
   }

@@ -76,11 +76,12 @@ void RunControl::start_step_clock() {
 }
 
 StepEnd RunControl::after_step(const StepReport& r) {
+  CommPhaseScope::step_end();
   const double now = MPI_Wtime();
   timers_.total = wall_earlier_jobs_ + (now - wall_start_);
   const double wall_step = now - r.wall_at_step_start;
   wall_recent_ = r.step == 1 ? wall_step : 0.9 * wall_recent_ + 0.1 * wall_step;
-  log_->timings(r.step, r.time, r.dt, r.forces_this_step, r.forces_total, 1.0, r.bins);
+  log_->timings(r.step, r.time, r.dt, r.forces_this_step, r.forces_total, r.work_balance, r.bins);
   log_->cpu(r.step, r.time, timers_);
   if (now - wall_last_progress_ > 1.0 || r.time >= r.time_max || r.step <= 1) {
     log_->progress(r.step, r.time, r.dt, wall_recent_, (r.time_max - r.time) / r.dt * wall_recent_,

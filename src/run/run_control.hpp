@@ -59,6 +59,7 @@ struct StepReport {
   std::string bins;            // individual steps: the bins' line of timings.txt
   std::string progress_extra;  // the progress line's SPH numbers
   double wall_at_step_start;
+  std::array<double, 2> work_balance;  // max over ranks / mean: gravity interactions, SPH pairs
 };
 
 class RunControl {

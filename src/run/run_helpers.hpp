@@ -1,4 +1,5 @@
-// What the files of Simulation (src/run/*.cpp) share: the wall-clock timers of cpu.txt and
+// What the files of Simulation (src/run/*.cpp) share: the wall-clock timers of cpu.txt (beside
+// each, the communication phase of its MPI calls: core/comm_phase.hpp) and
 // the number format of the log and its messages.
 #pragma once
 
@@ -6,6 +7,7 @@
 
 #include <string>
 
+#include "core/comm_phase.hpp"
 #include "core/number_text.hpp"
 #include "core/vec3.hpp"
 

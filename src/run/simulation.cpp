@@ -1,5 +1,7 @@
 #include "run/simulation.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -13,6 +15,7 @@
 
 #include "core/error.hpp"
 #include "core/memory_budget.hpp"
+#include "core/threads.hpp"
 #include "domain/decomposition.hpp"
 #include "io/file_set.hpp"
 #include "io/snapshot.hpp"
@@ -173,14 +176,25 @@ void Simulation::check_neighbour_number(const std::string& gas_from) const {
 
 // What runs: the rank and particle count, the time steps, the gravity solver (info.txt).
 std::vector<std::string> Simulation::what_runs() const {
-  std::vector<std::string> lines{"running on " + std::to_string(ranks_) + " MPI ranks, " +
-                                     std::to_string(total_particles_) + " particles",
+  const int threads = omp_get_max_threads();
+  std::vector<std::string> lines{"running on " + std::to_string(ranks_) + " MPI ranks x " + std::to_string(threads) +
+                                     (threads == 1 ? " thread, " : " threads, ") + std::to_string(total_particles_) +
+                                     " particles",
                                  integrator_.timestep().describe()};
+  int cores = cores_available();  // the fewest of any rank
+  MPI_Allreduce(MPI_IN_PLACE, &cores, 1, MPI_INT, MPI_MIN, comm_);
+  if (cores > 0 && threads > cores)
+    lines.push_back("note: " + std::to_string(threads) + " threads per rank (OMP_NUM_THREADS), but a rank may run on " +
+                    "only " + std::to_string(cores) + (cores == 1 ? " core" : " cores") +
+                    " (its CPU affinity: mpirun binds each rank to one core when it starts two or fewer), so its "
+                    "threads share " + (cores == 1 ? "it" : "them") + "; start with mpirun --bind-to none, or --map-by "
+                    "slot:PE=" + std::to_string(threads));
   if constexpr (config::self_gravity)
     lines.push_back(forces_.tree_gravity() ? "self-gravity by the octree (TypeOfOpeningCriterion " +
                                                  std::to_string(params_.integer("TypeOfOpeningCriterion")) +
                                                  ", ErrTolForceAcc " + fmt(params_.real("ErrTolForceAcc")) +
-                                                 ", ErrTolTheta " + fmt(params_.real("ErrTolTheta")) + ", quadrupoles)"
+                                                 ", ErrTolTheta " + fmt(params_.real("ErrTolTheta")) +
+                                                 (params_.integer("TreeQuadrupoles") ? ", quadrupoles)" : ", monopoles)")
                                            : "self-gravity by direct summation (GravitySolver direct)");
   return lines;
 }

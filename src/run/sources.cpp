@@ -103,6 +103,7 @@ void Simulation::apply_outflow() {
 
 bool Simulation::apply_sources_now() {
   ScopedTimer timer(timers_.sources);
+  CommPhaseScope phase(CommPhase::sources);
   const run::Integrator::GasVelocities velocities = integrator_.velocities_of_now();
   if constexpr (config::Outflow::present)
     if (integrator_.outflow_due_now()) apply_outflow();

@@ -34,11 +34,13 @@ void Simulation::apply_sources(long count) {
   if constexpr (config::Outflow::present) {
     // On the synchronised velocities after the kick.
     ScopedTimer timer(timers_.sources);
+    CommPhaseScope phase(CommPhase::sources);
     apply_outflow();
   }
   if constexpr (config::Driver::present) {
     // Turbulence driving hook (thesis eq. 4.4): on the synchronised x and v, every N_t steps.
     ScopedTimer timer(timers_.sources);
+    CommPhaseScope phase(CommPhase::sources);
     energy_.injected_turbulence +=
         driver_.drive(particles_, count, integrator_.source_tick(), integrator_.time(), comm_, control_.log());
   }
@@ -102,7 +104,7 @@ void Simulation::begin_run() {
     // (its restart set came before them): at TimeMax every particle was active.
     integrator_.mark_all_active();
     control_.log().timings(integrator_.step(), time, last_step_, integrator_.active_total(), forces_.forces_total(),
-                           1.0, integrator_.log_bins(control_.log()));
+                           forces_.take_work_balance(), integrator_.log_bins(control_.log()));
     control_.log().cpu(integrator_.step(), time, timers_);
   }
   log_step_end_ = false;
@@ -203,7 +205,7 @@ Simulation::End Simulation::run() {
         integrator_.individual() ? integrator_.active_total() : static_cast<long long>(total_particles_);
     const run::StepEnd end = control_.after_step({integrator_.step(), integrator_.time(), dt, t_max, forces_now,
                                                   forces_.forces_total(), bins, forces_.hydro_progress(),
-                                                  step_wall_start});
+                                                  step_wall_start, forces_.take_work_balance()});
     if (end != run::StepEnd::Continue) write_restart_files();
     if (end == run::StepEnd::StopAtTimeLimit) {
       control_.resubmit();  // Gadget-2's ResubmitOn: the restart files are in place

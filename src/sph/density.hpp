@@ -510,7 +510,7 @@ DensityReport compute_density(GasSet& gas, const Finder& finder, const DensityCo
     solvers.push_back(std::make_unique<detail::DensitySolver<Kernel, Finder>>(
         gas, finder, cfg, lists, pool, state[static_cast<std::size_t>(t)].report));
   }
-  const std::size_t n_groups = finder.groups(), per_chunk = 256;
+  const std::size_t n_groups = finder.groups(), per_chunk = chunk_size(n_groups, threads, 16, 256);
   parallel_chunks(threads, (n_groups + per_chunk - 1) / per_chunk, [&](int t, std::size_t chunk) {
     ThreadState& st = state[static_cast<std::size_t>(t)];
     auto& solver = *solvers[static_cast<std::size_t>(t)];

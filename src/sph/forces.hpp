@@ -223,7 +223,7 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
   // Pairs (i, j seen from i) per chunk of j, merged in chunk order: the same for any thread
   // count. From the active side, only the j with a list (the active) are visited here.
   const std::size_t n_visited = from_active ? active_index.size() : n_all;
-  const std::size_t per_chunk = 4096, chunks = (n_visited + per_chunk - 1) / per_chunk;
+  const std::size_t per_chunk = chunk_size(n_visited, threads, 512, 4096), chunks = (n_visited + per_chunk - 1) / per_chunk;
   auto& chunk_i = scratch.chunk_i;
   auto& chunk_entry = scratch.chunk_entry;
   if (chunk_i.size() < chunks) {
@@ -433,7 +433,7 @@ ForceReport compute_forces(GasSet& gas, NeighbourLists& lists, const Finder& fin
   lists.force_records.resize(n_all);
   const std::span<detail::ForceSource> src(lists.force_records);
   const int threads = std::max(1, cfg.threads);
-  const std::size_t per_chunk = 2048;
+  const std::size_t per_chunk = chunk_size(n_all, threads, 256, 2048);
   parallel_chunks(threads, (n_all + per_chunk - 1) / per_chunk, [&](int, std::size_t chunk) {
     for (std::size_t p = chunk * per_chunk; p < std::min(n_all, (chunk + 1) * per_chunk); ++p) {
       const double rho = gas.density[p], h = gas.smoothing_length[p];

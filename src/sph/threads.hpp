@@ -14,6 +14,16 @@
 
 namespace gcturb::sph {
 
+// Items per chunk for n items on `threads` threads: chunks of at most `largest` items (a
+// long run of one thread's memory), but at least 16 per thread, so that the thread which
+// takes the last chunk keeps the others waiting for at most a sixteenth of a share (on
+// 2e4 particles and 2 threads, chunks of 256 groups left 3 chunks for the density pass); at
+// least `smallest` items (a chunk's own cost). Results never depend on the chunks.
+inline std::size_t chunk_size(std::size_t n, int threads, std::size_t smallest, std::size_t largest) {
+  const std::size_t chunks = 16 * static_cast<std::size_t>(std::max(threads, 1));
+  return std::clamp((n + chunks - 1) / chunks, smallest, largest);
+}
+
 // Calls work(thread, chunk) for chunk in [0, chunks), spread over `threads` threads (thread
 // in [0, threads)). The first exception (lowest chunk) is rethrown here after all stopped.
 template <class Work>

@@ -238,11 +238,13 @@ def test_restart_file_of_another_write_is_not_taken_for_one_of_the_set(tmp_path)
 
 # The records each format version added (docs/formats.md, "Restart files"): version 3 the
 # watchdog's, version 4 the state of individual steps at TimeMax and the last two particle
-# fields (the du/dt rates), version 5 the force evaluations per bin.
+# fields (the du/dt rates), version 5 the force evaluations per bin, version 6 the work since
+# the last timings.txt line.
 ADDED_IN_VERSION = {3: lambda name: name.startswith(b"watchdog."),
                     4: lambda name: name in (b"state.log_step_end", b"state.last_step"),
-                    5: lambda name: name == b"state.forces_per_bin"}
-ADDED_PARTICLE_FIELDS = {3: 0, 4: 2, 5: 0}
+                    5: lambda name: name == b"state.forces_per_bin",
+                    6: lambda name: name == b"state.work"}
+ADDED_PARTICLE_FIELDS = {3: 0, 4: 2, 5: 0, 6: 0}
 
 
 def as_format_version(path, version):
