@@ -53,7 +53,8 @@ RUNS = (("LTS-t5-50 exact s1", "cnd3_LTS-t5-50_exact_seed1"),
         ("LTS-t5-49 thesis s1", "cnd3_LTS-t5-49_thesis_seed1"),
         ("STS-t100-47 exact s1", "cnd3_STS-t100-47_exact_seed1"),
         ("STS-t100-47 thesis s1", "cnd3_STS-t100-47_thesis_seed1"),
-        ("STS-t500-47 exact s1", "cnd3_STS-t500-47_exact_seed1"))
+        ("STS-t500-47 exact s1", "cnd3_STS-t500-47_exact_seed1"),
+        ("STS-t500-47 thesis s1", "cnd3_STS-t500-47_thesis_seed1"))
 SPREAD = ("LTS-t5-50 exact s1", "LTS-t5-50 exact s2")
 SECTION = "CND rows (scripts/cnd_comparison.py)"
 THESIS_PARTICLE_MSUN = 4.5e4 / 1e6   # thesis §4.2: a disk of 4.5e4 Msun in 1e6 SPH particles (the quick ICs: in 3e4)

@@ -122,11 +122,10 @@ def main():
         if a or b or c or C:
             print(f"  {ph:8s} R = {a:.3g} (N/P)^(2/3) + {c:.3g} N + {b:.3g} P bytes; M = {m:.3g} + {n:.3g} P messages; "
                   f"{C:.3g} calls")
-    sep = "|" if args.markdown else " "
     head = ["N", "P", "measured B", "model B", "received MB (busiest rank)", "compute s", "comm s", "efficiency"]
-    print(sep.join(head) if args.markdown else "  ".join(f"{h:>12s}" for h in head))
+    print(("|" + "|".join(head) + "|") if args.markdown else "  ".join(f"{h:>12s}" for h in head))
     if args.markdown:
-        print("|".join(["---"] * len(head)))
+        print("|" + "|".join(["---"] * len(head)) + "|")
     ranks = sorted(set(model.multi) | {int(x) for x in args.ranks.split(",")})
     for n in (float(x) for x in args.particles.split(",")):
         for p in ranks:

@@ -99,8 +99,10 @@ def cpu_steps(out):
 
 
 def assert_same_outputs(ref, out, ptype, exact=True):
-    """Every output of `out` as `ref`'s; with exact False the snapshots' reals to round-off.
-    Returns the largest difference of those reals, relative to max(1, |largest value|)."""
+    """Every output of `out` as `ref`'s; with exact False (a continuation on another rank
+    count) the snapshots' reals to round-off and timings.txt without its work-load balance
+    lines, which measure how the work is spread over the ranks. Returns the largest difference
+    of those reals, relative to max(1, |largest value|)."""
     largest = 0.0
     for name in SNAPSHOTS:
         header_a, a = particles(ref / name, ptype)
@@ -113,9 +115,12 @@ def assert_same_outputs(ref, out, ptype, exact=True):
                 difference = np.abs(a[field] - b[field]).max() / max(1.0, np.abs(a[field]).max())
                 largest = max(largest, difference)
                 assert difference < ROUND_OFF, f"{name}: {field}"
+    def lines(path):
+        text = path.read_text().splitlines()
+        return text if exact else [l for l in text if not l.startswith("work-load balance:")]
     for log in LOGS:
         if (ref / log).exists():
-            assert (out / log).read_text() == (ref / log).read_text(), log
+            assert lines(out / log) == lines(ref / log), log
     assert cpu_steps(out) == cpu_steps(ref)
     return largest
 
