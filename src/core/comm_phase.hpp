@@ -9,7 +9,6 @@
 namespace gcturb {
 
 enum class CommPhase : int { other = 0, domain, halo, tree, pm, sources, output };
-inline constexpr int kCommPhases = 7;
 // The levels passed: kCommPhaseLevel + phase, and kCommStepEnd after each step's end
 // (levels 0-2 keep the standard's meaning of off / on / full for other tools).
 inline constexpr int kCommPhaseLevel = 1000, kCommStepEnd = 999;
