@@ -44,6 +44,11 @@ def build_library():
     return lib
 
 
+def counted_mpirun(ranks, prefix):
+    """mpirun on `ranks` ranks with the counting library preloaded, writing PREFIX.<rank>.txt."""
+    return MPIRUN + ["-np", str(ranks), "-x", f"LD_PRELOAD={build_library()}", "-x", f"COMM_COUNT_PREFIX={prefix}"]
+
+
 def read_counts(path):
     """{step: (wall, {phase: {field: value}})} from one rank's running totals."""
     rows = {}
@@ -56,19 +61,27 @@ def read_counts(path):
     return rows
 
 
-def work_balance(timings, k0, steps):
-    """Mean over steps k0+1..N of timings.txt's two balances."""
-    values, step = [], 0
+def read_balances(timings):
+    """{step: (gravity, SPH pairs)} from timings.txt's `work-load balance: G  SPH pairs S` lines."""
+    values, step = {}, 0
     for line in Path(timings).read_text().splitlines():
         if line.startswith("Step="):
             step = int(line.split()[1])
-        elif line.startswith("work-load balance:") and k0 < step <= steps:
+        elif line.startswith("work-load balance:"):
             w = line.split()
-            values.append((float(w[2]), float(w[5])))
+            if w[3:5] != ["SPH", "pairs"]:
+                raise ValueError(f"{timings}: step {step}: not a balance line of gcturb's: {line!r}")
+            values[step] = (float(w[2]), float(w[5]))
+    return values
+
+
+def work_balance(timings, k0, steps):
+    """Mean over steps k0+1..N of timings.txt's two balances."""
+    values = [v for s, v in read_balances(timings).items() if k0 < s <= steps]
     return [sum(v[k] for v in values) / len(values) for k in (0, 1)]
 
 
-def run(ranks, args, ics, lib):
+def run(ranks, args, ics):
     d = args.work / f"np{ranks}"
     d.mkdir(parents=True, exist_ok=True)
     values = read_parameters(ROOT / args.param)
@@ -79,24 +92,26 @@ def run(ranks, args, ics, lib):
                    "CpuTimeBetRestartFile": "1e9"})
     (d / "run.param").write_text("".join(f"{k} {v}\n" for k, v in values.items()))
     env = dict(os.environ, OMP_NUM_THREADS="1")
-    cmd = MPIRUN + ["-np", str(ranks), "-x", f"LD_PRELOAD={lib}", "-x", f"COMM_COUNT_PREFIX={d / 'comm'}",
-                    "-x", "OMP_NUM_THREADS", str(ROOT / "build" / args.setup / "gcturb"), "run.param"]
+    cmd = counted_mpirun(ranks, d / "comm") + ["-x", "OMP_NUM_THREADS", str(ROOT / "build" / args.setup / "gcturb"),
+                                               "run.param"]
     with open(d / "run.log", "w") as log:
         subprocess.run(cmd, cwd=d, env=env, stdout=log, stderr=subprocess.STDOUT, check=True)
     per_rank = []
     for r in range(ranks):
         rows = read_counts(d / f"comm.{r}.txt")
-        (w0, a), (w1, b) = rows[args.k0], rows[args.steps]
+        (_, a), (_, b) = rows[args.k0], rows[args.steps]
         n = args.steps - args.k0
-        per_rank.append({"wall": (w1 - w0) / n,
-                         "phases": {p: {f: (b[p][f] - a[p][f]) / n for f in FIELDS} for p in PHASES}})
-    phases = {p: {f"{f}_{how}": (max if how == "max" else lambda v: sum(v) / len(v))([pr["phases"][p][f] for pr in per_rank])
-                  for f in FIELDS for how in ("max", "mean")} for p in PHASES}
+        per_rank.append({p: {f: (b[p][f] - a[p][f]) / n for f in FIELDS} for p in PHASES})
+    phases = {}
+    for p in PHASES:
+        phases[p] = {}
+        for f in FIELDS:
+            v = [pr[p][f] for pr in per_rank]
+            phases[p].update({f"{f}_max": max(v), f"{f}_mean": sum(v) / len(v)})
     _, cpu = seconds_per_step(d / "cpu.txt", skip=args.k0)
     gravity_balance, sph_balance = work_balance(d / "timings.txt", args.k0, args.steps)
     return {"ranks": ranks, "seconds_per_step": cpu, "phases": phases,
-            "work_balance": {"gravity": gravity_balance, "sph": sph_balance},
-            "mpi_seconds_max": max(sum(pr["phases"][p]["seconds"] for p in PHASES) for pr in per_rank)}
+            "work_balance": {"gravity": gravity_balance, "sph": sph_balance}}
 
 
 def main():
@@ -112,7 +127,7 @@ def main():
     args = ap.parse_args()
     if args.steps <= args.k0:
         sys.exit(f"--steps ({args.steps}) must exceed --k0 ({args.k0})")
-    lib = build_library()
+    build_library()
     args.work.mkdir(parents=True, exist_ok=True)
     ics = args.work.resolve() / "ics.hdf5"
     if not ics.exists():
@@ -121,7 +136,7 @@ def main():
     args.work = args.work.resolve()
     results = []
     for p in (int(x) for x in args.ranks.split(",")):
-        results.append(run(p, args, ics, lib))
+        results.append(run(p, args, ics))
         r = results[-1]
         moved = {ph: r["phases"][ph]["received_max"] for ph in ("domain", "halo", "tree", "pm", "sources")}
         print(f"{p:3d} ranks: {r['seconds_per_step']['total']:.3g} s/step; received per step by the busiest rank "

@@ -12,11 +12,11 @@ from pathlib import Path
 
 import pytest
 
-from support import MPIRUN, binary, read_parameters, run_gcturb, write_parameters
+from support import binary, read_parameters, run_gcturb, write_parameters
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "bench" / "comm"))
-from run import PHASES, build_library, read_counts  # noqa: E402
+from run import PHASES, counted_mpirun, read_balances, read_counts  # noqa: E402
 
 KYR = 0.001022712  # code time units
 STEPS = 4
@@ -40,10 +40,9 @@ def ics(tmp_path_factory):
 
 
 def balances(out):
-    lines = [l.split() for l in (out / "timings.txt").read_text().splitlines() if l.startswith("work-load balance:")]
-    assert len(lines) == STEPS, lines
-    assert all(l[3:5] == ["SPH", "pairs"] for l in lines), lines
-    return [(float(l[2]), float(l[5])) for l in lines]
+    values = read_balances(out / "timings.txt")  # raises on a line not of the form G  SPH pairs S
+    assert sorted(values) == list(range(1, STEPS + 1)), values
+    return [values[s] for s in sorted(values)]
 
 
 @pytest.fixture(scope="module")
@@ -51,9 +50,7 @@ def two_ranks(ics):
     """The run on 2 ranks with the counting library preloaded: its OutputDir and counts."""
     d = ics.parent / "np2"
     params = parameters(d, ics)
-    lib = build_library()
-    cmd = MPIRUN + ["-np", "2", "-x", f"LD_PRELOAD={lib}", "-x", f"COMM_COUNT_PREFIX={d / 'comm'}",
-                    str(binary("cmz")), str(params)]
+    cmd = counted_mpirun(2, d / "comm") + [str(binary("cmz")), str(params)]
     proc = subprocess.run(cmd, cwd=d, capture_output=True, text=True, timeout=600,
                           env={**os.environ, "OMP_NUM_THREADS": "1"})
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -108,8 +105,7 @@ def test_counts_of_calls_with_known_parts(tmp_path):
     probe = tmp_path / "probe"
     subprocess.run(["mpicc", "-O1", "-o", str(probe), str(Path(__file__).with_name("comm_count_probe.c"))], check=True)
     ranks = 3
-    cmd = MPIRUN + ["-np", str(ranks), "-x", f"LD_PRELOAD={build_library()}", "-x",
-                    f"COMM_COUNT_PREFIX={tmp_path / 'comm'}", str(probe)]
+    cmd = counted_mpirun(ranks, tmp_path / "comm") + [str(probe)]
     subprocess.run(cmd, check=True, capture_output=True, timeout=120)
     for r in range(ranks):
         counts = read_counts(tmp_path / f"comm.{r}.txt")[1][1]
