@@ -48,6 +48,9 @@ def build_parser():
     p.add_argument("snapshots", nargs="*", help="snapshot file(s) (any order: rows are sorted by time)")
     p.add_argument("--runs", nargs="+", metavar="DIR",
                    help="run directories (instead of snapshots): all runs in one figure, as Figs. 3.3-3.5")
+    p.add_argument("--labels", nargs="+", metavar="NAME",
+                   help="the runs' names, one per --runs directory (default: each directory's name); they "
+                        "also decide a run's style when its snapshots do not")
     p.add_argument("--pattern", default="snapshot_*.hdf5",
                    help="snapshot files of a run directory, a glob (default snapshot_*.hdf5)")
     p.add_argument("--fast-bar", type=float, default=50.0, metavar="KM_S_KPC",
@@ -196,12 +199,14 @@ def run_style(snap, name, fast_bar):
 
 def main_runs(args, types, png, stem):
     import glob
+    if args.labels is not None and len(args.labels) != len(args.runs):
+        raise common.AnalysisError("--labels: %d names for %d --runs directories" % (len(args.labels), len(args.runs)))
+    labels = args.labels or [os.path.basename(os.path.normpath(d)) for d in args.runs]
     runs = []
-    for d in args.runs:
+    for d, name in zip(args.runs, labels):
         files = sorted(glob.glob(os.path.join(d, args.pattern)))
         if not files:
             raise common.AnalysisError("%s: no snapshot matches %s" % (d, args.pattern))
-        name = os.path.basename(os.path.normpath(d))
         snaps = [common.load(f, args, types) for f in files]
         rows = sorted((measure(s, args, args.range) for s in snaps), key=lambda r: r["time_myr"])
         fast, turbulent = run_style(snaps[0], name, args.fast_bar)

@@ -31,10 +31,11 @@ struct ParticleStore {
   std::vector<std::uint64_t> id;
   std::vector<std::uint8_t> type;
   // |self-gravity acceleration| at the last force computation (Gadget-2's OldAcc, for the
-  // relative opening criterion; 0 before the first) and that computation's cost in
-  // interactions (the work the decomposition balances).
+  // relative opening criterion; 0 before the first) and that computation's cost, the work the
+  // decomposition balances: its tree interactions and, for gas, its SPH pairs in units of
+  // interactions (run/force_pipeline.hpp, kSphPairCost).
   std::vector<double> old_self_gravity;
-  std::vector<double> gravity_cost;
+  std::vector<double> force_cost;
   // --- gas only (type 0), as read from / written to the U, RHO and HSML blocks ---
   // internal_energy is specific thermal energy u; in isothermal builds it is c_s^2 = P/rho,
   // Gadget-2's ISOTHERM_EQS convention for the U block (docs/formats.md).
@@ -69,7 +70,7 @@ struct ParticleStore {
   template <class F>
   void for_each_field(F&& f) {
     f(position); f(velocity); f(gravity_acceleration); f(mass); f(potential); f(id); f(type);
-    f(old_self_gravity); f(gravity_cost);
+    f(old_self_gravity); f(force_cost);
     f(internal_energy); f(density); f(smoothing_length);
     f(entropy); f(entropy_rate); f(hydro_acceleration); f(pressure); f(div_v); f(curl_v);
     f(grad_h_factor); f(max_signal_velocity); f(num_ngb);

@@ -71,6 +71,12 @@ struct Hydro {
   bool isolated_reported = false;
 };
 
+// The decomposition's work of one SPH pair (a density and a force evaluation of a density
+// list entry or force partner), in gravity interactions: the two stages' seconds per step over
+// their pairs and interactions on one rank, on the 1e6-particle CMZ scene (docs/architecture.md,
+// "Balance of the work").
+inline constexpr double kSphPairCost = 24;
+
 class ForcePipeline {
  public:
   // Reads the softenings, the SPH parameters, the gravity solver and the TreePM mesh; throws
@@ -117,6 +123,8 @@ class ForcePipeline {
   void compute_hydro(ParticleStore& particles, const ActiveSet& active, double time, bool pairs_only = false);
   void compute_gravity(ParticleStore& particles, const ActiveSet& active);
   void add_external_potential(ParticleStore& particles, const ActiveSet& active) const;
+  static void clear_cost(ParticleStore& particles, const ActiveSet& active);
+  void add_sph_cost(ParticleStore& particles, const ActiveSet& active) const;
 
   const config::Potential& potential_;
   MPI_Comm comm_;

@@ -56,9 +56,10 @@ const char* ForcePipeline::softening_key(int type) { return kSofteningKeys[type]
 void ForcePipeline::decompose(ParticleStore& particles) {
   ScopedTimer timer(timers_.domain);
   CommPhaseScope phase(CommPhase::domain);
-  // Balance the tree's cost (interactions per particle) once it is known, counts before.
-  const bool costed = tree_gravity_ && have_old_acceleration_;
-  decomposition_ = domain::decompose(particles, costed ? particles.gravity_cost : std::vector<double>{}, comm_);
+  // Balance the cost of the last force computation (interactions and SPH pairs per particle)
+  // once there was one, counts before.
+  const bool costed = have_old_acceleration_ || hydro_.have_entropy;
+  decomposition_ = domain::decompose(particles, costed ? particles.force_cost : std::vector<double>{}, comm_);
   forces_since_decomposition_ = 0;
 }
 
@@ -117,6 +118,7 @@ void ForcePipeline::compute(ParticleStore& particles, const ActiveSet& active, d
     ScopedTimer timer(timers_.potential);
     add_external_potential(particles, active);
   }
+  add_sph_cost(particles, active);
   if (!active.all) {
 #pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
     for (std::size_t i = 0; i < n; ++i)
@@ -151,7 +153,7 @@ void ForcePipeline::compute_gravity(ParticleStore& particles, const ActiveSet& a
 #pragma omp parallel for schedule(static) reduction(+ : interactions) if (n >= kThreadedLoopFrom)
       for (std::size_t i = 0; i < n; ++i)
         if (target(i)) {
-          particles.gravity_cost[i] = cost[i];
+          particles.force_cost[i] = cost[i];
           interactions += cost[i];
         }
       work_[0] += interactions;
@@ -162,6 +164,7 @@ void ForcePipeline::compute_gravity(ParticleStore& particles, const ActiveSet& a
         gravity::remove_net_force(particles.mass, particles.gravity_acceleration, comm_, rank_invariant_);
     } else {
       gravity::direct_summation(particles, spline_support_, G_, comm_, targets);
+      clear_cost(particles, active);  // the same for every particle: nothing to balance
     }
 #pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
     for (std::size_t i = 0; i < n; ++i)
@@ -171,7 +174,24 @@ void ForcePipeline::compute_gravity(ParticleStore& particles, const ActiveSet& a
     (void)target;
     std::fill(particles.gravity_acceleration.begin(), particles.gravity_acceleration.end(), Vec3{});
     std::fill(particles.potential.begin(), particles.potential.end(), 0.0);
+    clear_cost(particles, active);
   }
+}
+
+void ForcePipeline::clear_cost(ParticleStore& particles, const ActiveSet& active) {
+  for (std::size_t i = 0; i < particles.size(); ++i)
+    if (active.active(i)) particles.force_cost[i] = 0;
+}
+
+// After the gravity cost: the SPH pairs of the gas solved now (the density list and the force
+// partners of each, both passes' pairs), weighted to interactions.
+void ForcePipeline::add_sph_cost(ParticleStore& particles, const ActiveSet& active) const {
+  const sph::NeighbourLists& lists = hydro_.lists;
+  const std::size_t n = std::min(hydro_.gas.n_local, lists.partner_begin.empty() ? 0 : lists.partner_begin.size() - 1);
+  for (std::size_t i = 0; i < n; ++i)
+    if (active.active(i))
+      particles.force_cost[i] +=
+          kSphPairCost * static_cast<double>(lists.count[i] + (lists.partner_begin[i + 1] - lists.partner_begin[i]));
 }
 
 std::array<double, 2> ForcePipeline::take_work_balance() {

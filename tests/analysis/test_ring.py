@@ -128,3 +128,20 @@ def test_eight_runs_in_one_figure(tmp_path):
             assert r["r_min_pc"] == pytest.approx(R1, abs=BIN)
             assert r["r_max_pc"] == pytest.approx(120.0 + 10 * k, abs=BIN)
     assert len(np.loadtxt(stem + "_runs.csv", delimiter=",", skiprows=2)) == 16
+
+
+def test_labels_name_the_runs(tmp_path):
+    """--labels: runs whose snapshots sit in directories of one name (Gadget's OutputDir output)
+    are told apart by the labels, which also give the style where the snapshots do not."""
+    dirs = []
+    for run in ("SBLT", "FBLSP"):
+        d = tmp_path / run / "output"
+        d.mkdir(parents=True)
+        write_gas(d / "snapshot_000", annulus(200.0, n=6000), MP, time=0.0)
+        dirs.append(str(d))
+    stem = str(tmp_path / "fig")
+    assert ring.main(["--runs", *dirs, "--labels", "SBLT", "FBLSP", "--range", "50", "300", "--output", stem]) == 0
+    runs = json.load(open(stem + ".json"))["runs"]
+    assert [(r["run"], r["fast_bar"], r["turbulence"]) for r in runs] == [("SBLT", False, True), ("FBLSP", True, False)]
+    with pytest.raises(common.AnalysisError, match="--labels: 1 names for 2"):
+        ring.main(["--runs", *dirs, "--labels", "SBLT", "--output", stem])

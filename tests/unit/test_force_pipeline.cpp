@@ -3,15 +3,17 @@
 // gives them, bit for bit, and the inactive keep what they had: the acceleration, the
 // potential, the |a_old| of Gadget-2's relative criterion and the tree's cost. A Plummer
 // sphere of collisionless particles with the tree (the generic build: self-gravity, no
-// external potential), 1 and 2 threads.
+// external potential), 1 and 2 threads. And the cost the decomposition balances.
 #include <gtest/gtest.h>
 #include <mpi.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "config.hpp"
@@ -53,7 +55,7 @@ void expect_same(const ParticleStore& got, const ParticleStore& want, std::size_
   EXPECT_EQ(got.gravity_acceleration[i].z, want.gravity_acceleration[i].z) << which << " particle " << i;
   EXPECT_EQ(got.potential[i], want.potential[i]) << which << " particle " << i;
   EXPECT_EQ(got.old_self_gravity[i], want.old_self_gravity[i]) << which << " particle " << i;
-  EXPECT_EQ(got.gravity_cost[i], want.gravity_cost[i]) << which << " particle " << i;
+  EXPECT_EQ(got.force_cost[i], want.force_cost[i]) << which << " particle " << i;
 }
 
 TEST(ForcePipeline, ActiveGetTheFullComputationsForcesAndInactiveKeepTheirs) {
@@ -93,6 +95,63 @@ TEST(ForcePipeline, ActiveGetTheFullComputationsForcesAndInactiveKeepTheirs) {
     }
     // The two criteria's forces differ, so the comparisons above tell the two apart.
     EXPECT_GT(changed, n / 2) << threads << " threads";
+  }
+}
+
+// The decomposition's work per particle (ParticleStore::force_cost): a gas particle's is its tree
+// interactions, those of a collisionless twin at the same place, plus kSphPairCost per SPH pair
+// (its density list and force partners). A uniform cube whose gas softening exceeds every h, so
+// that the twins' softenings agree with ADAPTIVE_GRAVSOFT too.
+TEST(ForcePipeline, CostIsTheTreesInteractionsPlusTheSphPairs) {
+  std::string text = kParameters;
+  text.replace(text.find("SofteningHalo 0.01"), 18, "SofteningHalo 0.2\nSofteningGas 0.2");
+  const params::ParameterSet params = params::parse_parameter_text(text, "pipeline.param", current_build());
+  const Units units = Units::from_params(params);
+  const config::Potential potential = config::Potential::from_params(params, units);
+  int rank = 0, ranks = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  const std::size_t n = 4000;  // over all ranks, each starting with every ranks-th
+  std::mt19937_64 random(5);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  ParticleStore gas;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 x{uniform(random), uniform(random), uniform(random)};
+    if (static_cast<int>(i % static_cast<std::size_t>(ranks)) != rank) continue;
+    const std::size_t k = gas.size();
+    gas.resize(k + 1);
+    gas.id[k] = i + 1;
+    gas.type[k] = kGasType;
+    gas.position[k] = x;
+    gas.mass[k] = 1.0 / static_cast<double>(n);
+    gas.internal_energy[k] = 1e-3;
+  }
+  ParticleStore twin = gas;
+  std::fill(twin.type.begin(), twin.type.end(), std::uint8_t{1});
+  const auto everyone = run::ActiveSet::everyone(static_cast<long long>(n));
+  StepTimers timers;
+  run::ForcePipeline with_gas(params, units, potential, MPI_COMM_WORLD, timers);
+  run::ForcePipeline collisionless(params, units, potential, MPI_COMM_WORLD, timers);
+  for (auto [pipeline, p] : {std::pair{&with_gas, &gas}, std::pair{&collisionless, &twin}}) {
+    pipeline->count_gas(*p);
+    pipeline->decompose_at_next_update();
+    pipeline->update_domain(*p, n);
+    pipeline->compute(*p, everyone, 0);
+    pipeline->compute(*p, everyone, 0);  // the relative criterion, as in a run
+  }
+  const std::size_t local = gas.size();
+  ASSERT_EQ(gas.count_gas(), local);
+  ASSERT_EQ(twin.size(), local);
+  const sph::NeighbourLists& lists = with_gas.hydro().lists;
+  ASSERT_EQ(lists.partner_begin.size(), local + 1);
+  for (std::size_t i = 0; i < local; ++i) {
+    ASSERT_EQ(gas.id[i], twin.id[i]);
+    ASSERT_LT(gas.smoothing_length[i], 2.8 * 0.2) << "gas particle " << i;
+    const double pairs = lists.count[i] + static_cast<double>(lists.partner_begin[i + 1] - lists.partner_begin[i]);
+    EXPECT_GT(pairs, 0) << "gas particle " << i;
+    EXPECT_GT(twin.force_cost[i], 0) << "particle " << i;
+    EXPECT_EQ(gas.force_cost[i], twin.force_cost[i] + run::kSphPairCost * pairs) << "gas particle " << i;
+    if (HasFailure()) return;
   }
 }
 
