@@ -6,7 +6,7 @@
 
 Per step, on P ranks of N particles (one rank per core):
 
-    T(P) = T_1(N) / P x B(P) + sum over phases [ R(P) / beta + M(P) alpha + C log2(P) alpha ]
+    T(P) = T_1(N) / P x B(P) + sum over phases [ R(P) / beta + M(P) alpha ]
 
 - T_1(N): the seconds per step of the one-rank run (cpu.txt), x N / N_run for other N (the
   tree's log N adds little: the gravity walk's cost per particle grows by ~1/6 from 1e6 to
@@ -20,8 +20,10 @@ Per step, on P ranks of N particles (one rank per core):
   particles, which every rank receives whole whatever P (the halo's patch boxes), and one of
   all-gathers of a fixed size per rank (the tree's top pieces, the domain's key ranges); for
   another N the surface term scales as N^(2/3), the second as N, the third is kept;
-- M(P): the busiest rank's messages (non-empty parts of its all-to-alls), fitted as m + n P;
-- C: collective calls per step (each at least log2 P latencies);
+- M(P): the busiest rank's messages, fitted as m + n P + l log2 P: the non-empty parts of its
+  all-to-alls and all-gathers, and ceil(log2 P) for each reduction or broadcast (the rounds of
+  its tree), as bench/comm/comm_count.c counts them; so M alpha is also the collectives' latency;
+- C: collective calls per step (printed, not a term of its own: their latency is in M);
 - alpha (s per message) and beta (bytes per s into one rank) describe the network.
 
 Efficiency E(P) = T_1 / (P T(P)). The fits are checked against the measured counts (their
@@ -72,8 +74,8 @@ class Model:
             C = np.mean([runs[p]["phases"][ph]["calls_max"] for p in self.multi])
             surface = (self.n_run / P) ** (2 / 3)
             a, c, b = fit_nonneg([surface, np.full_like(P, self.n_run), P], R)
-            m, n = fit_nonneg([np.ones_like(P), P], M)
-            self.fits[ph] = (a, c, b, m, n, C)
+            m, n, l = fit_nonneg([np.ones_like(P), P, np.log2(P)], M)
+            self.fits[ph] = (a, c, b, m, n, l, C)
             for p, r in zip(self.multi, R):
                 if r > 1e4:  # residuals of the phases that move data
                     self.residual = max(self.residual, abs(self.received(ph, p, self.n_run) - r) / r)
@@ -91,8 +93,8 @@ class Model:
             return 0.0
         t = 0.0
         for ph in PHASES:
-            m, nn, C = self.fits[ph][3:]
-            t += self.received(ph, p, n) / self.beta + (m + nn * p) * self.alpha + C * math.log2(p) * self.alpha
+            m, nn, l, _ = self.fits[ph][3:]
+            t += self.received(ph, p, n) / self.beta + (m + nn * p + l * math.log2(p)) * self.alpha
         return t
 
     def step(self, p, n):
@@ -118,10 +120,10 @@ def main():
           f"{model.bal_c:.3g} P^{model.bal_x:.2f}; largest residual of the byte fits {100 * model.residual:.1f}%")
     print(f"network: alpha {args.alpha:g} s, beta {args.beta:g} B/s per rank")
     for ph in PHASES:
-        a, c, b, m, n, C = model.fits[ph]
+        a, c, b, m, n, l, C = model.fits[ph]
         if a or b or c or C:
-            print(f"  {ph:8s} R = {a:.3g} (N/P)^(2/3) + {c:.3g} N + {b:.3g} P bytes; M = {m:.3g} + {n:.3g} P messages; "
-                  f"{C:.3g} calls")
+            print(f"  {ph:8s} R = {a:.3g} (N/P)^(2/3) + {c:.3g} N + {b:.3g} P bytes; "
+                  f"M = {m:.3g} + {n:.3g} P + {l:.3g} log2 P messages; {C:.3g} calls")
     head = ["N", "P", "measured B", "model B", "received MB (busiest rank)", "compute s", "comm s", "efficiency"]
     print(("|" + "|".join(head) + "|") if args.markdown else "  ".join(f"{h:>12s}" for h in head))
     if args.markdown:

@@ -1,11 +1,12 @@
 // Cutting the Peano-Hilbert curve into one segment per rank (Springel 2005, §5.1) and moving
 // particles to the rank that owns their segment.
 //
-// The cut is found by a parallel bisection on the 63-bit key space: every rank sorts its
-// keys once, then each round evaluates, for every rank boundary at once, the work below a
-// trial key with a binary search in its sorted keys and one MPI_Allreduce over ranks. A
-// boundary needs at most 64 rounds, all boundaries share them: 64 allreduces of
-// (ranks - 1) integers, independent of N. Work is summed as integers, so the cut does not
+// The cut is found by a parallel 16-way search on the 63-bit key space: every rank sorts its
+// keys once, then each round evaluates, for every rank boundary at once, the work below 15
+// trial keys with binary searches in its sorted keys and one MPI_Allreduce over ranks. A
+// boundary needs at most 16 rounds, all boundaries share them: 16 allreduces of
+// 15 (ranks - 1) integers, independent of N (a bisection's 64 allreduces were most of the
+// domain update's latency on many ranks: docs/architecture.md, "Communication per step"). Work is summed as integers, so the cut does not
 // depend on the order of the sum, i.e. on how particles were spread over the ranks.
 #include <algorithm>
 #include <cmath>
@@ -159,25 +160,34 @@ std::vector<std::uint64_t> find_cut(const std::vector<std::uint64_t>& sorted_key
     return below[static_cast<std::size_t>(std::lower_bound(sorted_key.begin(), sorted_key.end(), k) -
                                           sorted_key.begin())];
   };
+  // Each round splits every open [lo, hi] into kWays parts at kWays - 1 trial keys, all
+  // boundaries' trials in one allreduce; the answer stays in [lo, hi] (the predicate is
+  // monotone), so the cut is the same as a bisection's, in 16 rounds instead of 64.
+  constexpr int kWays = 16, kTrials = kWays - 1;
   const int boundaries = ranks - 1;
-  std::vector<std::uint64_t> lo(boundaries, 0), hi(boundaries, kKeyEnd), mid(boundaries);
-  std::vector<Work> midpoint_sum(boundaries);
-  for (int round = 0; round < 66; ++round) {  // 64 rounds always suffice; 66 is a guard
+  std::vector<std::uint64_t> lo(boundaries, 0), hi(boundaries, kKeyEnd), trial(boundaries * kTrials);
+  std::vector<Work> midpoint_sum(boundaries * kTrials);
+  for (int round = 0; round < 20; ++round) {  // 16 rounds always suffice (16^16 = 2^64); 20 is a guard
     bool open = false;
     for (int b = 0; b < boundaries; ++b) {
       open = open || lo[b] < hi[b];
-      mid[b] = lo[b] + (hi[b] - lo[b]) / 2;
-      midpoint_sum[b] = work_below(mid[b]) + work_below(mid[b] + 1);
+      for (int j = 0; j < kTrials; ++j) {
+        const std::size_t t = static_cast<std::size_t>(b * kTrials + j);
+        trial[t] = lo[b] + static_cast<std::uint64_t>(static_cast<WideWork>(hi[b] - lo[b]) * (j + 1) / kWays);
+        midpoint_sum[t] = work_below(trial[t]) + work_below(trial[t] + 1);
+      }
     }
     if (!open) break;  // the same on every rank: lo and hi only change through reduced sums
-    MPI_Allreduce(MPI_IN_PLACE, midpoint_sum.data(), boundaries, MPI_INT64_T, MPI_SUM, comm);
+    MPI_Allreduce(MPI_IN_PLACE, midpoint_sum.data(), boundaries * kTrials, MPI_INT64_T, MPI_SUM, comm);
     for (int b = 0; b < boundaries; ++b) {
       if (lo[b] == hi[b]) continue;
-      // (W(mid) + W(mid+1)) / 2 >= (b+1) total / ranks, exactly
-      const WideWork lhs = static_cast<WideWork>(ranks) * midpoint_sum[b];
+      // the first trial k with (W(k) + W(k+1)) / 2 >= (b+1) total / ranks, exactly
       const WideWork rhs = static_cast<WideWork>(2) * (b + 1) * total;
-      if (lhs >= rhs) hi[b] = mid[b];
-      else lo[b] = mid[b] + 1;
+      int j = 0;
+      while (j < kTrials && static_cast<WideWork>(ranks) * midpoint_sum[static_cast<std::size_t>(b * kTrials + j)] < rhs)
+        ++j;
+      if (j > 0) lo[b] = trial[static_cast<std::size_t>(b * kTrials + j - 1)] + 1;
+      if (j < kTrials) hi[b] = trial[static_cast<std::size_t>(b * kTrials + j)];
     }
   }
   std::vector<std::uint64_t> first_key(ranks + 1);

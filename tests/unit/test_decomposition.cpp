@@ -11,6 +11,7 @@
 #include <cstring>
 #include <numeric>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "core/error.hpp"
@@ -248,6 +249,55 @@ TEST(Decomposition, UnevenWorkIsBalancedByWork) {
     MPI_Allreduce(&n, &n_min, 1, MPI_LONG_LONG, MPI_MIN, MPI_COMM_WORLD);
     MPI_Allreduce(&n, &n_max, 1, MPI_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
     EXPECT_GT(n_max - n_min, 100);
+  }
+}
+
+// The cut by its definition (decomposition.cpp, find_cut): boundary r is the smallest key k
+// with (W(k) + W(k+1)) / 2 >= r W / ranks, W(k) the work of the keys below k. Brute force over
+// the step points of W (each particle's key and the key after it), with integer work that
+// the decomposition's quantisation keeps exact (work / 16 in units of 2^-32), some keys
+// shared by three particles.
+TEST(Decomposition, EachBoundaryIsTheSmallestKeyReachingItsShare) {
+  for (const int copies : {1, 3}) {
+    const ParticleStore all = make_particles(3000, 11, copies);
+    ParticleStore local = initial_share(all, MPI_COMM_WORLD);
+    auto work_of = [](std::uint64_t id) { return static_cast<double>(1 + id % 16); };
+    std::vector<double> work(local.size());
+    for (std::size_t i = 0; i < local.size(); ++i) work[i] = work_of(local.id[i]);
+    const domain::Decomposition d = domain::decompose(local, work, MPI_COMM_WORLD);
+    std::vector<std::pair<std::uint64_t, long long>> keyed(all.size());
+    long long total = 0;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      keyed[i] = {domain::position_key(d.box, all.position[i]), static_cast<long long>(work_of(all.id[i]))};
+      total += keyed[i].second;
+    }
+    std::sort(keyed.begin(), keyed.end());
+    auto below = [&](std::uint64_t k) {  // W(k)
+      long long w = 0;
+      for (const auto& [key, wk] : keyed)
+        if (key < k) w += wk;
+      return w;
+    };
+    std::vector<std::uint64_t> steps{0};
+    for (const auto& [key, wk] : keyed) {
+      steps.push_back(key);
+      steps.push_back(key + 1);
+    }
+    std::sort(steps.begin(), steps.end());
+    steps.erase(std::unique(steps.begin(), steps.end()), steps.end());
+    std::vector<long long> s(steps.size());  // W(k) + W(k+1) at each step point
+    for (std::size_t t = 0; t < steps.size(); ++t) s[t] = below(steps[t]) + below(steps[t] + 1);
+    const int ranks = comm_size(MPI_COMM_WORLD);
+    ASSERT_EQ(d.first_key.size(), static_cast<std::size_t>(ranks + 1));
+    for (int r = 1; r < ranks; ++r) {
+      std::uint64_t want = domain::kKeyEnd;
+      for (std::size_t t = 0; t < steps.size(); ++t)
+        if (static_cast<long long>(ranks) * s[t] >= 2LL * r * total) {
+          want = steps[t];
+          break;
+        }
+      EXPECT_EQ(d.first_key[static_cast<std::size_t>(r)], want) << "boundary " << r << ", copies " << copies;
+    }
   }
 }
 
