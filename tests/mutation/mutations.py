@@ -754,7 +754,7 @@ MUTATIONS = [
          replace="      if (j > 0) lo[b] = trial[static_cast<std::size_t>(b * kTrials + j - 1)] + 2;",
          why="the 16-way search of the cut steps one key past a failed trial, so a boundary can land beyond the smallest key that reaches its share of the work",
          setups=["generic"],
-         tests=["unit:test_decomposition"]),
+         tests=["unit:test_decomposition:*SmallestKey*@2", "unit:test_decomposition:*SmallestKey*@3"]),
     dict(id="inactive-old-gravity-from-zero", file="src/run/forces.cpp",
          find="      if (target(i)) particles.old_self_gravity[i] = norm(particles.gravity_acceleration[i]);",
          replace="      particles.old_self_gravity[i] = norm(particles.gravity_acceleration[i]);",
