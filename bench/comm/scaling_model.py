@@ -135,7 +135,7 @@ def main():
             recv = sum(model.received(ph, p, n) for ph in PHASES) / 1e6
             meas = model.measured_balance.get(p) if n == model.n_run else None
             row = [f"{n:.0e}", str(p), f"{meas:.3f}" if meas else "-", f"{model.balance(p):.3f}", f"{recv:.3g}",
-                   f"{compute:.3g}", f"{comm:.3g}", f"{100 * eff:.0f}%"]
+                   f"{compute:.3g}", f"{comm:.3g}", f"{100 * eff:.1f}%"]
             print(("|" + "|".join(row) + "|") if args.markdown else "  ".join(f"{c:>12s}" for c in row))
 
 
