@@ -27,18 +27,24 @@
 namespace gcturb {
 namespace {
 
+// n particles over all ranks, each rank starting with every ranks-th.
 ParticleStore plummer_sphere(std::size_t n) {
+  int rank = 0, ranks = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   ParticleStore p;
-  p.resize(n);
   std::mt19937_64 random(17);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   for (std::size_t i = 0; i < n; ++i) {
     const double r = 1.0 / std::sqrt(std::pow(0.02 + 0.96 * uniform(random), -2.0 / 3.0) - 1.0);
     const double z = 2 * uniform(random) - 1, phi = 2 * M_PI * uniform(random), s = std::sqrt(1 - z * z);
-    p.id[i] = i + 1;
-    p.type[i] = 1;
-    p.position[i] = Vec3{r * s * std::cos(phi), r * s * std::sin(phi), r * z};
-    p.mass[i] = 1.0 / static_cast<double>(n);
+    if (static_cast<int>(i % static_cast<std::size_t>(ranks)) != rank) continue;
+    const std::size_t k = p.size();
+    p.resize(k + 1);
+    p.id[k] = i + 1;
+    p.type[k] = 1;
+    p.position[k] = Vec3{r * s * std::cos(phi), r * s * std::sin(phi), r * z};
+    p.mass[k] = 1.0 / static_cast<double>(n);
   }
   return p;
 }
@@ -66,7 +72,7 @@ TEST(ForcePipeline, ActiveGetTheFullComputationsForcesAndInactiveKeepTheirs) {
     omp_set_num_threads(threads);
     StepTimers timers;
     run::ForcePipeline pipeline(params, units, potential, MPI_COMM_WORLD, timers);
-    const std::size_t n = 20000;  // above kThreadedLoopFrom: the pipeline's loops on the threads
+    const std::size_t n = 20000;  // above kThreadedLoopFrom on one rank: the pipeline's loops on the threads
     ParticleStore p = plummer_sphere(n);
     pipeline.count_gas(p);
     pipeline.decompose_at_next_update();
@@ -76,16 +82,18 @@ TEST(ForcePipeline, ActiveGetTheFullComputationsForcesAndInactiveKeepTheirs) {
     const ParticleStore before = p;
     ParticleStore all = before;
     pipeline.compute(all, everyone, 0);  // the relative criterion with every |a_old|
-    std::vector<std::uint8_t> flags(n);
+    const std::size_t local = p.size();
+    std::vector<std::uint8_t> flags(local);
     long long active = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      flags[i] = i % 7 == 3;
+    for (std::size_t i = 0; i < local; ++i) {
+      flags[i] = p.id[i] % 7 == 4;
       active += flags[i];
     }
+    MPI_Allreduce(MPI_IN_PLACE, &active, 1, MPI_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
     ParticleStore some = before;
     pipeline.compute(some, run::ActiveSet{flags, false, active}, 0);
     std::size_t changed = 0;
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; i < local; ++i) {
       changed += all.gravity_acceleration[i].x != before.gravity_acceleration[i].x;
       if (flags[i])
         expect_same(some, all, i, "active");
@@ -94,7 +102,7 @@ TEST(ForcePipeline, ActiveGetTheFullComputationsForcesAndInactiveKeepTheirs) {
       if (HasFailure()) return;
     }
     // The two criteria's forces differ, so the comparisons above tell the two apart.
-    EXPECT_GT(changed, n / 2) << threads << " threads";
+    EXPECT_GT(changed, local / 2) << threads << " threads";
   }
 }
 
