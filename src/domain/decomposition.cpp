@@ -6,8 +6,9 @@
 // trial keys with binary searches in its sorted keys and one MPI_Allreduce over ranks. A
 // boundary needs at most 16 rounds, all boundaries share them: 16 allreduces of
 // 15 (ranks - 1) integers, independent of N (a bisection's 64 allreduces were most of the
-// domain update's latency on many ranks: docs/architecture.md, "Communication per step"). Work is summed as integers, so the cut does not
-// depend on the order of the sum, i.e. on how particles were spread over the ranks.
+// domain update's latency on many ranks: docs/architecture.md, "Communication per step").
+// Work is summed as integers, so the cut does not depend on the order of the sum, i.e. on how
+// particles were spread over the ranks.
 #include <algorithm>
 #include <cmath>
 #include <cstring>

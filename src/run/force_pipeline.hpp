@@ -123,7 +123,6 @@ class ForcePipeline {
   void compute_hydro(ParticleStore& particles, const ActiveSet& active, double time, bool pairs_only = false);
   void compute_gravity(ParticleStore& particles, const ActiveSet& active);
   void add_external_potential(ParticleStore& particles, const ActiveSet& active) const;
-  static void clear_cost(ParticleStore& particles, const ActiveSet& active);
   void add_sph_cost(ParticleStore& particles, const ActiveSet& active) const;
 
   const config::Potential& potential_;

@@ -164,23 +164,22 @@ void ForcePipeline::compute_gravity(ParticleStore& particles, const ActiveSet& a
         gravity::remove_net_force(particles.mass, particles.gravity_acceleration, comm_, rank_invariant_);
     } else {
       gravity::direct_summation(particles, spline_support_, G_, comm_, targets);
-      clear_cost(particles, active);  // the same for every particle: nothing to balance
+      // Each target's interactions are every particle of every rank.
+      long long sources = static_cast<long long>(n);
+      MPI_Allreduce(MPI_IN_PLACE, &sources, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+      for (std::size_t i = 0; i < n; ++i)
+        if (target(i)) particles.force_cost[i] = static_cast<double>(sources);
     }
 #pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
     for (std::size_t i = 0; i < n; ++i)
       if (target(i)) particles.old_self_gravity[i] = norm(particles.gravity_acceleration[i]);
     have_old_acceleration_ = true;
   } else {
-    (void)target;
     std::fill(particles.gravity_acceleration.begin(), particles.gravity_acceleration.end(), Vec3{});
     std::fill(particles.potential.begin(), particles.potential.end(), 0.0);
-    clear_cost(particles, active);
+    for (std::size_t i = 0; i < n; ++i)
+      if (target(i)) particles.force_cost[i] = 0;
   }
-}
-
-void ForcePipeline::clear_cost(ParticleStore& particles, const ActiveSet& active) {
-  for (std::size_t i = 0; i < particles.size(); ++i)
-    if (active.active(i)) particles.force_cost[i] = 0;
 }
 
 // After the gravity cost: the SPH pairs of the gas solved now (the density list and the force

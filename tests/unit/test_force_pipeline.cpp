@@ -108,8 +108,9 @@ TEST(ForcePipeline, ActiveGetTheFullComputationsForcesAndInactiveKeepTheirs) {
 
 // The decomposition's work per particle (ParticleStore::force_cost): a gas particle's is its tree
 // interactions, those of a collisionless twin at the same place, plus kSphPairCost per SPH pair
-// (its density list and force partners). A uniform cube whose gas softening exceeds every h, so
-// that the twins' softenings agree with ADAPTIVE_GRAVSOFT too.
+// (its density list and force partners); with direct summation N interactions. A uniform cube
+// whose gas softening exceeds every h, so that the twins' softenings agree with
+// ADAPTIVE_GRAVSOFT too.
 TEST(ForcePipeline, CostIsTheTreesInteractionsPlusTheSphPairs) {
   std::string text = kParameters;
   text.replace(text.find("SofteningHalo 0.01"), 18, "SofteningHalo 0.2\nSofteningGas 0.2");
@@ -159,6 +160,23 @@ TEST(ForcePipeline, CostIsTheTreesInteractionsPlusTheSphPairs) {
     EXPECT_GT(pairs, 0) << "gas particle " << i;
     EXPECT_GT(twin.force_cost[i], 0) << "particle " << i;
     EXPECT_EQ(gas.force_cost[i], twin.force_cost[i] + run::kSphPairCost * pairs) << "gas particle " << i;
+    if (HasFailure()) return;
+  }
+  // Direct summation: every particle of every rank is each target's source.
+  text.replace(text.find("GravitySolver tree"), 18, "GravitySolver direct");
+  const params::ParameterSet direct_params = params::parse_parameter_text(text, "pipeline.param", current_build());
+  run::ForcePipeline direct(direct_params, units, potential, MPI_COMM_WORLD, timers);
+  ParticleStore summed = gas;
+  direct.count_gas(summed);
+  direct.decompose_at_next_update();
+  direct.update_domain(summed, n);
+  direct.compute(summed, everyone, 0);
+  const sph::NeighbourLists& direct_lists = direct.hydro().lists;
+  ASSERT_EQ(direct_lists.partner_begin.size(), summed.size() + 1);
+  for (std::size_t i = 0; i < summed.size(); ++i) {
+    const double pairs =
+        direct_lists.count[i] + static_cast<double>(direct_lists.partner_begin[i + 1] - direct_lists.partner_begin[i]);
+    EXPECT_EQ(summed.force_cost[i], static_cast<double>(n) + run::kSphPairCost * pairs) << "gas particle " << i;
     if (HasFailure()) return;
   }
 }
