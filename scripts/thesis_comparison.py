@@ -33,7 +33,6 @@ series (every snapshot of every run) follows the table. The markdown replaces th
     /usr/bin/python3 scripts/thesis_comparison.py --runs /work/runs --markdown docs/thesis_comparison.md
 """
 import argparse
-import json
 import sys
 from pathlib import Path
 

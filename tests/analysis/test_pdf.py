@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from analysis import common, pdf
-from helpers import PC_MSUN_KMS, ROOT_DIR, write_gas
+from helpers import ROOT_DIR, write_gas
 
 MU_TRUE, SIGMA_TRUE, MMW = 1.3, 0.8, 2.0
 N = 200_000

@@ -12,7 +12,6 @@ duplicated and unknown keys). Each case runs on 1 and 2 ranks and must
 The valid run itself is run once (1 rank) so that a case fails because of its damage and not
 because the base setup is broken."""
 import random
-import shutil
 import subprocess
 import time
 from pathlib import Path
@@ -190,7 +189,7 @@ def hdf5_units_disagree(d):
                                       "UnitVelocity_in_cm_per_s": 1e5, "GravityConstantInternal": 0})
     write_gas(d, 3, units={"UnitLength_in_cm": 3.0856775814913673e18, "UnitMass_in_g": 1.98841e33,
                            "UnitVelocity_in_cm_per_s": 1e5})
-    return params, [f"UnitMass_in_g 1.98841e+38 (", f"run.param:{line_of(params, 'UnitMass_in_g')}) but 1.98841e+33 in ics.hdf5/Units"]
+    return params, ["UnitMass_in_g 1.98841e+38 (", f"run.param:{line_of(params, 'UnitMass_in_g')}) but 1.98841e+33 in ics.hdf5/Units"]
 
 
 def not_enough_memory(d):
@@ -299,7 +298,7 @@ def test_the_valid_base_run_runs(tmp_path):
     """The undamaged inputs run (format 1 and HDF5), so every refusal below is the damage's."""
     for fmt in (1, 3):
         params, _ = prepare(tmp_path / f"f{fmt}", fmt=fmt)
-        proc = run_gcturb(params, timeout=60)
+        run_gcturb(params, timeout=60)  # fails unless gcturb exits 0
         info = (tmp_path / f"f{fmt}" / "out" / "info.txt").read_text()
         assert "carry no units" in info and "UnitMass_in_g 1" in info, info
 

@@ -1,7 +1,6 @@
 """How a run starts, stops and what it writes (files and time integration): parameter errors,
 start flags, IC errors, TimeMax = TimeBegin, fixed steps taken exactly, output times, the log
 files."""
-import math
 import time
 
 import h5py

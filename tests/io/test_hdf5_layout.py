@@ -9,7 +9,6 @@ with GCTURB_IO_SAMPLE_DIR set (binary under $GCTURB_BUILD_ROOT, default build/, 
 import os
 import shutil
 import subprocess
-import sys
 
 import numpy as np
 import pytest

@@ -3,7 +3,6 @@ every test it names exists, so that a refactoring cannot turn the harness (run.p
 mutate`) into a list of no-ops. The harness itself is too slow for every CI run."""
 import ast
 import re
-from pathlib import Path
 
 import pytest
 

@@ -24,8 +24,6 @@ makes them), 1000-yr steps.
   restart).
 
 Run time: about 15 s (the restart test 4 s)."""
-import pytest
-
 from stress.run import CMZ_STEP, OMEGA_BAR, cmz_clouds, cmz_params
 from support import run_gcturb
 

@@ -6,7 +6,6 @@ must parse too). Every file is checked with its own setup's binary (make test bu
 setup); a missing binary fails the test, so no file goes unchecked silently."""
 import re
 import subprocess
-from pathlib import Path
 
 import pytest
 

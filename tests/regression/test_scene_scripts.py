@@ -3,7 +3,6 @@ every scene parameter file's header names a setup and an IC command, a run count
 only if its last snapshot is at TimeMax and finite, and a markdown section is replaced, not
 duplicated. No run of gcturb: these take well under a second."""
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
