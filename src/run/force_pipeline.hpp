@@ -143,6 +143,7 @@ class ForcePipeline {
   bool have_old_acceleration_ = false;          // false until the first force computation
   double domain_update_frequency_ = 0;
   long long forces_since_decomposition_ = 0, forces_total_ = 0;
+  std::uint64_t total_particles_ = 0;  // over all ranks, as the last update_domain was given
   std::array<double, 2> work_{};  // this rank's, since take_work_balance: gravity interactions, SPH pairs
   Hydro hydro_;
   // The stored accelerations and potentials while the gravity solvers write new ones

@@ -68,6 +68,7 @@ void ForcePipeline::decompose(ParticleStore& particles) {
 // ceil(TreeDomainUpdateFrequency) steps); in between, drifted particles only move to the
 // owner of their new key.
 void ForcePipeline::update_domain(ParticleStore& particles, std::uint64_t total_particles) {
+  total_particles_ = total_particles;
   if (ranks_ == 1 && !decomposition_.first_key.empty()) {
     // One rank owns everything: the first decomposition ordered the particles (gas first);
     // re-keying them every step would only cost time.
@@ -165,10 +166,8 @@ void ForcePipeline::compute_gravity(ParticleStore& particles, const ActiveSet& a
     } else {
       gravity::direct_summation(particles, spline_support_, G_, comm_, targets);
       // Each target's interactions are every particle of every rank.
-      long long sources = static_cast<long long>(n);
-      MPI_Allreduce(MPI_IN_PLACE, &sources, 1, MPI_LONG_LONG, MPI_SUM, comm_);
       for (std::size_t i = 0; i < n; ++i)
-        if (target(i)) particles.force_cost[i] = static_cast<double>(sources);
+        if (target(i)) particles.force_cost[i] = static_cast<double>(total_particles_);
     }
 #pragma omp parallel for schedule(static) if (n >= kThreadedLoopFrom)
     for (std::size_t i = 0; i < n; ++i)

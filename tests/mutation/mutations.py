@@ -750,7 +750,7 @@ MUTATIONS = [
          setups=["generic"],
          tests=["unit:test_force_pipeline"]),
     dict(id="direct-sum-cost-zero", file="src/run/forces.cpp",
-         find="        if (target(i)) particles.force_cost[i] = static_cast<double>(sources);",
+         find="        if (target(i)) particles.force_cost[i] = static_cast<double>(total_particles_);",
          replace="        if (target(i)) particles.force_cost[i] = 0;",
          why="with direct summation the decomposition sees the SPH pairs alone, not the N interactions of every particle",
          setups=["generic"],
