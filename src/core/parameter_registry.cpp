@@ -64,6 +64,8 @@ std::vector<KeySpec> engine_keys() {
           "number of files each snapshot is split into"),
       key("NumFilesWrittenInParallel", Integer, "1", "-", G::Files, ">= 1, <= 65536",
           "number of snapshot files written at the same time"),
+      key("BufferSize", Integer, "30", "MB", G::Files, ">= 1, <= 65536",
+          "Gadget-2's I/O buffer: a snapshot file reaches the rank that writes it in pieces of at most this many MB of particle records"),
       key("OutputAcceleration", Integer, "0", "-", G::Files, "0,1",
           "1: snapshots carry each particle's acceleration (Gadget-2's OUTPUTACCELERATION as a "
           "run-time switch)"),
@@ -281,8 +283,6 @@ std::vector<KeySpec> engine_keys() {
           "dynamically"),
       key("TreeAllocFactor", Real, "0.8", "-", G::Compatibility, "",
           "Gadget-2's tree nodes per particle; no effect: gcturb allocates dynamically"),
-      key("BufferSize", Integer, "30", "MB", G::Compatibility, "",
-          "Gadget-2's communication buffer; no effect: gcturb allocates dynamically"),
   };
   return keys;
 }

@@ -1,6 +1,7 @@
 // Gadget format 1 / 2 files (Gadget-2 io.c write_file, read_ic.c read_file).
 #include "io/gadget_binary.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -344,108 +345,156 @@ GadgetFile read_gadget_binary(const std::string& path, int format) {
 
 namespace {
 
-class RecordWriter {
+// One block of a file being written: where its data start, what each value is, and which
+// particles it holds (the file's [begin, end) in file order; MASS: those whose type has no
+// MassTable entry, contiguous in the block all the same, since types are).
+struct BlockPlace {
+  const char* label;
+  int components;   // 3 for vectors
+  bool integer_id;  // the ID block (4 or 8 bytes by long_ids); else floats
+  std::uint64_t offset = 0, values = 0;
+};
+
+// Gadget format 1 / 2 from pieces: the header and every block's record markers are written
+// when the file is opened, at offsets the header fixes; each piece then writes its values
+// into the blocks' data where they belong.
+class BinaryFileWriter final : public GadgetFileWriter {
  public:
-  RecordWriter(const std::string& path, int format) : path_(path), format_(format) {
+  BinaryFileWriter(const std::string& path, int format, const GadgetHeader& header, const BlockLayout& layout)
+      : path_(path), header_(header), layout_(layout) {
     file_.reset(std::fopen(path.c_str(), "wb"));
     if (!file_) throw Error(path + ": cannot open for writing: " + std::strerror(errno));
+    const std::uint64_t n_all = particles_in_file(header), n_gas = header.npart[kGasType];
+    const std::size_t float_bytes = layout.double_precision ? 8 : 4, id_bytes = layout.long_ids ? 8 : 4;
+    std::uint64_t at = 0;
+    const auto record = [&](const char* label, std::uint64_t bytes, const void* data) {
+      if (bytes > 0xffffffffu)
+        throw Error(path_ + ": " + label + " block of " + std::to_string(bytes) +
+                    " bytes does not fit a 4-byte record marker; write more files (NumFilesPerSnapshot)");
+      const auto n = static_cast<std::uint32_t>(bytes);
+      if (format == 2) {
+        char l[kLabelRecordBytes] = {' ', ' ', ' ', ' '};
+        std::memcpy(l, label, std::min<std::size_t>(4, std::strlen(label)));
+        const std::uint32_t next = n + 8;  // Gadget-2: the data record with its markers
+        std::memcpy(l + 4, &next, 4);
+        put_at(at, &kLabelRecordBytes, 4);
+        put_at(at + 4, l, kLabelRecordBytes);
+        put_at(at + 4 + kLabelRecordBytes, &kLabelRecordBytes, 4);
+        at += 8 + kLabelRecordBytes;
+      }
+      put_at(at, &n, 4);
+      const std::uint64_t data_at = at + 4;
+      if (data != nullptr) put_at(data_at, data, bytes);
+      put_at(data_at + bytes, &n, 4);
+      at = data_at + bytes + 4;
+      return data_at;
+    };
+    const auto encoded = encode_header(header);
+    record("HEAD", encoded.size(), encoded.data());
+    const auto block = [&](const char* label, int components, bool id, std::uint64_t values) {
+      if (values == 0) return;  // Gadget-2 writes no empty block
+      BlockPlace b{label, components, id};
+      b.values = values;
+      b.offset = record(label, values * static_cast<std::uint64_t>(components) * (id ? id_bytes : float_bytes), nullptr);
+      blocks_.push_back(b);
+    };
+    block("POS ", 3, false, n_all);
+    block("VEL ", 3, false, n_all);
+    block("ID  ", 1, true, n_all);
+    block("MASS", 1, false, particles_with_mass_block(header));
+    block("U   ", 1, false, n_gas);
+    if (layout.density) block("RHO ", 1, false, n_gas);
+    if (layout.smoothing_length) block("HSML", 1, false, n_gas);
+    if (layout.potential) block("POT ", 1, false, n_all);
+    if (layout.acceleration) block("ACCE", 3, false, n_all);
   }
-  void record(const char* label, const std::vector<char>& bytes) {
-    if (bytes.size() > 0xffffffffu)
-      throw Error(path_ + ": " + label + " block of " + std::to_string(bytes.size()) +
-                  " bytes does not fit a 4-byte record marker; write more files (NumFilesPerSnapshot)");
-    const auto n = static_cast<std::uint32_t>(bytes.size());
-    if (format_ == 2) {
-      char l[kLabelRecordBytes] = {' ', ' ', ' ', ' '};
-      std::memcpy(l, label, std::min<std::size_t>(4, std::strlen(label)));
-      const std::uint32_t next = n + 8;  // Gadget-2: the data record with its markers
-      std::memcpy(l + 4, &next, 4);
-      put(&kLabelRecordBytes, 4);
-      put(l, kLabelRecordBytes);
-      put(&kLabelRecordBytes, 4);
+
+  void write(std::uint64_t first, const ParticleStore& p) override {
+    const std::size_t n = p.size();
+    std::uint64_t mass_first = 0;  // MASS values before the piece
+    std::uint64_t type_begin = 0;
+    for (int t = 0; t < kNumTypes; type_begin += header_.npart[t], ++t)
+      if (header_.mass[t] == 0)
+        mass_first += std::min<std::uint64_t>(header_.npart[t], first > type_begin ? first - type_begin : 0);
+    const std::uint64_t n_gas = header_.npart[kGasType];
+    const std::size_t gas_in_piece = first >= n_gas ? 0 : static_cast<std::size_t>(std::min<std::uint64_t>(n, n_gas - first));
+    for (const BlockPlace& b : blocks_) {
+      const std::string label = b.label;
+      bytes_.clear();
+      std::uint64_t index = first;
+      if (label == "POS ") for (const auto& x : p.position) add(x);
+      else if (label == "VEL ") for (const auto& v : p.velocity) add(v);
+      else if (label == "ID  ") for (auto id : p.id) add_id(id);
+      else if (label == "MASS") {
+        index = mass_first;
+        for (std::size_t i = 0; i < n; ++i)
+          if (header_.mass[p.type[i]] == 0) add(p.mass[i]);
+      } else if (label == "U   ") for (std::size_t i = 0; i < gas_in_piece; ++i) add(p.internal_energy[i]);
+      else if (label == "RHO ") for (std::size_t i = 0; i < gas_in_piece; ++i) add(p.density[i]);
+      else if (label == "HSML") for (std::size_t i = 0; i < gas_in_piece; ++i) add(p.smoothing_length[i]);
+      else if (label == "POT ") for (double v : p.potential) add(v);
+      else if (label == "ACCE") for (const auto& a : p.gravity_acceleration) add(a);
+      if (bytes_.empty()) continue;
+      const std::size_t value_bytes = b.integer_id ? (layout_.long_ids ? 8 : 4) : (layout_.double_precision ? 8 : 4);
+      put_at(b.offset + index * static_cast<std::uint64_t>(b.components) * value_bytes, bytes_.data(), bytes_.size());
     }
-    put(&n, 4);
-    put(bytes.data(), bytes.size());
-    put(&n, 4);
   }
-  void close() {
+
+  void close() override {
     std::FILE* f = file_.release();
     const bool bad = std::ferror(f) != 0;
     if (std::fclose(f) != 0 || bad) throw Error(path_ + ": write error: " + std::strerror(errno));
   }
 
  private:
-  void put(const void* p, std::size_t n) {
-    if (n > 0 && std::fwrite(p, 1, n, file_.get()) != n)
+  void put_at(std::uint64_t offset, const void* p, std::size_t n) {
+    if (n == 0) return;
+    if (fseeko(file_.get(), static_cast<off_t>(offset), SEEK_SET) != 0 || std::fwrite(p, 1, n, file_.get()) != n)
       throw Error(path_ + ": write error: " + std::strerror(errno));
   }
-  std::string path_;
-  int format_;
-  FilePtr file_;
-};
-
-struct Encoder {
-  bool wide;
-  std::vector<char> bytes;
   void add(double v) {
-    const std::size_t at = bytes.size();
-    if (wide) {
-      bytes.resize(at + 8);
-      std::memcpy(bytes.data() + at, &v, 8);
+    const std::size_t at = bytes_.size();
+    if (layout_.double_precision) {
+      bytes_.resize(at + 8);
+      std::memcpy(bytes_.data() + at, &v, 8);
     } else {
       const auto f = static_cast<float>(v);
-      bytes.resize(at + 4);
-      std::memcpy(bytes.data() + at, &f, 4);
+      bytes_.resize(at + 4);
+      std::memcpy(bytes_.data() + at, &f, 4);
     }
   }
   void add(const Vec3& v) { add(v.x); add(v.y); add(v.z); }
+  void add_id(std::uint64_t id) {
+    const std::size_t at = bytes_.size();
+    if (layout_.long_ids) {
+      bytes_.resize(at + 8);
+      std::memcpy(bytes_.data() + at, &id, 8);
+    } else {
+      const auto v = static_cast<std::uint32_t>(id);
+      bytes_.resize(at + 4);
+      std::memcpy(bytes_.data() + at, &v, 4);
+    }
+  }
+
+  std::string path_;
+  GadgetHeader header_;
+  BlockLayout layout_;
+  FilePtr file_;
+  std::vector<BlockPlace> blocks_;
+  std::vector<char> bytes_;  // one block's values of a piece
 };
 
 }  // namespace
 
-void write_gadget_binary(const std::string& path, int format, const GadgetFile& f) {
-  const ParticleStore& p = f.particles;
-  const std::size_t n_all = p.size();
-  const std::size_t n_gas = f.header.npart[kGasType];
-  RecordWriter out(path, format);
-  const auto header = encode_header(f.header);
-  out.record("HEAD", std::vector<char>(header.begin(), header.end()));
+std::unique_ptr<GadgetFileWriter> open_gadget_binary(const std::string& path, int format, const GadgetHeader& header,
+                                                     const BlockLayout& layout) {
+  return std::make_unique<BinaryFileWriter>(path, format, header, layout);
+}
 
-  auto floats = [&](const char* label, std::size_t n, auto&& value_of) {
-    if (n == 0) return;
-    Encoder e{f.layout.double_precision, {}};
-    e.bytes.reserve(n * 3 * 8);
-    value_of(e);
-    out.record(label, e.bytes);
-  };
-  floats("POS ", n_all, [&](Encoder& e) { for (const auto& x : p.position) e.add(x); });
-  floats("VEL ", n_all, [&](Encoder& e) { for (const auto& v : p.velocity) e.add(v); });
-  if (n_all > 0) {
-    std::vector<char> ids(n_all * (f.layout.long_ids ? 8 : 4));
-    for (std::size_t i = 0; i < n_all; ++i) {
-      if (f.layout.long_ids) {
-        std::memcpy(ids.data() + 8 * i, &p.id[i], 8);
-      } else {
-        const auto v = static_cast<std::uint32_t>(p.id[i]);
-        std::memcpy(ids.data() + 4 * i, &v, 4);
-      }
-    }
-    out.record("ID  ", ids);
-  }
-  floats("MASS", particles_with_mass_block(f.header), [&](Encoder& e) {
-    for (std::size_t i = 0; i < n_all; ++i)
-      if (f.header.mass[p.type[i]] == 0) e.add(p.mass[i]);
-  });
-  floats("U   ", n_gas, [&](Encoder& e) { for (std::size_t i = 0; i < n_gas; ++i) e.add(p.internal_energy[i]); });
-  if (f.layout.density)
-    floats("RHO ", n_gas, [&](Encoder& e) { for (std::size_t i = 0; i < n_gas; ++i) e.add(p.density[i]); });
-  if (f.layout.smoothing_length)
-    floats("HSML", n_gas, [&](Encoder& e) { for (std::size_t i = 0; i < n_gas; ++i) e.add(p.smoothing_length[i]); });
-  if (f.layout.potential)
-    floats("POT ", n_all, [&](Encoder& e) { for (double v : p.potential) e.add(v); });
-  if (f.layout.acceleration)
-    floats("ACCE", n_all, [&](Encoder& e) { for (const auto& a : p.gravity_acceleration) e.add(a); });
-  out.close();
+void write_gadget_binary(const std::string& path, int format, const GadgetFile& f) {
+  auto out = open_gadget_binary(path, format, f.header, f.layout);
+  out->write(0, f.particles);
+  out->close();
 }
 
 }  // namespace gcturb::io

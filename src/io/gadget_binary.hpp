@@ -5,6 +5,7 @@
 // as Gadget-2 writes them.
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include "io/gadget_file.hpp"
@@ -18,7 +19,11 @@ GadgetHeader read_gadget_binary_header(const std::string& path, int format);
 // apart by record length, block by block); big-endian files are byte-swapped.
 GadgetFile read_gadget_binary(const std::string& path, int format);
 
-// Writes `f` to `path` (the caller handles the temporary name); little-endian.
+// Opens `path` for a file of `header` and `layout` written in pieces (the caller handles the
+// temporary name); little-endian. Throws when a block would not fit a 4-byte record marker.
+std::unique_ptr<GadgetFileWriter> open_gadget_binary(const std::string& path, int format, const GadgetHeader& header,
+                                                     const BlockLayout& layout);
+// Writes `f` to `path` in one piece.
 void write_gadget_binary(const std::string& path, int format, const GadgetFile& f);
 
 }  // namespace gcturb::io

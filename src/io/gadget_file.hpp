@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include "core/particles.hpp"
@@ -28,6 +29,19 @@ struct GadgetFile {
   BlockLayout layout;
   // Every field of every particle; mass is filled from the MassTable where the table has it.
   ParticleStore particles;
+};
+
+// One file being written from consecutive pieces of its particles, so that a writer never
+// holds more of a file than a piece (the snapshot writer's BufferSize). The header and the
+// layout are fixed when it is opened; pieces may come in any order and must cover the file.
+class GadgetFileWriter {
+ public:
+  virtual ~GadgetFileWriter() = default;
+  // The file's particles [first, first + piece.size()) in file order (type by type), with
+  // their types set; the fields the layout writes are read.
+  virtual void write(std::uint64_t first, const ParticleStore& piece) = 0;
+  // Completes the file; throws gcturb::Error naming it on a write error.
+  virtual void close() = 0;
 };
 
 // Counts the header implies.

@@ -4,6 +4,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -188,14 +189,6 @@ void write_extra_groups(hid_t file, const SnapshotMeta& meta, const std::string&
     write_string(g.get(), "HDF5Version",
                  std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(release), path);
   }
-}
-
-void write_dataset(hid_t group, const char* name, hid_t file_type, hid_t mem_type, std::size_t n,
-                   int components, const void* data, const std::string& path) {
-  Handle space = components == 1 ? simple_space({n}) : simple_space({n, static_cast<hsize_t>(components)});
-  Handle d(H5Dcreate2(group, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
-  if (!d.valid()) throw Error(path + ": cannot create dataset " + name);
-  check(H5Dwrite(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), path + ": dataset " + name);
 }
 
 // --- reading -----------------------------------------------------------------------------
@@ -437,59 +430,145 @@ GadgetFile read_gadget_hdf5(const std::string& path) {
   return f;
 }
 
-void write_gadget_hdf5(const std::string& path, const GadgetFile& f, const SnapshotMeta& meta) {
-  Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-  if (!file.valid()) throw Error(path + ": cannot create HDF5 file");
-  write_header(file.get(), f.header, path);
-  const ParticleStore& p = f.particles;
-  const bool wide = f.layout.double_precision;
-  const hid_t float_file = wide ? H5T_IEEE_F64LE : H5T_IEEE_F32LE;
-  const hid_t float_mem = wide ? H5T_NATIVE_DOUBLE : H5T_NATIVE_FLOAT;
-  std::size_t offset = 0;
-  for (int t = 0; t < kNumTypes; ++t) {
-    const std::size_t n = f.header.npart[t];
-    if (n == 0) continue;  // Gadget-2 makes a group only for types present in the file
-    const std::string group_name = "/PartType" + std::to_string(t);
-    Handle g(H5Gcreate2(file.get(), group_name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-    if (!g.valid()) throw Error(path + ": cannot create " + group_name);
-    // Values are converted to the precision written here, so HDF5 copies them unchanged.
-    auto put_vec = [&](const char* name, const std::vector<Vec3>& field) {
-      std::vector<double> d(3 * n);
-      std::vector<float> s(wide ? 0 : 3 * n);
-      for (std::size_t i = 0; i < n; ++i)
-        for (int k = 0; k < 3; ++k) {
-          d[3 * i + k] = field[offset + i][k];
-          if (!wide) s[3 * i + k] = static_cast<float>(d[3 * i + k]);
-        }
-      write_dataset(g.get(), name, float_file, float_mem, n, 3, wide ? static_cast<const void*>(d.data()) : s.data(), path);
-    };
-    auto put_scalar = [&](const char* name, const std::vector<double>& field) {
-      std::vector<float> s(wide ? 0 : n);
-      for (std::size_t i = 0; i < s.size(); ++i) s[i] = static_cast<float>(field[offset + i]);
-      write_dataset(g.get(), name, float_file, float_mem, n, 1,
-                    wide ? static_cast<const void*>(field.data() + offset) : s.data(), path);
-    };
-    put_vec("Coordinates", p.position);
-    put_vec("Velocities", p.velocity);
-    if (f.layout.long_ids) {
-      write_dataset(g.get(), "ParticleIDs", H5T_STD_U64LE, H5T_NATIVE_UINT64, n, 1, p.id.data() + offset, path);
-    } else {
-      std::vector<std::uint32_t> ids(n);
-      for (std::size_t i = 0; i < n; ++i) ids[i] = static_cast<std::uint32_t>(p.id[offset + i]);
-      write_dataset(g.get(), "ParticleIDs", H5T_STD_U32LE, H5T_NATIVE_UINT32, n, 1, ids.data(), path);
+namespace {
+
+// Gadget HDF5 from pieces: /PartTypeN's datasets are created at their full sizes when the file
+// is opened; a piece writes each dataset's part of it as a hyperslab.
+class Hdf5FileWriter final : public GadgetFileWriter {
+ public:
+  Hdf5FileWriter(const std::string& path, const GadgetHeader& header, const BlockLayout& layout, const SnapshotMeta& meta)
+      : path_(path), header_(header), layout_(layout), meta_(meta),
+        file_(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose) {
+    if (!file_.valid()) throw Error(path + ": cannot create HDF5 file");
+    write_header(file_.get(), header, path);
+    const hid_t float_file = layout.double_precision ? H5T_IEEE_F64LE : H5T_IEEE_F32LE;
+    for (int t = 0; t < kNumTypes; ++t) {
+      const hsize_t n = header.npart[t];
+      if (n == 0) continue;  // Gadget-2 makes a group only for types present in the file
+      const std::string group_name = "/PartType" + std::to_string(t);
+      Handle g(H5Gcreate2(file_.get(), group_name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      if (!g.valid()) throw Error(path + ": cannot create " + group_name);
+      auto create = [&](Field field, const char* name, int components, hid_t file_type) {
+        Handle space = components == 1 ? simple_space({n}) : simple_space({n, static_cast<hsize_t>(components)});
+        Handle d(H5Dcreate2(g.get(), name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+        if (!d.valid()) throw Error(path + ": cannot create dataset " + name);
+        datasets_.push_back({t, field, name, components, std::move(d)});
+      };
+      create(Field::position, "Coordinates", 3, float_file);
+      create(Field::velocity, "Velocities", 3, float_file);
+      create(Field::id, "ParticleIDs", 1, layout.long_ids ? H5T_STD_U64LE : H5T_STD_U32LE);
+      if (header.mass[t] == 0) create(Field::mass, "Masses", 1, float_file);
+      if (t == kGasType) {
+        create(Field::internal_energy, "InternalEnergy", 1, float_file);
+        if (layout.density) create(Field::density, "Density", 1, float_file);
+        if (layout.smoothing_length) create(Field::smoothing_length, "SmoothingLength", 1, float_file);
+      }
+      if (layout.potential) create(Field::potential, "Potential", 1, float_file);
+      if (layout.acceleration) create(Field::acceleration, "Acceleration", 3, float_file);
     }
-    if (f.header.mass[t] == 0) put_scalar("Masses", p.mass);
-    if (t == kGasType) {
-      put_scalar("InternalEnergy", p.internal_energy);
-      if (f.layout.density) put_scalar("Density", p.density);
-      if (f.layout.smoothing_length) put_scalar("SmoothingLength", p.smoothing_length);
-    }
-    if (f.layout.potential) put_scalar("Potential", p.potential);
-    if (f.layout.acceleration) put_vec("Acceleration", p.gravity_acceleration);
-    offset += n;
   }
-  write_extra_groups(file.get(), meta, path);
-  check(file.close(), path + ": closing the file");
+
+  void write(std::uint64_t first, const ParticleStore& p) override {
+    // The piece's particles of each type: [lo, hi) of the piece, from index lo - type_begin
+    // in the type's datasets.
+    std::uint64_t type_begin = 0;
+    for (int t = 0; t < kNumTypes; type_begin += header_.npart[t], ++t) {
+      const std::uint64_t type_end = type_begin + header_.npart[t], last = first + p.size();
+      const std::uint64_t a = std::max(first, type_begin), b = std::min(last, type_end);
+      if (a >= b) continue;
+      for (Dataset& d : datasets_)
+        if (d.type == t) write_part(d, p, a - first, b - a, a - type_begin);
+    }
+  }
+
+  void close() override {
+    datasets_.clear();
+    write_extra_groups(file_.get(), meta_, path_);
+    check(file_.close(), path_ + ": closing the file");
+  }
+
+ private:
+  enum class Field { position, velocity, id, mass, internal_energy, density, smoothing_length, potential, acceleration };
+  struct Dataset {
+    int type;
+    Field field;
+    const char* name;
+    int components;
+    Handle handle;
+  };
+
+  // Values are converted to the precision written here, so HDF5 copies them unchanged.
+  void write_part(const Dataset& d, const ParticleStore& p, std::size_t begin, std::size_t count, hsize_t at) {
+    const bool wide = layout_.double_precision;
+    values_.clear();
+    ids_.clear();
+    const auto vec = [&](const std::vector<Vec3>& v) {
+      for (std::size_t i = begin; i < begin + count; ++i)
+        for (int k = 0; k < 3; ++k) values_.push_back(v[i][k]);
+    };
+    const auto scalar = [&](const std::vector<double>& v) { values_.insert(values_.end(), v.begin() + begin, v.begin() + begin + count); };
+    switch (d.field) {
+      case Field::position: vec(p.position); break;
+      case Field::velocity: vec(p.velocity); break;
+      case Field::acceleration: vec(p.gravity_acceleration); break;
+      case Field::mass: scalar(p.mass); break;
+      case Field::internal_energy: scalar(p.internal_energy); break;
+      case Field::density: scalar(p.density); break;
+      case Field::smoothing_length: scalar(p.smoothing_length); break;
+      case Field::potential: scalar(p.potential); break;
+      case Field::id: ids_.assign(p.id.begin() + begin, p.id.begin() + begin + count); break;
+    }
+    const hsize_t rows = count, columns = static_cast<hsize_t>(d.components);
+    Handle file_space(H5Dget_space(d.handle.get()), H5Sclose);
+    const hsize_t start[2] = {at, 0}, extent[2] = {rows, columns};
+    check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, extent, nullptr),
+          path_ + ": dataset " + d.name);
+    Handle memory_space = d.components == 1 ? simple_space({rows}) : simple_space({rows, columns});
+    const void* data = nullptr;
+    hid_t memory_type = H5T_NATIVE_DOUBLE;
+    std::vector<std::uint32_t> short_ids;
+    std::vector<float> narrow;
+    if (d.field == Field::id) {
+      if (layout_.long_ids) {
+        data = ids_.data();
+        memory_type = H5T_NATIVE_UINT64;
+      } else {
+        short_ids.assign(ids_.begin(), ids_.end());
+        data = short_ids.data();
+        memory_type = H5T_NATIVE_UINT32;
+      }
+    } else if (wide) {
+      data = values_.data();
+    } else {
+      narrow.assign(values_.begin(), values_.end());
+      data = narrow.data();
+      memory_type = H5T_NATIVE_FLOAT;
+    }
+    check(H5Dwrite(d.handle.get(), memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT, data),
+          path_ + ": dataset " + d.name);
+  }
+
+  std::string path_;
+  GadgetHeader header_;
+  BlockLayout layout_;
+  SnapshotMeta meta_;
+  Handle file_;
+  std::vector<Dataset> datasets_;
+  std::vector<double> values_;
+  std::vector<std::uint64_t> ids_;
+};
+
+}  // namespace
+
+std::unique_ptr<GadgetFileWriter> open_gadget_hdf5(const std::string& path, const GadgetHeader& header,
+                                                   const BlockLayout& layout, const SnapshotMeta& meta) {
+  return std::make_unique<Hdf5FileWriter>(path, header, layout, meta);
+}
+
+void write_gadget_hdf5(const std::string& path, const GadgetFile& f, const SnapshotMeta& meta) {
+  auto out = open_gadget_hdf5(path, f.header, f.layout, meta);
+  out->write(0, f.particles);
+  out->close();
 }
 
 }  // namespace gcturb::io

@@ -5,6 +5,7 @@
 // named so that yt still sees a plain Gadget HDF5 file (docs/formats.md).
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include "io/gadget_file.hpp"
@@ -22,8 +23,12 @@ bool read_gadget_hdf5_units(const std::string& path, double& length_cm, double& 
 // Reads and checks one whole file; datasets may be 4- or 8-byte floats and 4- or 8-byte IDs.
 GadgetFile read_gadget_hdf5(const std::string& path);
 
-// Writes `f` to `path` (the caller handles the temporary name), with the extra groups from
-// `meta` (parameters, units, code version).
+// Opens `path` for a file of `header` and `layout` written in pieces (the caller handles the
+// temporary name): the header and every dataset at their full sizes now, each piece's values
+// as hyperslabs, the extra groups from `meta` (parameters, units, code version) at close().
+std::unique_ptr<GadgetFileWriter> open_gadget_hdf5(const std::string& path, const GadgetHeader& header,
+                                                   const BlockLayout& layout, const SnapshotMeta& meta);
+// Writes `f` to `path` in one piece.
 void write_gadget_hdf5(const std::string& path, const GadgetFile& f, const SnapshotMeta& meta);
 
 }  // namespace gcturb::io

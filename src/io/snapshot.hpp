@@ -5,7 +5,9 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -53,7 +55,15 @@ struct SnapshotMeta {
   bool double_precision = false;
   // 8-byte IDs (Gadget's LONGIDS); also used, whatever this says, when an ID needs >32 bits.
   bool long_ids = false;
+  // The most bytes of particle records a file's writer gathers at once (Gadget-2's BufferSize):
+  // a file goes to it in pieces of this size, each written before the next is sent. 0: the
+  // whole file at once.
+  std::size_t buffer_bytes = 0;
 };
+
+// What a snapshot shows of local particle i where it is not the store's value: the velocity
+// and the specific internal energy (individual time steps: predicted to the output time).
+using PredictedValues = std::function<void(std::size_t i, Vec3& velocity, double& internal_energy)>;
 
 struct IcInfo {
   double time = 0;
@@ -88,8 +98,9 @@ IcInfo read_initial_conditions(const std::string& path, int format, ParticleStor
 // Writes snapshot `base` (without the .K / .hdf5 endings) in `num_files` files, collectively.
 // Each file is written under a temporary name and renamed when complete, so a crash never
 // leaves a truncated file under the real name. Particles appear type by type, and within a
-// type in rank order.
+// type in rank order. `predicted`, when given, replaces each particle's velocity and u as
+// written; the store is not changed.
 void write_snapshot(const std::string& base, int format, int num_files, const ParticleStore& local,
-                    const SnapshotMeta& meta, MPI_Comm comm);
+                    const SnapshotMeta& meta, MPI_Comm comm, const PredictedValues& predicted = {});
 
 }  // namespace gcturb::io

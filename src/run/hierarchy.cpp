@@ -151,20 +151,14 @@ void Integrator::close_steps() {
 // What a snapshot shows with individual steps (Gadget-2 io.c): each particle's velocity and
 // entropy predicted from its mid-step to now with its last accelerations and rates (a
 // particle whose step ends now has had its closing kick already); the store is unchanged.
-ParticleStore Integrator::predicted_particles() const {
-  ParticleStore p = particles_;
-  const std::size_t n_gas = p.count_gas();
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (step_ended(i)) continue;
-    const double since_mid = time_ - mid_step_time(i);
-    p.velocity[i] = predicted_velocity(i);
-    if constexpr (config::Eos::entropy_evolves)
-      if (i < n_gas && forces_.hydro().have_entropy) {
-        p.entropy[i] += p.entropy_rate[i] * since_mid;
-        p.internal_energy[i] = config::Eos::u_from_entropy(p.entropy[i], p.density[i]);
-      }
-  }
-  return p;
+void Integrator::predict_for_output(std::size_t i, Vec3& velocity, double& internal_energy) const {
+  if (step_ended(i)) return;
+  velocity = predicted_velocity(i);
+  if constexpr (config::Eos::entropy_evolves)
+    if (particles_.type[i] == kGasType && forces_.hydro().have_entropy) {
+      const double entropy = particles_.entropy[i] + particles_.entropy_rate[i] * (time_ - mid_step_time(i));
+      internal_energy = config::Eos::u_from_entropy(entropy, particles_.density[i]);
+    }
 }
 
 std::vector<long long> Integrator::bin_counts() const {

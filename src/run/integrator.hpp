@@ -85,9 +85,9 @@ class Integrator {
   void begin_steps();
   bool all_active() const { return all_active_; }
   long long active_total() const { return active_total_; }
-  // The particles as a snapshot shows them now: v and A predicted from each mid-step (the
-  // store is unchanged).
-  ParticleStore predicted_particles() const;
+  // What a snapshot shows of particle i now: v and u (from A) predicted from its mid-step
+  // (the store is unchanged).
+  void predict_for_output(std::size_t i, Vec3& velocity, double& internal_energy) const;
   // Individual steps: the bins' line of timings.txt for the bins just begun, and at a full
   // synchronisation the timebins.txt line.
   std::string log_bins(RunLog& log);

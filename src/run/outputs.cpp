@@ -50,7 +50,7 @@ EnergyBudget RunControl::energy_budget(const ParticleStore& particles, double ti
   return e;
 }
 
-void RunControl::write_snapshot(const ParticleStore& shown, double time) {
+void RunControl::write_snapshot(const ParticleStore& particles, const io::PredictedValues& predicted, double time) {
   ScopedTimer timer(timers_.snapshot);
   CommPhaseScope phase(CommPhase::output);
   char number[16];
@@ -69,9 +69,10 @@ void RunControl::write_snapshot(const ParticleStore& shown, double time) {
   meta.unit_velocity_cm_per_s = units_.velocity_cm_per_s;
   meta.code_version = config::version;
   meta.build_flags = config::build_flags;
+  meta.buffer_bytes = static_cast<std::size_t>(params_.integer("BufferSize")) << 20;
   const int format = static_cast<int>(params_.integer("SnapFormat"));
   const int files = static_cast<int>(params_.integer("NumFilesPerSnapshot"));
-  io::write_snapshot(base, format, files, shown, meta, comm_);
+  io::write_snapshot(base, format, files, particles, meta, comm_, predicted);
   log_->info("wrote snapshot " + io::snapshot_file_name(base, format, files, 0) +
              (files > 1 ? " (and " + std::to_string(files - 1) + " more files)" : "") + " at t = " + fmt(time));
   ++snapshot_number_;
@@ -80,7 +81,7 @@ void RunControl::write_snapshot(const ParticleStore& shown, double time) {
 // Writes every snapshot whose time has been reached. With fixed steps an output time between
 // two steps is written at the first step after it (the step is not changed), and the log says so.
 void RunControl::write_outputs_due(double time, double dt, const std::function<bool(double)>& reached,
-                                   const std::function<ParticleStore()>& shown) {
+                                   const ParticleStore& particles, const io::PredictedValues& predicted) {
   const double tol = 1e-9 * std::max(dt, std::numeric_limits<double>::min());
   // Individual steps: an output on this step end's tick (those before it were written within
   // the step, Simulation::individual_step): compared on the timeline.
@@ -89,7 +90,7 @@ void RunControl::write_outputs_due(double time, double dt, const std::function<b
     if (!reached && outputs_.next_time() < time - tol)
       log_->info("note: output time " + fmt(outputs_.next_time()) + " falls between fixed steps; written at t = " +
                  fmt(time));
-    write_snapshot(shown(), time);
+    write_snapshot(particles, predicted, time);
     outputs_.advance();
   }
 }

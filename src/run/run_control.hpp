@@ -24,6 +24,7 @@
 #include "domain/decomposition.hpp"
 #include "integrate/output_schedule.hpp"
 #include "io/output_lock.hpp"
+#include "io/snapshot.hpp"
 #include "run/restart.hpp"
 #include "run/watchdog.hpp"
 
@@ -76,13 +77,14 @@ class RunControl {
 
   // energy.txt's line of the particles at `time`.
   EnergyBudget energy_budget(const ParticleStore& particles, double time, const EnergyLedger& ledger) const;
-  // A snapshot of `shown` (the particles as a snapshot shows them) at `time`.
-  void write_snapshot(const ParticleStore& shown, double time);
+  // A snapshot of `particles` at `time`, with the velocities and u that `predicted` gives
+  // where it is set (io::write_snapshot).
+  void write_snapshot(const ParticleStore& particles, const io::PredictedValues& predicted, double time);
   // Every snapshot whose time has been reached. `reached(t)`: individual steps compare on the
   // timeline; null: with fixed or adaptive steps, times within 1e-9 dt of `time` are reached,
   // and an output time between two fixed steps is written at the first step after it.
   void write_outputs_due(double time, double dt, const std::function<bool(double)>& reached,
-                         const std::function<ParticleStore()>& shown);
+                         const ParticleStore& particles, const io::PredictedValues& predicted);
   void write_statistics_if_due(bool force, const ParticleStore& particles, double time, const EnergyLedger& ledger);
   integrate::OutputSchedule& outputs() { return outputs_; }
   const integrate::OutputSchedule& outputs() const { return outputs_; }

@@ -65,7 +65,7 @@ class Simulation {
   bool apply_sources_now();
   void apply_outflow();  // thesis eq. 4.7 on the store's velocities; its energy, all ranks, counted
   // Outputs (run control, src/run/outputs.cpp) of the particles as they are now.
-  ParticleStore shown_particles() const;  // what a snapshot shows now
+  io::PredictedValues shown_values() const;  // what a snapshot shows now where it is not the store
   void write_snapshot();
   void write_outputs_due(double dt);
   void write_statistics_if_due(bool force);

@@ -47,18 +47,19 @@ void Simulation::apply_sources(long count) {
 }
 
 // The run control's outputs of the particles as they are now: with individual steps a
-// snapshot shows them predicted to now (predicted_particles), and an output time is reached
-// on the timeline.
-ParticleStore Simulation::shown_particles() const {
-  return integrator_.individual() ? integrator_.predicted_particles() : particles_;
+// snapshot shows them predicted to now (Integrator::predict_for_output), and an output time
+// is reached on the timeline.
+io::PredictedValues Simulation::shown_values() const {
+  if (!integrator_.individual()) return {};
+  return [this](std::size_t i, Vec3& v, double& u) { integrator_.predict_for_output(i, v, u); };
 }
 
-void Simulation::write_snapshot() { control_.write_snapshot(shown_particles(), integrator_.time()); }
+void Simulation::write_snapshot() { control_.write_snapshot(particles_, shown_values(), integrator_.time()); }
 
 void Simulation::write_outputs_due(double dt) {
   std::function<bool(double)> reached;
   if (integrator_.individual()) reached = [&](double t) { return integrator_.reached(t); };
-  control_.write_outputs_due(integrator_.time(), dt, reached, [&] { return shown_particles(); });
+  control_.write_outputs_due(integrator_.time(), dt, reached, particles_, shown_values());
 }
 
 void Simulation::write_statistics_if_due(bool force) {

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <numeric>
 #include <string>
 #include <tuple>
@@ -160,13 +161,16 @@ TEST(SnapshotFileName, AsGadget2MakesThem) {
   EXPECT_EQ(io::snapshot_file_name("out/snap_005", 3, 4, 2), "out/snap_005.2.hdf5");
 }
 
-class RoundTrip : public ::testing::TestWithParam<std::tuple<int, int, bool, bool>> {};
+// buffer: SnapshotMeta::buffer_bytes; 1 sends a file to its writer one particle at a time,
+// 500 in pieces of three records that cross the types' and the ranks' boundaries.
+class RoundTrip : public ::testing::TestWithParam<std::tuple<int, int, bool, bool, std::size_t>> {};
 
 TEST_P(RoundTrip, EveryFieldBackBitForBit) {
-  const auto [format, num_files, dp, extras] = GetParam();
+  const auto [format, num_files, dp, extras, buffer] = GetParam();
   SharedTempDir dir;
   const ParticleStore original = make_particles();
-  const io::SnapshotMeta meta = make_meta(dp, extras);
+  io::SnapshotMeta meta = make_meta(dp, extras);
+  meta.buffer_bytes = buffer;
   const std::string base = dir.file("snap_007");
   io::write_snapshot(base, format, num_files, original, meta, MPI_COMM_WORLD);
   MPI_Barrier(MPI_COMM_WORLD);
@@ -194,13 +198,42 @@ TEST_P(RoundTrip, EveryFieldBackBitForBit) {
 
 INSTANTIATE_TEST_SUITE_P(Formats, RoundTrip,
                          ::testing::Combine(::testing::Values(1, 2, 3), ::testing::Values(1, 3),
-                                            ::testing::Bool(), ::testing::Bool()),
+                                            ::testing::Bool(), ::testing::Bool(),
+                                            ::testing::Values(std::size_t{0}, std::size_t{1}, std::size_t{500})),
                          [](const auto& test) {
                            return "format" + std::to_string(std::get<0>(test.param)) + "_files" +
                                   std::to_string(std::get<1>(test.param)) +
                                   (std::get<2>(test.param) ? "_double" : "_single") +
-                                  (std::get<3>(test.param) ? "_potacc" : "");
+                                  (std::get<3>(test.param) ? "_potacc" : "") + "_buffer" +
+                                  std::to_string(std::get<4>(test.param));
                          });
+
+// A binary file written in pieces is the file written whole, byte for byte: every block's
+// markers and values where Gadget-2's write_file puts them.
+TEST(RoundTripPieces, BinaryFilesInPiecesAreTheWholeFilesBytes) {
+  SharedTempDir dir;
+  const ParticleStore original = make_particles();
+  for (int format : {1, 2})
+    for (int num_files : {1, 3}) {
+      io::SnapshotMeta meta = make_meta(false, true);
+      io::write_snapshot(dir.file("whole"), format, num_files, original, meta, MPI_COMM_WORLD);
+      meta.buffer_bytes = 1;
+      io::write_snapshot(dir.file("pieces"), format, num_files, original, meta, MPI_COMM_WORLD);
+      MPI_Barrier(MPI_COMM_WORLD);
+      if (comm_rank() == 0)
+        for (int k = 0; k < num_files; ++k) {
+          auto bytes = [](const std::string& path) {
+            std::ifstream in(path, std::ios::binary);
+            return std::vector<char>(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+          };
+          const auto whole = bytes(io::snapshot_file_name(dir.file("whole"), format, num_files, k));
+          EXPECT_GT(whole.size(), 256u);
+          EXPECT_TRUE(whole == bytes(io::snapshot_file_name(dir.file("pieces"), format, num_files, k)))
+              << "format " << format << ", file " << k << " of " << num_files;
+        }
+      MPI_Barrier(MPI_COMM_WORLD);
+    }
+}
 
 TEST(RoundTripIds, IdsBeyond32BitsAreWrittenIn64Bits) {
   for (int format : {1, 3}) {

@@ -414,8 +414,8 @@ TEST(ParamsErrors, UpperBoundsIntegerWidthAndUnderflow) {
             "run.param:10: NumFilesPerSnapshot: '4294967297' does not fit an Integer key (a C int: -2147483648 to "
             "2147483647)");
   EXPECT_TRUE(starts_with(error_of(required_only + "BufferSize 2147483648\n"), "run.param:10: BufferSize: '2147483648' does not fit"));
-  EXPECT_EQ(parse_parameter_text(required_only + "BufferSize -2147483648\n", "x", plain_build()).integer("BufferSize"),
-            -2147483648L);
+  // INT_MIN itself is read exactly (then refused by the key's range, which names it).
+  EXPECT_EQ(error_of(required_only + "BufferSize -2147483648\n"), "run.param:10: BufferSize: must be >= 1, not -2147483648");
   for (const char* tiny : {"1e-400", "1e-310", "4.9e-324", "-1e-320"})
     EXPECT_TRUE(starts_with(error_of(required_only + "SofteningGas " + tiny + "\n"),
                             "run.param:10: SofteningGas: '" + std::string(tiny) + "' is below the smallest normal double"))
