@@ -246,7 +246,6 @@ Octree Octree::build(std::span<const Vec3> position, std::span<const double> mas
                      const std::optional<Cube>& root) {
   Octree tree;
   tree.rebuild(position, mass, softening, options, root);
-  tree.scratch_ = {};  // a tree built once keeps no working space
   return tree;
 }
 
@@ -308,7 +307,10 @@ void Octree::rebuild(std::span<const Vec3> position_in, std::span<const double> 
   }
   if (first_outside < n)
     throw Error("Octree::build: particle " + std::to_string(first_outside) + " lies outside the given root cube");
-  radix_sort_by_key(key, particle_index, scratch_.sort_keys, scratch_.sort_index, threads, 3 * kMortonBitsPerDim);
+  // The builder's working arrays, freed when the tree stands (the heap keeps their memory for
+  // what follows: src/core/heap.hpp).
+  BuildScratch scratch;
+  radix_sort_by_key(key, particle_index, scratch.sort_keys, scratch.sort_index, threads, 3 * kMortonBitsPerDim);
   if (!tie_id.empty()) order_equal_keys_by_id(key, particle_index, tie_id);
 #pragma omp parallel for num_threads(threads) if (n >= kThreadedLoopFrom)
   for (std::size_t k = 0; k < n; ++k) {
@@ -321,14 +323,12 @@ void Octree::rebuild(std::span<const Vec3> position_in, std::span<const double> 
   // An octree with leaves of up to L particles has ~2n/L nodes plus single-child chains.
   const std::size_t guess = 3 * n / static_cast<std::size_t>(options.max_leaf_size) + 64;
   nodes.reserve(guess);
-  scratch_.moments.clear();
-  scratch_.cube_centre.clear();
-  scratch_.moments.reserve(guess);
-  scratch_.cube_centre.reserve(guess);
-  Builder builder{options, *this, nodes, scratch_.moments, scratch_.cube_centre};
+  scratch.moments.reserve(guess);
+  scratch.cube_centre.reserve(guess);
+  Builder builder{options, *this, nodes, scratch.moments, scratch.cube_centre};
   builder.allocate(1);
   if (threads > 1 && n >= 65536)
-    builder.build_root_in_parallel(static_cast<std::uint32_t>(n), root.centre, root.side, threads, scratch_.parts);
+    builder.build_root_in_parallel(static_cast<std::uint32_t>(n), root.centre, root.side, threads, scratch.parts);
   else
     builder.build(0, 0, static_cast<std::uint32_t>(n), 0, root.centre, root.side);
   depth = builder.depth;

@@ -73,8 +73,7 @@ class Octree {
   static Octree build(std::span<const Vec3> position, std::span<const double> mass,
                       std::span<const double> softening, const OctreeOptions& options = {},
                       const std::optional<Cube>& root = std::nullopt);
-  // The same, reusing this tree's memory, its working space included (every step rebuilds
-  // the tree). tie_id (empty, or one per particle): particles of equal Morton key in the
+  // The same into this tree, reusing its arrays. tie_id (empty, or one per particle): particles of equal Morton key in the
   // order of these IDs rather than in input order, so that the tree does not depend on the
   // input order at all.
   void rebuild(std::span<const Vec3> position, std::span<const double> mass, std::span<const double> softening,
@@ -102,9 +101,7 @@ class Octree {
   std::vector<double> mass;
   std::vector<double> softening;
 
-  // The builder's working arrays, kept with the tree so that a rebuild reuses their memory:
-  // at 1e6 particles they are tens of MB, which the allocator would otherwise hand back to
-  // the kernel after every build and fault in afresh at the next one.
+  // The builder's working arrays (Octree::rebuild).
   struct NodeMoments {  // double-precision moments and box of a node while it is built
     double mass = 0;
     Vec3 com, lower, upper;
@@ -123,9 +120,6 @@ class Octree {
     std::vector<std::uint64_t> sort_keys;
     std::vector<std::uint32_t> sort_index;
   };
-
- private:
-  BuildScratch scratch_;
 };
 
 template <class F>

@@ -259,19 +259,18 @@ std::vector<std::uint32_t> tree_gravity_mpi(ParticleStore& local, const std::vec
                                             const std::vector<double>& old_acceleration_magnitude, double G,
                                             const TreeGravityOptions& options, MPI_Comm comm,
                                             TreeGravityStats* stats, EssentialTreeStats* exchange,
-                                            std::span<const std::uint8_t> active, Octree* tree_memory) {
+                                            std::span<const std::uint8_t> active) {
   if (options.rank_invariant) {
     const double t0 = MPI_Wtime();
     auto cost = tree_gravity_replicated(local, spline_support, old_acceleration_magnitude, G, options, comm, stats,
-                                        active, tree_memory);
+                                        active);
     if (exchange) exchange->walk_seconds += MPI_Wtime() - t0;
     return cost;
   }
   int ranks = 1, rank = 0;
   MPI_Comm_size(comm, &ranks);
   MPI_Comm_rank(comm, &rank);
-  Octree temporary;
-  Octree& tree = tree_memory ? *tree_memory : temporary;
+  Octree tree;
 
   if (ranks == 1) {  // the single-rank tree, nothing added
     const double t0 = MPI_Wtime();

@@ -63,13 +63,11 @@ struct EssentialTreeStats {
 // yes), or empty for all. Every particle is a source; only the pieces that hold an active
 // particle are sent essential trees, and inactive particles get zero acceleration, potential
 // and cost (the caller keeps their previous ones).
-// tree (may be null): where to build this rank's octree, so that a caller that computes
-// gravity every step keeps its memory (Octree::rebuild); by default a temporary.
 std::vector<std::uint32_t> tree_gravity_mpi(ParticleStore& local, const std::vector<double>& spline_support,
                                             const std::vector<double>& old_acceleration_magnitude, double G,
                                             const TreeGravityOptions& options, MPI_Comm comm,
                                             TreeGravityStats* stats = nullptr,
                                             EssentialTreeStats* exchange = nullptr,
-                                            std::span<const std::uint8_t> active = {}, Octree* tree = nullptr);
+                                            std::span<const std::uint8_t> active = {});
 
 }  // namespace gcturb::gravity

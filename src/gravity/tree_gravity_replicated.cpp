@@ -23,8 +23,7 @@ struct Record {
 std::vector<std::uint32_t> tree_gravity_replicated(ParticleStore& local, const std::vector<double>& spline_support,
                                                    const std::vector<double>& old_acceleration_magnitude, double G,
                                                    const TreeGravityOptions& options, MPI_Comm comm,
-                                                   TreeGravityStats* stats, std::span<const std::uint8_t> active,
-                                                   Octree* tree_memory) {
+                                                   TreeGravityStats* stats, std::span<const std::uint8_t> active) {
   int ranks = 1, rank = 0;
   MPI_Comm_size(comm, &ranks);
   MPI_Comm_rank(comm, &rank);
@@ -72,8 +71,7 @@ std::vector<std::uint32_t> tree_gravity_replicated(ParticleStore& local, const s
   all = {};
 
   // The root cube of one rank's tree: the smallest cube about all particles (Octree::build).
-  Octree temporary;
-  Octree& tree = tree_memory ? *tree_memory : temporary;
+  Octree tree;
   try {
     tree.rebuild(position, mass, h, OctreeOptions{}, std::nullopt, id);
   } catch (const Error& e) {

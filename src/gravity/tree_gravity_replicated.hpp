@@ -33,7 +33,6 @@ namespace gcturb::gravity {
 std::vector<std::uint32_t> tree_gravity_replicated(ParticleStore& local, const std::vector<double>& spline_support,
                                                    const std::vector<double>& old_acceleration_magnitude, double G,
                                                    const TreeGravityOptions& options, MPI_Comm comm,
-                                                   TreeGravityStats* stats, std::span<const std::uint8_t> active,
-                                                   Octree* tree = nullptr);
+                                                   TreeGravityStats* stats, std::span<const std::uint8_t> active);
 
 }  // namespace gcturb::gravity

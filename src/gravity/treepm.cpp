@@ -13,7 +13,7 @@ std::vector<std::uint32_t> treepm_gravity_mpi(ParticleStore& local, const std::v
                                               const std::vector<double>& old_acceleration_magnitude, double G,
                                               TreeGravityOptions options, PmLongRange& pm, MPI_Comm comm,
                                               TreeGravityStats* stats, EssentialTreeStats* exchange,
-                                              std::span<const std::uint8_t> active, Octree* tree) {
+                                              std::span<const std::uint8_t> active) {
   const PmOptions& pmo = pm.options();
   if (pmo.periodic()) {
     for (Vec3& x : local.position)
@@ -28,8 +28,7 @@ std::vector<std::uint32_t> treepm_gravity_mpi(ParticleStore& local, const std::v
   }
   options.period = pmo.period;
   const std::vector<std::uint32_t> cost =
-      tree_gravity_mpi(local, spline_support, old_acceleration_magnitude, G, options, comm, stats, exchange, active,
-                       tree);
+      tree_gravity_mpi(local, spline_support, old_acceleration_magnitude, G, options, comm, stats, exchange, active);
   {
     CommPhaseScope phase(CommPhase::pm);
     pm.add_long_range(local.position, local.mass, G, local.gravity_acceleration, local.potential, comm, local.id);

@@ -26,7 +26,7 @@ std::vector<std::uint32_t> treepm_gravity_mpi(ParticleStore& local, const std::v
                                               TreeGravityOptions options, PmLongRange& pm, MPI_Comm comm,
                                               TreeGravityStats* stats = nullptr,
                                               EssentialTreeStats* exchange = nullptr,
-                                              std::span<const std::uint8_t> active = {}, Octree* tree = nullptr);
+                                              std::span<const std::uint8_t> active = {});
 
 // The mesh of a run: PMGRID = grid (the build's), ASMTH and RCUT from the parameters, the
 // box BoxSize if PeriodicBoundariesOn is 1. Null for grid 0 (the plain tree). Throws

@@ -139,7 +139,6 @@ class ForcePipeline {
   bool remove_net_force_ = true;                // TreeRemoveNetForce: subtract the tree's net self-force
   gravity::TreeGravityOptions tree_options_{};
   std::unique_ptr<gravity::PmLongRange> pm_;    // TreePM mesh (builds with PMGRID > 0), else null
-  gravity::Octree gravity_tree_;                // rebuilt at every gravity computation, its memory kept
   bool have_old_acceleration_ = false;          // false until the first force computation
   double domain_update_frequency_ = 0;
   long long forces_since_decomposition_ = 0, forces_total_ = 0;

@@ -147,9 +147,9 @@ void ForcePipeline::compute_gravity(ParticleStore& particles, const ActiveSet& a
       static const std::vector<double> none;
       const auto& old = have_old_acceleration_ ? particles.old_self_gravity : none;
       const auto cost = pm_ ? gravity::treepm_gravity_mpi(particles, spline_support_, old, G_, tree_options_, *pm_,
-                                                          comm_, nullptr, nullptr, targets, &gravity_tree_)  // TreePM hook
+                                                          comm_, nullptr, nullptr, targets)  // TreePM hook
                             : gravity::tree_gravity_mpi(particles, spline_support_, old, G_, tree_options_, comm_,
-                                                        nullptr, nullptr, targets, &gravity_tree_);
+                                                        nullptr, nullptr, targets);
       double interactions = 0;
 #pragma omp parallel for schedule(static) reduction(+ : interactions) if (n >= kThreadedLoopFrom)
       for (std::size_t i = 0; i < n; ++i)

@@ -489,8 +489,8 @@ DensityReport compute_density(GasSet& gas, const Finder& finder, const DensityCo
 
   // Particles close in space share one search: the finder's groups (cells, tree leaves),
   // each searched once around its bounding box. Chunks of groups go to the threads.
-  // Thread 0 writes its entries straight into lists.entries, the others into pools kept in
-  // `lists` and appended at the end.
+  // Thread 0 writes its entries straight into lists.entries, the others into pools of their
+  // own, appended at the end.
   struct alignas(64) ThreadState {  // one per thread, as sph::Candidates
     DensityReport report;
     std::vector<std::uint32_t> solved, members;
@@ -499,10 +499,10 @@ DensityReport compute_density(GasSet& gas, const Finder& finder, const DensityCo
   };
   const int threads = std::max(1, cfg.threads);
   std::vector<ThreadState> state(static_cast<std::size_t>(threads));
-  lists.thread_entries.resize(static_cast<std::size_t>(threads - 1));
+  std::vector<EntryVector> thread_entries(static_cast<std::size_t>(threads - 1));
   std::vector<std::unique_ptr<detail::DensitySolver<Kernel, Finder>>> solvers;
   for (int t = 0; t < threads; ++t) {
-    EntryVector& pool = t == 0 ? lists.entries : lists.thread_entries[static_cast<std::size_t>(t - 1)];
+    EntryVector& pool = t == 0 ? lists.entries : thread_entries[static_cast<std::size_t>(t - 1)];
     pool.clear();
     // Thread 0's pool becomes the whole array: room for all (the merge then moves nothing).
     pool.reserve(static_cast<std::size_t>(static_cast<double>(n_local) / (t == 0 ? 1 : threads) *
@@ -543,12 +543,12 @@ DensityReport compute_density(GasSet& gas, const Finder& finder, const DensityCo
   std::vector<std::size_t> offset(static_cast<std::size_t>(threads), lists.entries.size());
   for (int t = 1; t < threads; ++t)
     offset[static_cast<std::size_t>(t)] =
-        offset[static_cast<std::size_t>(t - 1)] + (t == 1 ? 0 : lists.thread_entries[static_cast<std::size_t>(t - 2)].size());
+        offset[static_cast<std::size_t>(t - 1)] + (t == 1 ? 0 : thread_entries[static_cast<std::size_t>(t - 2)].size());
   if (threads > 1) {
-    lists.entries.resize(offset.back() + lists.thread_entries.back().size());
+    lists.entries.resize(offset.back() + thread_entries.back().size());
     parallel_chunks(threads, static_cast<std::size_t>(threads - 1), [&](int, std::size_t c) {
       const std::size_t t = c + 1;
-      const EntryVector& pool = lists.thread_entries[t - 1];
+      const EntryVector& pool = thread_entries[t - 1];
       std::copy(pool.begin(), pool.end(), lists.entries.begin() + static_cast<std::ptrdiff_t>(offset[t]));
       for (std::uint32_t i : state[t].solved) lists.begin[i] += offset[t];
     });

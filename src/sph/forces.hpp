@@ -161,6 +161,21 @@ struct ChunkPairs {
 
 }  // namespace detail
 
+namespace detail {
+// The working arrays of find_force_partners.
+struct PartnerScratch {
+  std::vector<double> h2;
+  std::vector<EntryVector> chunk_i, chunk_entry;  // per chunk of j
+  std::vector<std::uint32_t> active_index;        // the active gas and its positions
+  std::vector<Vec3> active_position;
+  std::vector<std::size_t> fill;                  // the counting sort's write positions
+  std::vector<EntryVector> reach_i, reach_entry;  // found from the active side, per chunk of i
+  std::vector<double> reach_radius;               // the gas without a list: its h; others 0
+  std::vector<std::size_t> middle;                // per active i: where its reached pairs begin
+  NeighbourReach reach;
+};
+}  // namespace detail
+
 // Which side finds the pairs of a j without a density list (the results are the same);
 // from_active needs a finder that can (NeighbourTree) and holds every particle of the set.
 enum class PartnerSearch { automatic, from_inactive, from_active };
@@ -178,8 +193,9 @@ std::size_t find_force_partners(const GasSet& gas, NeighbourLists& lists, const 
   const ImageShifts& shifts = finder.shifts();
   const std::vector<Vec3>& x = gas.position;
   auto wanted = [&](std::uint32_t i) { return i < n_local && (active.empty() || active[i]); };
-  // Storage kept from step to step in `lists`.
-  NeighbourLists::PartnerScratch& scratch = lists.partner_scratch;
+  // Working arrays, freed at the end (the heap keeps their memory for the passes that follow:
+  // src/core/heap.hpp).
+  detail::PartnerScratch scratch;
   // h^2 as the density pass computes it (a pair is in i's list iff r^2 < h_i * h_i); for a
   // local particle that is not active, +infinity, so that the test on h_i below leaves it out
   // of the transposed lists (and the vector path needs no active flags).
@@ -428,11 +444,14 @@ ForceReport compute_forces(GasSet& gas, NeighbourLists& lists, const Finder& fin
     throw Error("SPH forces: the timestep span covers fewer particles than the gas set");
   const bool limiter = !cfg.timestep.empty();
 
+  const int threads = std::max(1, cfg.threads);
+  // The partners first: their search's working arrays are freed before the records exist.
+  report.partners = find_force_partners(gas, lists, finder, cfg.active, threads);
+
   // Per particle: P, c, f (P/rho^2 - P_ext/rhot^2) (P_ext with the same f as P: thesis eq. 2.5;
   // rhot: sph/external_pressure.hpp), the Balsara factor.
-  lists.force_records.resize(n_all);
-  const std::span<detail::ForceSource> src(lists.force_records);
-  const int threads = std::max(1, cfg.threads);
+  std::vector<detail::ForceSource, UninitialisedAllocator<detail::ForceSource>> records(n_all);
+  const std::span<detail::ForceSource> src(records);
   const std::size_t per_chunk = chunk_size(n_all, threads, 256, 2048);
   parallel_chunks(threads, (n_all + per_chunk - 1) / per_chunk, [&](int, std::size_t chunk) {
     for (std::size_t p = chunk * per_chunk; p < std::min(n_all, (chunk + 1) * per_chunk); ++p) {
@@ -462,7 +481,6 @@ ForceReport compute_forces(GasSet& gas, NeighbourLists& lists, const Finder& fin
     }
   });
 
-  report.partners = find_force_partners(gas, lists, finder, cfg.active, threads);
   const ImageShifts& shifts = finder.shifts();
   const double alpha = cfg.art_bulk_visc_const;
   std::vector<detail::PairBuffers> buffers(static_cast<std::size_t>(threads));

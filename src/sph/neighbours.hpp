@@ -205,22 +205,6 @@ struct NeighbourLists {
   // Force partners: h_i <= r_ij < h_j (filled by the force pass).
   EntryVector partner_entries;
   std::vector<std::size_t> partner_begin;  // size n_local + 1
-  // Storage the passes reuse from step to step (fresh allocations of this size every step
-  // cost page faults): the entries of threads other than the first, before they are appended
-  // to `entries`, and the force pass's per-particle records.
-  std::vector<EntryVector> thread_entries;
-  std::vector<detail::ForceSource, UninitialisedAllocator<detail::ForceSource>> force_records;
-  struct PartnerScratch {  // of find_force_partners
-    std::vector<double> h2;
-    std::vector<EntryVector> chunk_i, chunk_entry;  // per chunk of j
-    std::vector<std::uint32_t> active_index;        // the active gas and its positions
-    std::vector<Vec3> active_position;
-    std::vector<std::size_t> fill;                  // the counting sort's write positions
-    std::vector<EntryVector> reach_i, reach_entry;  // found from the active side, per chunk of i
-    std::vector<double> reach_radius;               // the gas without a list: its h; others 0
-    std::vector<std::size_t> middle;                // per active i: where its reached pairs begin
-    NeighbourReach reach;
-  } partner_scratch;
 
   // Asks the cache for particle p's density list (the lists lie in the order the density
   // pass solved the particles, so a pass in index order jumps through them).

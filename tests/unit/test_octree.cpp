@@ -220,7 +220,7 @@ TEST(Octree, DegenerateInputsBuildFiniteTrees) {
   }
 }
 
-// A rebuild reuses the tree's arrays and its builder's working space: from a larger set to
+// A rebuild reuses the tree's arrays: from a larger set to
 // a smaller one and back, every node must equal that of a fresh build bit for bit.
 TEST(Octree, RebuildReusesTheTree) {
   const Set a = clumpy(3, 200), b = clumpy(2, 150);
