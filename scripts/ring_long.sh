@@ -4,13 +4,16 @@
 # 1-kyr step as a floor (docs/thesis_comparison.md, "Ring rows"), 5-Myr snapshots, a restart
 # set every 30 minutes. Run it again with the same arguments to continue from the newest set.
 #
-#   sh scripts/ring_long.sh RUN DIR [RANKS] [MIN_STEP]
+#   sh scripts/ring_long.sh RUN DIR [RANKS] [MIN_STEP] [WATCHDOG]
 #
 # RUN: a file paramfiles/ring/RUN_quick.param (SBLT, FBHT, ...); DIR: the run's directory
 # (DIR/output holds its snapshots); RANKS: 1 unless given; MIN_STEP: MinSizeTimestep in code
-# units, the 1-kyr step unless given. Builds build/<setup>/ first when it is missing.
+# units, the 1-kyr step unless given; WATCHDOG: WatchdogOn, 1 unless given (0: the run goes
+# on where gas that the floor cannot follow jumps, as the thesis's code, which has no
+# watchdog, did; docs/thesis_comparison.md, "Ring rows"). Builds build/<setup>/ first when it
+# is missing.
 set -eu
-run=$1 dir=$2 ranks=${3:-1} min_step=${4:-0.001022712}
+run=$1 dir=$2 ranks=${3:-1} min_step=${4:-0.001022712} watchdog=${5:-1}
 root=$(cd "$(dirname "$0")/.." && pwd)
 quick=$root/paramfiles/ring/${run}_quick.param
 [ -f "$quick" ] || { echo "ring_long.sh: no $quick" >&2; exit 2; }
@@ -26,7 +29,7 @@ if ls output/restart-*.set >/dev/null 2>&1; then
 else
   [ -f ics.hdf5 ] || "$root/build/$setup/gcturb-ics" ring $ic_options -o ics
   # Every key set below is taken out of the quick file first, so that each appears once.
-  grep -v -E '^(InitCondFile|OutputDir|TimeMax|TimeBetSnapshot|TimeBetStatistics|MaxSizeTimestep|MinSizeTimestep|ErrTolForceAcc|IndividualTimesteps|ErrTolIntAccuracy|NoStopBelowMinTimestep|SourceTimestep|CpuTimeBetRestartFile)[[:space:]]' \
+  grep -v -E '^(InitCondFile|OutputDir|TimeMax|TimeBetSnapshot|TimeBetStatistics|MaxSizeTimestep|MinSizeTimestep|ErrTolForceAcc|IndividualTimesteps|ErrTolIntAccuracy|NoStopBelowMinTimestep|SourceTimestep|CpuTimeBetRestartFile|WatchdogOn)[[:space:]]' \
     "$quick" > run.param
   cat >> run.param <<EOF
 InitCondFile                ics.hdf5
@@ -42,6 +45,7 @@ SourceTimestep              0.001022712      % the kicks every N_t x 1 kyr, as w
 ErrTolIntAccuracy           0.025
 ErrTolForceAcc              0.005
 CpuTimeBetRestartFile       1800
+WatchdogOn                  $watchdog
 EOF
   flag=0
 fi
