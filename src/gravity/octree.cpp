@@ -41,8 +41,28 @@ float float_up(double x) {
   return static_cast<double>(f) >= x ? f : std::nextafter(f, std::numeric_limits<float>::infinity());
 }
 
+// The builder's working arrays, Octree::rebuild's for the time of one build.
+struct NodeMoments {  // double-precision moments and box of a node while it is built
+  double mass = 0;
+  Vec3 com, lower, upper;
+  double q[6] = {0, 0, 0, 0, 0, 0};
+  double max_softening = 0;
+};
+struct Subtree {  // a subtree of the root built on a thread of its own
+  std::vector<TreeNode> nodes;
+  std::vector<NodeMoments> moments;
+  std::vector<Vec3> cube_centre;
+};
+struct BuildScratch {
+  std::vector<Subtree> parts;
+  std::vector<NodeMoments> moments;
+  std::vector<Vec3> cube_centre;
+  std::vector<std::uint64_t> sort_keys;
+  std::vector<std::uint32_t> sort_index;
+};
+
 struct Builder {
-  using Moments = Octree::NodeMoments;
+  using Moments = NodeMoments;
   const OctreeOptions& options;
   const Octree& tree;  // its particles, sorted
   std::vector<TreeNode>& nodes;
@@ -194,7 +214,7 @@ struct Builder {
   // of its own, spliced in the order build() lays them out (each subtree's nodes after its
   // elder sibling's): the same nodes, in the same places.
   void build_root_in_parallel(std::uint32_t e, const Vec3& centre, double side, int threads,
-                              std::vector<Octree::Subtree>& parts) {
+                              std::vector<Subtree>& parts) {
     if (start(0, 0, e, 0, centre, side)) {
       leaf_moments(0);
       store(0);
@@ -207,7 +227,7 @@ struct Builder {
     int part_depth[8] = {0, 0, 0, 0, 0, 0, 0, 0};
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
     for (int c = 0; c < nchild; ++c) {
-      Octree::Subtree& part = parts[static_cast<std::size_t>(c)];
+      Subtree& part = parts[static_cast<std::size_t>(c)];
       part.nodes.clear();
       part.moments.clear();
       part.cube_centre.clear();
@@ -219,7 +239,7 @@ struct Builder {
     // child c in slot 1 + c, its descendants (local index L >= 1) from `base` on
     std::size_t base = nodes.size();
     for (int c = 0; c < nchild; ++c) {
-      const Octree::Subtree& part = parts[static_cast<std::size_t>(c)];
+      const Subtree& part = parts[static_cast<std::size_t>(c)];
       const std::size_t count = part.nodes.size();
       nodes.resize(base + count - 1);
       const auto place = [&](std::uint32_t local) {

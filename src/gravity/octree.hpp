@@ -73,9 +73,9 @@ class Octree {
   static Octree build(std::span<const Vec3> position, std::span<const double> mass,
                       std::span<const double> softening, const OctreeOptions& options = {},
                       const std::optional<Cube>& root = std::nullopt);
-  // The same into this tree, reusing its arrays. tie_id (empty, or one per particle): particles of equal Morton key in the
-  // order of these IDs rather than in input order, so that the tree does not depend on the
-  // input order at all.
+  // The same into this tree, reusing its arrays. tie_id (empty, or one per particle):
+  // particles of equal Morton key in the order of these IDs rather than in input order, so
+  // that the tree does not depend on the input order at all.
   void rebuild(std::span<const Vec3> position, std::span<const double> mass, std::span<const double> softening,
                const OctreeOptions& options = {}, const std::optional<Cube>& root = std::nullopt,
                std::span<const std::uint64_t> tie_id = {});
@@ -100,26 +100,6 @@ class Octree {
   std::vector<Vec3> position;
   std::vector<double> mass;
   std::vector<double> softening;
-
-  // The builder's working arrays (Octree::rebuild).
-  struct NodeMoments {  // double-precision moments and box of a node while it is built
-    double mass = 0;
-    Vec3 com, lower, upper;
-    double q[6] = {0, 0, 0, 0, 0, 0};
-    double max_softening = 0;
-  };
-  struct Subtree {  // a subtree of the root built on a thread of its own
-    std::vector<TreeNode> nodes;
-    std::vector<NodeMoments> moments;
-    std::vector<Vec3> cube_centre;
-  };
-  struct BuildScratch {
-    std::vector<Subtree> parts;
-    std::vector<NodeMoments> moments;
-    std::vector<Vec3> cube_centre;
-    std::vector<std::uint64_t> sort_keys;
-    std::vector<std::uint32_t> sort_index;
-  };
 };
 
 template <class F>

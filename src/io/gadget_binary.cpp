@@ -345,14 +345,12 @@ GadgetFile read_gadget_binary(const std::string& path, int format) {
 
 namespace {
 
-// One block of a file being written: where its data start, what each value is, and which
-// particles it holds (the file's [begin, end) in file order; MASS: those whose type has no
-// MassTable entry, contiguous in the block all the same, since types are).
+// One block of a file being written and where its data start. It holds the particles of
+// particles_in_block in file order (MASS: those whose type has no MassTable entry, contiguous
+// in the block all the same, since types are).
 struct BlockPlace {
-  const char* label;
-  int components;   // 3 for vectors
-  bool integer_id;  // the ID block (4 or 8 bytes by long_ids); else floats
-  std::uint64_t offset = 0, values = 0;
+  const BlockSpec* spec;
+  std::uint64_t offset;
 };
 
 // Gadget format 1 / 2 from pieces: the header and every block's record markers are written
@@ -364,8 +362,6 @@ class BinaryFileWriter final : public GadgetFileWriter {
       : path_(path), header_(header), layout_(layout) {
     file_.reset(std::fopen(path.c_str(), "wb"));
     if (!file_) throw Error(path + ": cannot open for writing: " + std::strerror(errno));
-    const std::uint64_t n_all = particles_in_file(header), n_gas = header.npart[kGasType];
-    const std::size_t float_bytes = layout.double_precision ? 8 : 4, id_bytes = layout.long_ids ? 8 : 4;
     std::uint64_t at = 0;
     const auto record = [&](const char* label, std::uint64_t bytes, const void* data) {
       if (bytes > 0xffffffffu)
@@ -391,22 +387,14 @@ class BinaryFileWriter final : public GadgetFileWriter {
     };
     const auto encoded = encode_header(header);
     record("HEAD", encoded.size(), encoded.data());
-    const auto block = [&](const char* label, int components, bool id, std::uint64_t values) {
-      if (values == 0) return;  // Gadget-2 writes no empty block
-      BlockPlace b{label, components, id};
-      b.values = values;
-      b.offset = record(label, values * static_cast<std::uint64_t>(components) * (id ? id_bytes : float_bytes), nullptr);
-      blocks_.push_back(b);
-    };
-    block("POS ", 3, false, n_all);
-    block("VEL ", 3, false, n_all);
-    block("ID  ", 1, true, n_all);
-    block("MASS", 1, false, particles_with_mass_block(header));
-    block("U   ", 1, false, n_gas);
-    if (layout.density) block("RHO ", 1, false, n_gas);
-    if (layout.smoothing_length) block("HSML", 1, false, n_gas);
-    if (layout.potential) block("POT ", 1, false, n_all);
-    if (layout.acceleration) block("ACCE", 3, false, n_all);
+    for (const BlockSpec& b : kBlocks) {
+      const bool present = (b.block != Block::Rho || layout.density) && (b.block != Block::Hsml || layout.smoothing_length) &&
+                           (b.block != Block::Pot || layout.potential) && (b.block != Block::Acce || layout.acceleration);
+      const std::uint64_t values = particles_in_block(b.block, header);
+      if (!present || values == 0) continue;  // Gadget-2 writes no empty block
+      blocks_.push_back({&b, record(b.label, values * static_cast<std::uint64_t>(b.components) * value_bytes(b.block),
+                                    nullptr)});
+    }
   }
 
   void write(std::uint64_t first, const ParticleStore& p) override {
@@ -418,25 +406,30 @@ class BinaryFileWriter final : public GadgetFileWriter {
         mass_first += std::min<std::uint64_t>(header_.npart[t], first > type_begin ? first - type_begin : 0);
     const std::uint64_t n_gas = header_.npart[kGasType];
     const std::size_t gas_in_piece = first >= n_gas ? 0 : static_cast<std::size_t>(std::min<std::uint64_t>(n, n_gas - first));
-    for (const BlockPlace& b : blocks_) {
-      const std::string label = b.label;
+    for (const BlockPlace& place : blocks_) {
+      const Block b = place.spec->block;
       bytes_.clear();
-      std::uint64_t index = first;
-      if (label == "POS ") for (const auto& x : p.position) add(x);
-      else if (label == "VEL ") for (const auto& v : p.velocity) add(v);
-      else if (label == "ID  ") for (auto id : p.id) add_id(id);
-      else if (label == "MASS") {
-        index = mass_first;
-        for (std::size_t i = 0; i < n; ++i)
-          if (header_.mass[p.type[i]] == 0) add(p.mass[i]);
-      } else if (label == "U   ") for (std::size_t i = 0; i < gas_in_piece; ++i) add(p.internal_energy[i]);
-      else if (label == "RHO ") for (std::size_t i = 0; i < gas_in_piece; ++i) add(p.density[i]);
-      else if (label == "HSML") for (std::size_t i = 0; i < gas_in_piece; ++i) add(p.smoothing_length[i]);
-      else if (label == "POT ") for (double v : p.potential) add(v);
-      else if (label == "ACCE") for (const auto& a : p.gravity_acceleration) add(a);
+      const auto gas = [&](const std::vector<double>& v) {
+        for (std::size_t i = 0; i < gas_in_piece; ++i) add(v[i]);
+      };
+      switch (b) {
+        case Block::Pos: for (const auto& x : p.position) add(x); break;
+        case Block::Vel: for (const auto& v : p.velocity) add(v); break;
+        case Block::Id: for (auto id : p.id) add_id(id); break;
+        case Block::Mass:
+          for (std::size_t i = 0; i < n; ++i)
+            if (header_.mass[p.type[i]] == 0) add(p.mass[i]);
+          break;
+        case Block::U: gas(p.internal_energy); break;
+        case Block::Rho: gas(p.density); break;
+        case Block::Hsml: gas(p.smoothing_length); break;
+        case Block::Pot: for (double v : p.potential) add(v); break;
+        case Block::Acce: for (const auto& a : p.gravity_acceleration) add(a); break;
+      }
       if (bytes_.empty()) continue;
-      const std::size_t value_bytes = b.integer_id ? (layout_.long_ids ? 8 : 4) : (layout_.double_precision ? 8 : 4);
-      put_at(b.offset + index * static_cast<std::uint64_t>(b.components) * value_bytes, bytes_.data(), bytes_.size());
+      const std::uint64_t index = b == Block::Mass ? mass_first : first;  // the piece's first value in the block
+      put_at(place.offset + index * static_cast<std::uint64_t>(place.spec->components) * value_bytes(b), bytes_.data(),
+             bytes_.size());
     }
   }
 
@@ -447,6 +440,9 @@ class BinaryFileWriter final : public GadgetFileWriter {
   }
 
  private:
+  std::uint64_t value_bytes(Block b) const {
+    return b == Block::Id ? (layout_.long_ids ? 8 : 4) : (layout_.double_precision ? 8 : 4);
+  }
   void put_at(std::uint64_t offset, const void* p, std::size_t n) {
     if (n == 0) return;
     if (fseeko(file_.get(), static_cast<off_t>(offset), SEEK_SET) != 0 || std::fwrite(p, 1, n, file_.get()) != n)

@@ -501,7 +501,6 @@ class Hdf5FileWriter final : public GadgetFileWriter {
   void write_part(const Dataset& d, const ParticleStore& p, std::size_t begin, std::size_t count, hsize_t at) {
     const bool wide = layout_.double_precision;
     values_.clear();
-    ids_.clear();
     const auto vec = [&](const std::vector<Vec3>& v) {
       for (std::size_t i = begin; i < begin + count; ++i)
         for (int k = 0; k < 3; ++k) values_.push_back(v[i][k]);
@@ -516,7 +515,7 @@ class Hdf5FileWriter final : public GadgetFileWriter {
       case Field::density: scalar(p.density); break;
       case Field::smoothing_length: scalar(p.smoothing_length); break;
       case Field::potential: scalar(p.potential); break;
-      case Field::id: ids_.assign(p.id.begin() + begin, p.id.begin() + begin + count); break;
+      case Field::id: break;
     }
     const hsize_t rows = count, columns = static_cast<hsize_t>(d.components);
     Handle file_space(H5Dget_space(d.handle.get()), H5Sclose);
@@ -530,10 +529,10 @@ class Hdf5FileWriter final : public GadgetFileWriter {
     std::vector<float> narrow;
     if (d.field == Field::id) {
       if (layout_.long_ids) {
-        data = ids_.data();
+        data = p.id.data() + begin;
         memory_type = H5T_NATIVE_UINT64;
       } else {
-        short_ids.assign(ids_.begin(), ids_.end());
+        short_ids.assign(p.id.begin() + begin, p.id.begin() + begin + count);
         data = short_ids.data();
         memory_type = H5T_NATIVE_UINT32;
       }
@@ -554,8 +553,7 @@ class Hdf5FileWriter final : public GadgetFileWriter {
   SnapshotMeta meta_;
   Handle file_;
   std::vector<Dataset> datasets_;
-  std::vector<double> values_;
-  std::vector<std::uint64_t> ids_;
+  std::vector<double> values_;  // a piece's floats of one dataset, before their conversion
 };
 
 }  // namespace

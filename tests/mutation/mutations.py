@@ -628,7 +628,7 @@ MUTATIONS = [
          setups=[],
          tests=["unit:test_io_roundtrip:*buffer*@2"]),
     dict(id="snapshot-piece-mass-place", file="src/io/gadget_binary.cpp",
-         find="        index = mass_first;", replace="        index = 0;",
+         find="b == Block::Mass ? mass_first : first;", replace="b == Block::Mass ? 0 : first;",
          why="a binary snapshot written in pieces: every piece's masses at the start of the MASS block",
          setups=[],
          tests=["unit:test_io_roundtrip:*buffer*@2"]),
